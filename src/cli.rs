@@ -1,0 +1,224 @@
+//! The commands of `dtilde`, each returning the text it prints.
+
+use clap::{Parser, Subcommand};
+use dtilde_symbolic::{Assignment, Format, Model, Renderer, Value};
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::PathBuf;
+
+/// Symbolic dynamics of a mobile robot with a manipulator: inspect and evaluate derived terms.
+#[derive(Debug, Parser)]
+#[command(name = "dtilde", version)]
+pub struct Cli {
+    /// A model file to use instead of the paper's model.
+    #[arg(long, global = true, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// One command of the CLI.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The equations and their modes.
+    List,
+    /// An equation fully expanded and simplified under a mode.
+    Show {
+        /// The equation (`eq7`, `eq21`, `eq31`).
+        equation: String,
+        /// The mode.
+        #[arg(long, default_value = "general")]
+        mode: String,
+        /// The notation: unicode, ascii or latex.
+        #[arg(long, default_value = "unicode")]
+        format: Format,
+    },
+    /// The input names the equation's kernel takes under a mode, as a JSON array.
+    Inputs {
+        /// The equation.
+        equation: String,
+        /// The mode.
+        #[arg(long, default_value = "general")]
+        mode: String,
+    },
+    /// Evaluates an equation on inputs given as one JSON object.
+    Eval {
+        /// The equation.
+        equation: String,
+        /// The mode.
+        #[arg(long, default_value = "general")]
+        mode: String,
+        /// The JSON file of inputs (standard input without it).
+        #[arg(long, value_name = "FILE")]
+        input: Option<PathBuf>,
+        /// Evaluate the symbolic form instead of the compiled kernel.
+        #[arg(long)]
+        interpret: bool,
+    },
+}
+
+/// An error of a command: one line that names the problem.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct CliError(pub String);
+
+impl CliError {
+    fn new(e: impl std::fmt::Display) -> Self {
+        CliError(e.to_string())
+    }
+}
+
+/// Loads the model the arguments name: a file, or the paper's.
+pub fn load_model(path: Option<&std::path::Path>) -> Result<Model, CliError> {
+    match path {
+        None => Ok(Model::paper()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| CliError(format!("cannot read model {}: {e}", p.display())))?;
+            Model::parse(&text).map_err(|e| CliError(format!("{}:{e}", p.display())))
+        }
+    }
+}
+
+/// Runs one command and returns what it prints.
+pub fn run(cli: &Cli) -> Result<String, CliError> {
+    let model = load_model(cli.model.as_deref())?;
+    match &cli.command {
+        Command::List => Ok(list(&model)),
+        Command::Show {
+            equation,
+            mode,
+            format,
+        } => show(&model, equation, mode, *format),
+        Command::Inputs { equation, mode } => inputs(&model, equation, mode),
+        Command::Eval {
+            equation,
+            mode,
+            input,
+            interpret,
+        } => {
+            let text = match input {
+                Some(p) => std::fs::read_to_string(p)
+                    .map_err(|e| CliError(format!("cannot read input {}: {e}", p.display())))?,
+                None => {
+                    let mut s = String::new();
+                    std::io::stdin()
+                        .read_to_string(&mut s)
+                        .map_err(|e| CliError(format!("cannot read standard input: {e}")))?;
+                    s
+                }
+            };
+            if !interpret {
+                return Err(CliError(
+                    "compiled kernels are not part of this build yet: run with --interpret".into(),
+                ));
+            }
+            let v = eval_interpreted(&model, equation, mode, &text)?;
+            Ok(format!("{}\n", json_vector(v)))
+        }
+    }
+}
+
+/// `dtilde list`: every equation with its title and modes.
+pub fn list(model: &Model) -> String {
+    let modes: Vec<&str> = model.modes.iter().map(|m| m.name.as_str()).collect();
+    let mut out = String::new();
+    for eq in &model.equations {
+        let title = eq.doc.first().map(String::as_str).unwrap_or("");
+        out.push_str(&format!("{}\t{}\t{}\n", eq.name, modes.join(","), title));
+    }
+    out
+}
+
+/// `dtilde show`: the expanded, simplified form, grouped, then every canonical term a line.
+pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result<String, CliError> {
+    let d = model.derive(equation, mode).map_err(CliError::new)?;
+    let r = Renderer::new(model, format);
+    let title = model
+        .equation(equation)
+        .map_err(CliError::new)?
+        .doc
+        .first()
+        .cloned()
+        .unwrap_or_default();
+    let mut out = format!("{} [{}] {title}\n", d.equation, d.mode);
+    out.push_str(&format!("= {}\n", r.display(d.form())));
+    out.push_str(&format!("terms: {}", d.form().len()));
+    if !d.applied.neglected.is_empty() {
+        out.push_str(&format!(" (the mode neglects {})", d.applied.neglected.len()));
+    }
+    out.push('\n');
+    for line in r.canonical_lines(d.form()) {
+        out.push_str(&format!("  {line}\n"));
+    }
+    Ok(out)
+}
+
+/// `dtilde inputs`: the input names, as a JSON array.
+pub fn inputs(model: &Model, equation: &str, mode: &str) -> Result<String, CliError> {
+    let d = model.derive(equation, mode).map_err(CliError::new)?;
+    let names = model.inputs(d.form());
+    Ok(format!("{}\n", serde_json::Value::from(names)))
+}
+
+/// Parses `eval`'s input object: vectors as `[x, y, z]`, scalars as numbers, all finite.
+pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
+    let json: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| CliError(format!("malformed JSON input: {e}")))?;
+    let serde_json::Value::Object(map) = json else {
+        return Err(CliError(
+            "the input must be one JSON object of name: value".into(),
+        ));
+    };
+    let number = |name: &str, v: &serde_json::Value| -> Result<f64, CliError> {
+        let x = v
+            .as_f64()
+            .ok_or_else(|| CliError(format!("input `{name}`: expected a number, found {v}")))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(CliError(format!("input `{name}`: {v} is not a finite number")))
+        }
+    };
+    let mut out = BTreeMap::new();
+    for (name, v) in &map {
+        let value = match v {
+            serde_json::Value::Array(items) => {
+                if items.len() != 3 {
+                    return Err(CliError(format!(
+                        "input `{name}`: a vector needs 3 components, found {}",
+                        items.len()
+                    )));
+                }
+                let mut c = [0.0; 3];
+                for (slot, item) in c.iter_mut().zip(items) {
+                    *slot = number(name, item)?;
+                }
+                Value::Vector(c)
+            }
+            _ => Value::Scalar(number(name, v)?),
+        };
+        out.insert(name.clone(), value);
+    }
+    Ok(out)
+}
+
+/// `dtilde eval --interpret`: the symbolic form evaluated on the given inputs.
+pub fn eval_interpreted(
+    model: &Model,
+    equation: &str,
+    mode: &str,
+    text: &str,
+) -> Result<[f64; 3], CliError> {
+    let d = model.derive(equation, mode).map_err(CliError::new)?;
+    let named = parse_inputs(text)?;
+    let assignment = Assignment::for_form(model, d.form(), &named).map_err(CliError::new)?;
+    let v = assignment.eval(d.form());
+    Ok([v.x, v.y, v.z])
+}
+
+/// A vector as a JSON array with full precision (shortest round trip).
+pub fn json_vector(v: [f64; 3]) -> String {
+    serde_json::Value::from(v.to_vec()).to_string()
+}

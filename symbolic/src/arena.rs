@@ -1,0 +1,273 @@
+//! The hash-consed expression arena: expressions as written, before expansion.
+//!
+//! Nodes are interned once (`nodes` and `memo`), children refer to earlier entries, so equal
+//! subexpressions share one [`ExprId`] and their expansion is computed once.
+
+use crate::derive::Differentiator;
+use crate::error::DeriveError;
+use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
+use crate::symbols::{FrameId, Letter, ScalarId, Symbols};
+use num_traits::One;
+use std::collections::HashMap;
+
+/// An interned expression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ExprId(u32);
+
+/// Whether an expression is a vector or a scalar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Kind {
+    /// A 3-vector.
+    Vector,
+    /// A scalar.
+    Scalar,
+}
+
+/// One expression node; children are earlier nodes of the same arena.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// An input atom.
+    Letter(Letter),
+    /// A scalar symbol.
+    Scalar(ScalarId),
+    /// An exact rational constant.
+    Const(Q),
+    /// A sum of operands of one kind.
+    Sum(Vec<ExprId>),
+    /// A scalar times a scalar or a vector.
+    Mul(ExprId, ExprId),
+    /// The cross product of two vectors.
+    Cross(ExprId, ExprId),
+    /// The dot product of two vectors.
+    Dot(ExprId, ExprId),
+    /// The `order`-th local derivative in `frame`.
+    Deriv {
+        /// The frame the derivative is seen from.
+        frame: FrameId,
+        /// The order, 1 or more.
+        order: u32,
+        /// The differentiated expression.
+        expr: ExprId,
+    },
+}
+
+/// The expansion of an expression: a canonical polynomial of its kind.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Expanded {
+    /// A vector polynomial.
+    Vector(VPoly),
+    /// A scalar polynomial.
+    Scalar(SPoly),
+}
+
+/// A type error found while building a node: what the operator needed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KindError(pub &'static str);
+
+/// The arena of interned expressions.
+#[derive(Debug, Clone, Default)]
+pub struct Arena {
+    nodes: Vec<(Node, Kind)>,
+    memo: HashMap<Node, ExprId>,
+}
+
+impl Arena {
+    /// The node behind an id.
+    pub fn node(&self, id: ExprId) -> &Node {
+        &self.nodes[id.0 as usize].0
+    }
+
+    /// The kind of an expression.
+    pub fn kind(&self, id: ExprId) -> Kind {
+        self.nodes[id.0 as usize].1
+    }
+
+    /// The number of distinct nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the arena is empty.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    fn intern(&mut self, node: Node, kind: Kind) -> ExprId {
+        if let Some(&id) = self.memo.get(&node) {
+            return id;
+        }
+        let id = ExprId(self.nodes.len() as u32);
+        self.nodes.push((node.clone(), kind));
+        self.memo.insert(node, id);
+        id
+    }
+
+    /// An input atom.
+    pub fn letter(&mut self, l: Letter) -> ExprId {
+        self.intern(Node::Letter(l), Kind::Vector)
+    }
+
+    /// A scalar symbol.
+    pub fn scalar(&mut self, s: ScalarId) -> ExprId {
+        self.intern(Node::Scalar(s), Kind::Scalar)
+    }
+
+    /// A rational constant.
+    pub fn constant(&mut self, q: Q) -> ExprId {
+        self.intern(Node::Const(q), Kind::Scalar)
+    }
+
+    /// `a + b + …`, all of one kind.
+    pub fn sum(&mut self, items: Vec<ExprId>) -> Result<ExprId, KindError> {
+        let kind = items
+            .first()
+            .map(|&i| self.kind(i))
+            .ok_or(KindError("a sum needs at least one operand"))?;
+        if items.iter().any(|&i| self.kind(i) != kind) {
+            return Err(KindError("cannot add a vector and a scalar"));
+        }
+        Ok(self.intern(Node::Sum(items), kind))
+    }
+
+    /// `s · x` for a scalar `s`; either operand may be the scalar.
+    pub fn mul(&mut self, a: ExprId, b: ExprId) -> Result<ExprId, KindError> {
+        match (self.kind(a), self.kind(b)) {
+            (Kind::Vector, Kind::Vector) => Err(KindError(
+                "`*` needs a scalar on one side: use `^` for the cross product or `dot(a, b)`",
+            )),
+            (Kind::Vector, Kind::Scalar) => Ok(self.intern(Node::Mul(b, a), Kind::Vector)),
+            (Kind::Scalar, kind) => Ok(self.intern(Node::Mul(a, b), kind)),
+        }
+    }
+
+    /// `a × b`.
+    pub fn cross(&mut self, a: ExprId, b: ExprId) -> Result<ExprId, KindError> {
+        if self.kind(a) != Kind::Vector || self.kind(b) != Kind::Vector {
+            return Err(KindError("`^` (cross product) needs a vector on both sides"));
+        }
+        Ok(self.intern(Node::Cross(a, b), Kind::Vector))
+    }
+
+    /// `a · b`.
+    pub fn dot(&mut self, a: ExprId, b: ExprId) -> Result<ExprId, KindError> {
+        if self.kind(a) != Kind::Vector || self.kind(b) != Kind::Vector {
+            return Err(KindError("`dot` needs a vector on both sides"));
+        }
+        Ok(self.intern(Node::Dot(a, b), Kind::Scalar))
+    }
+
+    /// The `order`-th local derivative of `expr` in `frame`.
+    pub fn deriv(&mut self, frame: FrameId, order: u32, expr: ExprId) -> ExprId {
+        let kind = self.kind(expr);
+        self.intern(Node::Deriv { frame, order, expr }, kind)
+    }
+}
+
+/// Expands arena expressions into canonical polynomials, remembering every expansion.
+pub struct Expander<'a> {
+    arena: &'a Arena,
+    diff: Differentiator<'a>,
+    limits: Limits,
+    memo: HashMap<ExprId, Expanded>,
+}
+
+impl<'a> Expander<'a> {
+    /// An expander over one model's arena and symbols.
+    pub fn new(arena: &'a Arena, symbols: &'a Symbols, limits: Limits) -> Self {
+        Expander {
+            arena,
+            diff: Differentiator::new(symbols, limits),
+            limits,
+            memo: HashMap::new(),
+        }
+    }
+
+    /// The canonical expansion of `id`.
+    pub fn expand(&mut self, id: ExprId) -> Result<Expanded, DeriveError> {
+        if let Some(e) = self.memo.get(&id) {
+            return Ok(e.clone());
+        }
+        let limits = self.limits;
+        let lim = &limits;
+        let out = match self.arena.node(id).clone() {
+            Node::Letter(l) => Expanded::Vector(VPoly::letter(l)),
+            Node::Scalar(s) => Expanded::Scalar(SPoly::factor(SFactor::Sym(s))),
+            Node::Const(q) => Expanded::Scalar(SPoly::constant(q)),
+            Node::Sum(items) => {
+                let mut parts = Vec::with_capacity(items.len());
+                for i in items {
+                    parts.push(self.expand(i)?);
+                }
+                match self.arena.kind(id) {
+                    Kind::Vector => {
+                        let mut acc = VPoly::zero();
+                        for p in parts {
+                            acc.add_scaled(&vector(p), &Q::one(), lim)?;
+                        }
+                        Expanded::Vector(acc)
+                    }
+                    Kind::Scalar => {
+                        let mut acc = SPoly::default();
+                        for p in parts {
+                            acc.add_scaled(&scalar(p), &Q::one(), lim)?;
+                        }
+                        Expanded::Scalar(acc)
+                    }
+                }
+            }
+            Node::Mul(s, x) => {
+                let s = scalar(self.expand(s)?);
+                match self.expand(x)? {
+                    Expanded::Vector(v) => Expanded::Vector(v.scale(&s, lim)?),
+                    Expanded::Scalar(t) => Expanded::Scalar(s.mul(&t, lim)?),
+                }
+            }
+            Node::Cross(a, b) => {
+                let (a, b) = (vector(self.expand(a)?), vector(self.expand(b)?));
+                Expanded::Vector(a.cross(&b, lim)?)
+            }
+            Node::Dot(a, b) => {
+                let (a, b) = (vector(self.expand(a)?), vector(self.expand(b)?));
+                Expanded::Scalar(a.dot(&b, lim)?)
+            }
+            Node::Deriv { frame, order, expr } => {
+                if order > lim.order_limit {
+                    return Err(DeriveError::OrderLimit {
+                        limit: lim.order_limit,
+                        order,
+                    });
+                }
+                let mut e = self.expand(expr)?;
+                for _ in 0..order {
+                    e = match e {
+                        Expanded::Vector(v) => Expanded::Vector(self.diff.vector(&v, frame)?),
+                        Expanded::Scalar(s) => Expanded::Scalar(self.diff.scalar(&s)?),
+                    };
+                }
+                e
+            }
+        };
+        self.memo.insert(id, out.clone());
+        Ok(out)
+    }
+
+    /// The canonical expansion of a vector expression.
+    pub fn expand_vector(&mut self, id: ExprId) -> Result<VPoly, DeriveError> {
+        Ok(vector(self.expand(id)?))
+    }
+}
+
+// The arena's constructors check kinds, so a vector node always expands to a vector polynomial.
+fn vector(e: Expanded) -> VPoly {
+    match e {
+        Expanded::Vector(v) => v,
+        Expanded::Scalar(_) => unreachable!("kind-checked: a vector node expands to a vector"),
+    }
+}
+
+fn scalar(e: Expanded) -> SPoly {
+    match e {
+        Expanded::Scalar(s) => s,
+        Expanded::Vector(_) => unreachable!("kind-checked: a scalar node expands to a scalar"),
+    }
+}

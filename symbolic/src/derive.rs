@@ -1,0 +1,175 @@
+//! Local derivatives of canonical polynomials, seen from any frame of the tree.
+//!
+//! One rule carries everything, the transport theorem applied to an input atom: seen from frame F,
+//! d/dt (d̃H^n v) = d̃H^(n+1) v + ω(H/F) × d̃H^n v, where H is the atom's home frame and ω(H/F) the
+//! signed sum of relative angular velocities along the tree path. Products follow the product
+//! rule; scalars (masses, dot and triple products) have the same derivative in every frame.
+
+use crate::error::DeriveError;
+use crate::poly::{factor_letters, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::symbols::{FrameId, Letter, Symbols};
+use num_traits::One;
+
+/// Differentiates canonical polynomials in the frames of one model.
+pub struct Differentiator<'a> {
+    symbols: &'a Symbols,
+    limits: Limits,
+}
+
+impl<'a> Differentiator<'a> {
+    /// A differentiator over `symbols`, stopping at `limits`.
+    pub fn new(symbols: &'a Symbols, limits: Limits) -> Self {
+        Differentiator { symbols, limits }
+    }
+
+    /// d̃F/dt of one letter: the next local derivative in its home frame plus the transport term.
+    pub fn letter(&self, l: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
+        let mut out = VPoly::zero();
+        let next = l.raised(1);
+        if self.symbols.exists(next) {
+            if u32::from(next.order()) > self.limits.order_limit {
+                return Err(DeriveError::OrderLimit {
+                    limit: self.limits.order_limit,
+                    order: next.order().into(),
+                });
+            }
+            out = VPoly::letter(next);
+        }
+        let home = self.symbols.home(l);
+        for (omega, sign) in self.symbols.relative_omega(home, frame) {
+            let transport = VPoly::letter(omega).cross(&VPoly::letter(l), &self.limits)?;
+            out.add_scaled(&transport, &Q::from(sign as i128), &self.limits)?;
+        }
+        Ok(out)
+    }
+
+    /// d̃F/dt of a vector polynomial.
+    pub fn vector(&self, p: &VPoly, frame: FrameId) -> Result<VPoly, DeriveError> {
+        let mut out = VPoly::zero();
+        for (term, q) in &p.terms {
+            // The scalar factors' derivative times the word.
+            if !term.scalar.is_empty() {
+                let ds = self.monomial(&term.scalar)?;
+                let word = VPoly::from_word(term.word.clone());
+                out.add_scaled(&word.scale(&ds, &self.limits)?, q, &self.limits)?;
+            }
+            // The word's derivative, one letter at a time, times the scalar factors.
+            let scalar = SPoly::monomial(term.scalar.clone());
+            for i in 0..term.word.len() {
+                let d = self.word_with_derivative_at(&term.word, i, frame)?;
+                out.add_scaled(&d.scale(&scalar, &self.limits)?, q, &self.limits)?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The word with its i-th letter replaced by that letter's derivative in `frame`.
+    fn word_with_derivative_at(
+        &self,
+        word: &[Letter],
+        i: usize,
+        frame: FrameId,
+    ) -> Result<VPoly, DeriveError> {
+        let mut acc = self.letter(word[i], frame)?;
+        if i + 1 < word.len() {
+            acc = acc.cross(&VPoly::from_word(word[i + 1..].to_vec()), &self.limits)?;
+        }
+        for &outer in word[..i].iter().rev() {
+            acc = VPoly::letter(outer).cross(&acc, &self.limits)?;
+        }
+        Ok(acc)
+    }
+
+    /// The derivative of a product of scalar factors (the same in every frame).
+    fn monomial(&self, mono: &[SFactor]) -> Result<SPoly, DeriveError> {
+        let mut out = SPoly::default();
+        for i in 0..mono.len() {
+            let d = self.factor(&mono[i])?;
+            let mut rest = mono.to_vec();
+            rest.remove(i);
+            out.add_scaled(
+                &d.mul(&SPoly::monomial(rest), &self.limits)?,
+                &Q::one(),
+                &self.limits,
+            )?;
+        }
+        Ok(out)
+    }
+
+    /// The derivative of one scalar factor, taken in the root frame (any frame gives the same).
+    fn factor(&self, f: &SFactor) -> Result<SPoly, DeriveError> {
+        let root = self.root();
+        let lim = &self.limits;
+        let v = |l: Letter| VPoly::letter(l);
+        Ok(match *f {
+            SFactor::Sym(_) => SPoly::default(),
+            SFactor::Dot(a, b) => {
+                let mut s = self.letter(a, root)?.dot(&v(b), lim)?;
+                s.add_scaled(&v(a).dot(&self.letter(b, root)?, lim)?, &Q::one(), lim)?;
+                s
+            }
+            SFactor::Triple(a, b, c) => {
+                let mut s = self.letter(a, root)?.dot(&v(b).cross(&v(c), lim)?, lim)?;
+                let db = self.letter(b, root)?.cross(&v(c), lim)?;
+                s.add_scaled(&v(a).dot(&db, lim)?, &Q::one(), lim)?;
+                let dc = v(b).cross(&self.letter(c, root)?, lim)?;
+                s.add_scaled(&v(a).dot(&dc, lim)?, &Q::one(), lim)?;
+                s
+            }
+        })
+    }
+
+    /// d̃F/dt of a scalar polynomial.
+    pub fn scalar(&self, p: &SPoly) -> Result<SPoly, DeriveError> {
+        let mut out = SPoly::default();
+        for (mono, q) in &p.terms {
+            out.add_scaled(&self.monomial(mono)?, q, &self.limits)?;
+        }
+        Ok(out)
+    }
+
+    fn root(&self) -> FrameId {
+        let i = self
+            .symbols
+            .frames
+            .iter()
+            .position(|f| f.parent.is_none())
+            .expect("a model has a root frame");
+        FrameId(i as u32)
+    }
+}
+
+impl VPoly {
+    /// A basis word as a polynomial with coefficient one.
+    pub fn from_word(word: Vec<Letter>) -> VPoly {
+        let mut p = VPoly::zero();
+        p.terms.insert(
+            Term {
+                scalar: Vec::new(),
+                word,
+            },
+            Q::one(),
+        );
+        p
+    }
+}
+
+impl SPoly {
+    /// One monomial with coefficient one.
+    pub fn monomial(mono: Vec<SFactor>) -> SPoly {
+        let mut p = SPoly::default();
+        p.terms.insert(mono, Q::one());
+        p
+    }
+}
+
+/// The letters of a scalar polynomial.
+pub fn scalar_letters(p: &SPoly) -> std::collections::BTreeSet<Letter> {
+    let mut out = std::collections::BTreeSet::new();
+    for m in p.terms.keys() {
+        for f in m {
+            factor_letters(f, &mut out);
+        }
+    }
+    out
+}

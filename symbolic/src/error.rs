@@ -1,0 +1,73 @@
+//! Errors: in a model (with the span that caused them) and in a derivation (a named limit).
+
+use proc_macro2::Span;
+use std::fmt;
+
+/// An error in a model's text: what is wrong and where.
+#[derive(Debug, Clone)]
+pub struct ModelError {
+    /// What is wrong, and what was expected.
+    pub message: String,
+    /// Where in the model.
+    pub span: Span,
+}
+
+impl ModelError {
+    /// An error at `span`.
+    pub fn new(span: Span, message: impl Into<String>) -> Self {
+        ModelError {
+            message: message.into(),
+            span,
+        }
+    }
+
+    /// Line (1-based) and column (1-based) of the error's start, where the span knows them.
+    pub fn line_column(&self) -> (usize, usize) {
+        let start = self.span.start();
+        (start.line, start.column + 1)
+    }
+
+    /// The error as a `syn::Error`, for the proc macro.
+    pub fn to_syn(&self) -> syn::Error {
+        syn::Error::new(self.span, &self.message)
+    }
+}
+
+impl From<syn::Error> for ModelError {
+    fn from(e: syn::Error) -> Self {
+        ModelError::new(e.span(), e.to_string())
+    }
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (line, column) = self.line_column();
+        write!(f, "{line}:{column}: {}", self.message)
+    }
+}
+
+impl std::error::Error for ModelError {}
+
+/// A derivation that stopped at one of its limits.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DeriveError {
+    /// The expanded form would have more terms than the term limit allows.
+    #[error("term limit exceeded: an intermediate form reached {reached} terms, the limit is {limit} (raise it with `with_term_limit`)")]
+    TermLimit {
+        /// The limit in force.
+        limit: usize,
+        /// The size that passed it.
+        reached: usize,
+    },
+    /// A derivative of higher order than the order limit.
+    #[error("derivative order limit exceeded: order {order} requested, the limit is {limit}")]
+    OrderLimit {
+        /// The limit in force.
+        limit: u32,
+        /// The order requested.
+        order: u32,
+    },
+    /// A coefficient outgrew exact 128-bit rational arithmetic.
+    #[error("coefficient overflow: a rational coefficient outgrew 128 bits")]
+    Overflow,
+}

@@ -1,0 +1,134 @@
+//! Numeric evaluation of canonical forms: the interpreter behind `dtilde eval --interpret`.
+
+use crate::model::Model;
+use crate::poly::{SFactor, VPoly, Q};
+use crate::symbols::{Letter, ScalarId};
+use nalgebra::{RealField, Vector3};
+use std::collections::BTreeMap;
+
+/// A value of one input: a vector or a scalar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Value {
+    /// A 3-vector in the common basis.
+    Vector([f64; 3]),
+    /// A scalar.
+    Scalar(f64),
+}
+
+/// An input that could not be used, named.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum InputError {
+    /// The form needs an input that was not given.
+    #[error("missing input `{0}`")]
+    Missing(String),
+    /// A given name is not an input of the form.
+    #[error("unknown input `{name}` (this form takes: {expected})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The names the form takes.
+        expected: String,
+    },
+    /// A vector given for a scalar or the reverse.
+    #[error("input `{name}` must be {expected}")]
+    WrongShape {
+        /// The input's name.
+        name: String,
+        /// What it must be.
+        expected: &'static str,
+    },
+}
+
+/// The values of a form's inputs, resolved to letters and scalar symbols.
+#[derive(Debug, Clone, Default)]
+pub struct Assignment<T> {
+    /// Vector inputs.
+    pub vectors: BTreeMap<Letter, Vector3<T>>,
+    /// Scalar inputs.
+    pub scalars: BTreeMap<ScalarId, T>,
+}
+
+impl Assignment<f64> {
+    /// Resolves named values for `form`: every input it takes must be given, and nothing else.
+    pub fn for_form(
+        model: &Model,
+        form: &VPoly,
+        named: &BTreeMap<String, Value>,
+    ) -> Result<Self, InputError> {
+        let expected = model.inputs(form);
+        if let Some(name) = named.keys().find(|n| !expected.contains(n)) {
+            return Err(InputError::Unknown {
+                name: name.clone(),
+                expected: expected.join(", "),
+            });
+        }
+        let mut out = Assignment::default();
+        for l in form.letters() {
+            let name = model.symbols.letter_name(l);
+            match named.get(&name) {
+                Some(Value::Vector(v)) => {
+                    out.vectors.insert(l, Vector3::from(*v));
+                }
+                Some(Value::Scalar(_)) => {
+                    return Err(InputError::WrongShape {
+                        name,
+                        expected: "a vector [x, y, z]",
+                    })
+                }
+                None => return Err(InputError::Missing(name)),
+            }
+        }
+        for s in form.scalar_symbols() {
+            let name = model.symbols.scalars[s.0 as usize].name.clone();
+            match named.get(&name) {
+                Some(Value::Scalar(x)) => {
+                    out.scalars.insert(s, *x);
+                }
+                Some(Value::Vector(_)) => {
+                    return Err(InputError::WrongShape {
+                        name,
+                        expected: "a number",
+                    })
+                }
+                None => return Err(InputError::Missing(name)),
+            }
+        }
+        Ok(out)
+    }
+}
+
+fn coefficient<T: RealField + Copy>(q: &Q) -> T {
+    T::from_subset(&(*q.numer() as f64)) / T::from_subset(&(*q.denom() as f64))
+}
+
+impl<T: RealField + Copy> Assignment<T> {
+    fn vector(&self, l: Letter) -> Vector3<T> {
+        self.vectors.get(&l).copied().unwrap_or_else(Vector3::zeros)
+    }
+
+    fn factor(&self, f: &SFactor) -> T {
+        match *f {
+            SFactor::Sym(s) => self.scalars.get(&s).copied().unwrap_or_else(T::zero),
+            SFactor::Dot(a, b) => self.vector(a).dot(&self.vector(b)),
+            SFactor::Triple(a, b, c) => self.vector(a).dot(&self.vector(b).cross(&self.vector(c))),
+        }
+    }
+
+    /// The value of a canonical form; an input not assigned counts as zero.
+    pub fn eval(&self, p: &VPoly) -> Vector3<T> {
+        let mut sum = Vector3::zeros();
+        for (t, q) in &p.terms {
+            let mut it = t.word.iter().rev();
+            let mut v = it.next().map_or_else(Vector3::zeros, |&l| self.vector(l));
+            for &l in it {
+                v = self.vector(l).cross(&v);
+            }
+            let s = t
+                .scalar
+                .iter()
+                .fold(coefficient::<T>(q), |acc, f| acc * self.factor(f));
+            sum += v * s;
+        }
+        sum
+    }
+}

@@ -1,0 +1,44 @@
+//! # dtilde-symbolic
+//!
+//! The engine of dtilde: frames as a tree with relative angular velocities, vector symbols with a
+//! home frame, a hash-consed expression arena, local derivatives seen from any frame (the transport
+//! theorem), a canonical form for vector polynomials (antisymmetry and the Jacobi identity), modes
+//! (zero assumptions and degree truncation), exact equivalence by component polynomials,
+//! rendering in Unicode, ASCII and LaTeX, and the model language that states all of it.
+//!
+//! ```
+//! use dtilde_symbolic::{Format, Model, Renderer};
+//!
+//! let model = Model::paper();
+//! let d = model.derive("eq7", "limited").unwrap();
+//! let text = Renderer::new(&model, Format::Ascii).display(d.form());
+//! assert!(text.contains("d1d1_p_O1M"));
+//! ```
+#![warn(missing_docs)]
+
+pub mod arena;
+mod chain;
+pub mod derive;
+pub mod equiv;
+pub mod error;
+pub mod eval;
+pub mod mode;
+pub mod model;
+pub mod parse;
+pub mod poly;
+pub mod render;
+pub mod symbols;
+pub mod syntax;
+
+pub use arena::{Arena, ExprId, Expanded};
+pub use chain::chain_model;
+pub use error::{DeriveError, ModelError};
+pub use eval::{Assignment, InputError, Value};
+pub use mode::Mode;
+pub use model::{Derivation, Error, Model};
+pub use poly::{Limits, VPoly, Q};
+pub use render::{Format, Renderer};
+
+/// The paper's model: its frames, vectors, modes and the equations (7), (21) and (31), written
+/// once in the model language. The CLI, the tests and the kernels all read this text.
+pub const PAPER_MODEL: &str = include_str!("../models/paper.dtl");

@@ -1,0 +1,603 @@
+//! A model: the frames, symbols, composites, modes and equations of one mechanism, lowered from
+//! the syntax tree with every semantic check (names, frames, kinds, orders) done once, here.
+
+use crate::arena::{Arena, ExprId, Expander, Kind};
+use crate::error::{DeriveError, ModelError};
+use crate::mode::{Applied, Mode, Truncation};
+use crate::poly::{Limits, VPoly, Q};
+use crate::symbols::{Frame, FrameId, Letter, ScalarSym, Symbols, VectorId, VectorSym};
+use crate::syntax::{self, ExprKind, Item, ModelAst, Motion, Name, Rule};
+use proc_macro2::Span;
+use std::collections::HashMap;
+
+/// A named composite vector (`let p_CM = p_CO1 + p_O1M;`).
+#[derive(Debug, Clone)]
+pub struct Composite {
+    /// Its name.
+    pub name: String,
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// Its definition in the arena.
+    pub expr: ExprId,
+}
+
+/// A quantity to derive (`derive eq7 = dd[A](p_CM);`).
+#[derive(Debug, Clone)]
+pub struct Equation {
+    /// Its name (`eq7`).
+    pub name: String,
+    /// Doc comment lines; the first is its title.
+    pub doc: Vec<String>,
+    /// The quantity, as written, in the arena.
+    pub expr: ExprId,
+    /// Where it was declared.
+    pub span: Span,
+}
+
+/// A lowered model.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Frames and symbols.
+    pub symbols: Symbols,
+    /// Every expression of the model.
+    pub arena: Arena,
+    /// Named composites, in declaration order.
+    pub composites: Vec<Composite>,
+    /// Modes: `general` first, then the declared ones in order.
+    pub modes: Vec<Mode>,
+    /// Equations in declaration order.
+    pub equations: Vec<Equation>,
+    /// The limits every derivation of this model stops at.
+    pub limits: Limits,
+}
+
+/// An error of a lookup or a derivation.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum Error {
+    /// No equation of that name.
+    #[error("unknown equation `{name}` (the model has: {available})")]
+    UnknownEquation {
+        /// The name asked for.
+        name: String,
+        /// The names there are.
+        available: String,
+    },
+    /// No mode of that name.
+    #[error("unknown mode `{name}` (the model has: {available})")]
+    UnknownMode {
+        /// The name asked for.
+        name: String,
+        /// The names there are.
+        available: String,
+    },
+    /// The derivation stopped at a limit.
+    #[error(transparent)]
+    Derive(#[from] DeriveError),
+}
+
+/// One equation derived under one mode.
+#[derive(Debug, Clone)]
+pub struct Derivation {
+    /// The equation's name.
+    pub equation: String,
+    /// The mode's name.
+    pub mode: String,
+    /// The full expansion, before the mode.
+    pub full: VPoly,
+    /// What the mode keeps, and what its truncation neglects.
+    pub applied: Applied,
+}
+
+impl Derivation {
+    /// The derived form under the mode.
+    pub fn form(&self) -> &VPoly {
+        &self.applied.kept
+    }
+}
+
+impl Model {
+    /// Parses and lowers a model file's text.
+    pub fn parse(src: &str) -> Result<Model, ModelError> {
+        Model::from_ast(&crate::parse::parse_model(src)?)
+    }
+
+    /// Parses and lowers a model given as tokens (the proc macro's input).
+    pub fn parse_tokens(tokens: proc_macro2::TokenStream) -> Result<Model, ModelError> {
+        Model::from_ast(&crate::parse::parse_model_tokens(tokens)?)
+    }
+
+    /// The paper's model, from the model file shipped with this crate.
+    pub fn paper() -> Model {
+        Model::parse(crate::PAPER_MODEL).expect("the shipped paper model is valid (tested)")
+    }
+
+    /// Lowers a syntax tree.
+    pub fn from_ast(ast: &ModelAst) -> Result<Model, ModelError> {
+        Lowering::default().run(ast)
+    }
+
+    /// The same model with another term limit.
+    pub fn with_term_limit(mut self, limit: usize) -> Model {
+        self.limits.term_limit = limit;
+        self
+    }
+
+    /// The equation called `name`.
+    pub fn equation(&self, name: &str) -> Result<&Equation, Error> {
+        self.equations
+            .iter()
+            .find(|e| e.name == name)
+            .ok_or_else(|| Error::UnknownEquation {
+                name: name.into(),
+                available: join(self.equations.iter().map(|e| e.name.as_str())),
+            })
+    }
+
+    /// The mode called `name`.
+    pub fn mode(&self, name: &str) -> Result<&Mode, Error> {
+        self.modes
+            .iter()
+            .find(|m| m.name == name)
+            .ok_or_else(|| Error::UnknownMode {
+                name: name.into(),
+                available: join(self.modes.iter().map(|m| m.name.as_str())),
+            })
+    }
+
+    /// An expander over this model, for expanding several expressions with shared work.
+    pub fn expander(&self) -> Expander<'_> {
+        Expander::new(&self.arena, &self.symbols, self.limits)
+    }
+
+    /// The canonical expansion of a vector expression of this model.
+    pub fn expand(&self, id: ExprId) -> Result<VPoly, DeriveError> {
+        self.expander().expand_vector(id)
+    }
+
+    /// Derives equation `equation` under mode `mode`.
+    pub fn derive(&self, equation: &str, mode: &str) -> Result<Derivation, Error> {
+        let eq = self.equation(equation)?;
+        let m = self.mode(mode)?;
+        let full = self.expand(eq.expr)?;
+        Ok(Derivation {
+            equation: eq.name.clone(),
+            mode: m.name.clone(),
+            applied: m.apply(&full),
+            full,
+        })
+    }
+
+    /// The input names a form takes: its letters and scalar symbols, in structural order.
+    pub fn inputs(&self, form: &VPoly) -> Vec<String> {
+        let mut names: Vec<String> = form
+            .letters()
+            .into_iter()
+            .map(|l| self.symbols.letter_name(l))
+            .collect();
+        names.extend(
+            form.scalar_symbols()
+                .into_iter()
+                .map(|s| self.symbols.scalars[s.0 as usize].name.clone()),
+        );
+        names
+    }
+
+    /// The composites whose expansion is a plain sum of letters, for folding in display.
+    pub fn linear_composites(&self) -> Vec<(String, Vec<(Letter, Q)>)> {
+        let mut out = Vec::new();
+        for c in &self.composites {
+            let Ok(v) = self.expand(c.expr) else { continue };
+            let linear: Option<Vec<(Letter, Q)>> = v
+                .terms
+                .iter()
+                .map(|(t, q)| (t.scalar.is_empty() && t.word.len() == 1).then(|| (t.word[0], *q)))
+                .collect();
+            if let Some(linear) = linear.filter(|l| l.len() >= 2) {
+                out.push((c.name.clone(), linear));
+            }
+        }
+        out
+    }
+}
+
+fn join<'a>(names: impl Iterator<Item = &'a str>) -> String {
+    names.collect::<Vec<_>>().join(", ")
+}
+
+/// What a name in the model refers to.
+#[derive(Debug, Clone, Copy)]
+enum Binding {
+    Composite(ExprId),
+    Scalar(u32),
+}
+
+#[derive(Default)]
+struct Lowering {
+    symbols: Symbols,
+    arena: Arena,
+    composites: Vec<Composite>,
+    modes: Vec<Mode>,
+    equations: Vec<Equation>,
+    limits: Limits,
+    /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
+    /// share one namespace; frames, modes and equations each have their own.
+    names: HashMap<String, Span>,
+    bindings: HashMap<String, Binding>,
+}
+
+impl Lowering {
+    fn declare(&mut self, name: &Name, what: &str) -> Result<(), ModelError> {
+        if self.names.contains_key(&name.text) {
+            return Err(ModelError::new(
+                name.span,
+                format!("duplicate name: a {what} called `{}`, but that name is already declared", name.text),
+            ));
+        }
+        self.names.insert(name.text.clone(), name.span);
+        Ok(())
+    }
+
+    fn frame(&self, name: &Name) -> Result<FrameId, ModelError> {
+        self.symbols.frame_by_name(&name.text).ok_or_else(|| {
+            ModelError::new(
+                name.span,
+                format!(
+                    "unknown frame `{}` (declared frames: {})",
+                    name.text,
+                    join(self.symbols.frames.iter().map(|f| f.name.as_str()))
+                ),
+            )
+        })
+    }
+
+    fn run(mut self, ast: &ModelAst) -> Result<Model, ModelError> {
+        self.frames(ast)?;
+        for item in &ast.items {
+            match item {
+                Item::Frame(_) => {}
+                Item::Vector(v) => {
+                    let home = self.frame(&v.frame)?;
+                    for n in &v.names {
+                        self.declare(n, "vector")?;
+                        self.symbols.vectors.push(VectorSym {
+                            name: n.text.clone(),
+                            doc: v.doc.clone(),
+                            home,
+                            motion: v.motion,
+                            angular: false,
+                        });
+                    }
+                }
+                Item::Scalar(s) => {
+                    for n in &s.names {
+                        self.declare(n, "scalar")?;
+                        let id = self.symbols.scalars.len() as u32;
+                        self.symbols.scalars.push(ScalarSym {
+                            name: n.text.clone(),
+                            doc: s.doc.clone(),
+                        });
+                        self.bindings.insert(n.text.clone(), Binding::Scalar(id));
+                    }
+                }
+                Item::Let(l) => {
+                    let expr = self.expr(&l.value, 0)?;
+                    self.declare(&l.name, "composite")?;
+                    self.bindings
+                        .insert(l.name.text.clone(), Binding::Composite(expr));
+                    self.composites.push(Composite {
+                        name: l.name.text.clone(),
+                        doc: l.doc.clone(),
+                        expr,
+                    });
+                }
+                Item::Mode(m) => {
+                    if self.modes.iter().any(|d| d.name == m.name.text) {
+                        return Err(ModelError::new(
+                            m.name.span,
+                            format!("duplicate mode `{}`", m.name.text),
+                        ));
+                    }
+                    let mode = self.mode(m)?;
+                    self.modes.push(mode);
+                }
+                Item::Derive(d) => {
+                    let expr = self.expr(&d.value, 0)?;
+                    if self.arena.kind(expr) != Kind::Vector {
+                        return Err(ModelError::new(
+                            d.value.span,
+                            format!("`{}` must derive a vector, this is a scalar", d.name.text),
+                        ));
+                    }
+                    if self.equations.iter().any(|q| q.name == d.name.text) {
+                        return Err(ModelError::new(
+                            d.name.span,
+                            format!("duplicate equation `{}`", d.name.text),
+                        ));
+                    }
+                    self.equations.push(Equation {
+                        name: d.name.text.clone(),
+                        doc: d.doc.clone(),
+                        expr,
+                        span: d.name.span,
+                    });
+                }
+            }
+        }
+        if !self.modes.iter().any(|m| m.name == "general") {
+            self.modes.insert(0, Mode::general());
+        }
+        Ok(Model {
+            symbols: self.symbols,
+            arena: self.arena,
+            composites: self.composites,
+            modes: self.modes,
+            equations: self.equations,
+            limits: self.limits,
+        })
+    }
+
+    /// Declares every frame first (parents may be declared later), then checks the tree: one
+    /// root, no cycles.
+    fn frames(&mut self, ast: &ModelAst) -> Result<(), ModelError> {
+        let decls: Vec<&syntax::FrameDecl> = ast
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                Item::Frame(f) => Some(f),
+                _ => None,
+            })
+            .collect();
+        let mut spans = Vec::new();
+        for f in &decls {
+            if self.symbols.frame_by_name(&f.name.text).is_some() {
+                return Err(ModelError::new(
+                    f.name.span,
+                    format!("duplicate frame `{}`", f.name.text),
+                ));
+            }
+            self.symbols.frames.push(Frame {
+                name: f.name.text.clone(),
+                doc: f.doc.clone(),
+                parent: None,
+                omega: None,
+                depth: 0,
+            });
+            spans.push(f.name.span);
+        }
+        let mut root: Option<&Name> = None;
+        for (i, f) in decls.iter().enumerate() {
+            match &f.parent {
+                None => {
+                    if let Some(r) = root {
+                        return Err(ModelError::new(
+                            f.name.span,
+                            format!(
+                                "a second root frame `{}`: `{}` has no parent already, so give this one `in PARENT turns OMEGA`",
+                                f.name.text, r.text
+                            ),
+                        ));
+                    }
+                    root = Some(&f.name);
+                }
+                Some((parent, omega)) => {
+                    let p = self.frame(parent)?;
+                    self.declare(omega, "angular velocity")?;
+                    let id = VectorId(self.symbols.vectors.len() as u32);
+                    self.symbols.vectors.push(VectorSym {
+                        name: omega.text.clone(),
+                        doc: vec![format!(
+                            "angular velocity of frame {} relative to frame {}",
+                            f.name.text, parent.text
+                        )],
+                        home: FrameId(i as u32),
+                        motion: Motion::Moves,
+                        angular: true,
+                    });
+                    self.symbols.frames[i].parent = Some(p);
+                    self.symbols.frames[i].omega = Some(id);
+                }
+            }
+        }
+        if decls.is_empty() {
+            return Err(ModelError::new(
+                Span::call_site(),
+                "the model declares no frame: write at least `frame A;`",
+            ));
+        }
+        if root.is_none() {
+            return Err(ModelError::new(
+                spans[0],
+                "no root frame: every frame has a parent, so the frames form a cycle",
+            ));
+        }
+        // Depths, and cycles: walking up from any frame must reach the root within n steps.
+        let n = self.symbols.frames.len();
+        for i in 0..n {
+            let mut f = FrameId(i as u32);
+            let mut depth = 0u32;
+            let mut path = vec![self.symbols.frames[i].name.clone()];
+            while let Some(p) = self.symbols.frame(f).parent {
+                depth += 1;
+                f = p;
+                path.push(self.symbols.frame(f).name.clone());
+                if depth as usize > n {
+                    path.truncate(n + 1);
+                    return Err(ModelError::new(
+                        spans[i],
+                        format!(
+                            "frame `{}` is in a cycle of frames: {}",
+                            self.symbols.frames[i].name,
+                            path.join(" -> ")
+                        ),
+                    ));
+                }
+            }
+            self.symbols.frames[i].depth = depth;
+        }
+        Ok(())
+    }
+
+    fn mode(&self, m: &syntax::ModeDecl) -> Result<Mode, ModelError> {
+        let mut mode = Mode {
+            name: m.name.text.clone(),
+            doc: m.doc.clone(),
+            ..Mode::default()
+        };
+        for rule in &m.rules {
+            match rule {
+                Rule::Zero(names) => {
+                    for n in names {
+                        if let Some(Binding::Scalar(s)) = self.bindings.get(&n.text) {
+                            mode.zero_scalars.insert(crate::symbols::ScalarId(*s));
+                            continue;
+                        }
+                        let l = self.mode_letter(n, &m.name)?;
+                        let from = mode.zero_from.entry(l.vector()).or_insert(l.order());
+                        *from = (*from).min(l.order());
+                    }
+                }
+                Rule::Fixed(names) => {
+                    for n in names {
+                        let Some(v) = self.symbols.vector_by_name(&n.text) else {
+                            return Err(ModelError::new(
+                                n.span,
+                                format!(
+                                    "`fixed` in mode `{}` needs a vector symbol, `{}` is not one",
+                                    m.name.text, n.text
+                                ),
+                            ));
+                        };
+                        let from = mode.zero_from.entry(v).or_insert(1);
+                        *from = (*from).min(1);
+                    }
+                }
+                Rule::Small { names, degree, .. } => {
+                    let mut tr = Truncation {
+                        degree: *degree,
+                        ..Truncation::default()
+                    };
+                    for n in names {
+                        if let Some(Binding::Scalar(s)) = self.bindings.get(&n.text) {
+                            tr.scalars.insert(crate::symbols::ScalarId(*s));
+                        } else {
+                            tr.letters.insert(self.mode_letter(n, &m.name)?);
+                        }
+                    }
+                    mode.truncations.push(tr);
+                }
+            }
+        }
+        Ok(mode)
+    }
+
+    fn mode_letter(&self, n: &Name, mode: &Name) -> Result<Letter, ModelError> {
+        match self.symbols.letter_by_name(&n.text) {
+            Some(Ok(l)) => Ok(l),
+            Some(Err(v)) => Err(self.fixed_derivative(n, v)),
+            None => Err(ModelError::new(
+                n.span,
+                format!(
+                    "mode `{}` names `{}`, which is not a symbol of the model",
+                    mode.text, n.text
+                ),
+            )),
+        }
+    }
+
+    fn fixed_derivative(&self, n: &Name, v: VectorId) -> ModelError {
+        let sym = self.symbols.vector(v);
+        ModelError::new(
+            n.span,
+            format!(
+                "`{}` is fixed in frame {}: it has no local derivative there",
+                sym.name,
+                self.symbols.frame(sym.home).name
+            ),
+        )
+    }
+
+    /// Lowers an expression; `order` is the derivative order already applied around it.
+    fn expr(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
+        let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
+        Ok(match &e.kind {
+            ExprKind::Name(n) => self.name(n)?,
+            ExprKind::Int(i) => self.arena.constant(Q::from(*i as i128)),
+            ExprKind::Neg(a) => {
+                let a = self.expr(a, order)?;
+                let minus = self.arena.constant(Q::from(-1));
+                self.arena.mul(minus, a).map_err(kind_err)?
+            }
+            ExprKind::Add(a, b) | ExprKind::Sub(a, b) => {
+                let a = self.expr(a, order)?;
+                let mut b = self.expr(b, order)?;
+                if matches!(e.kind, ExprKind::Sub(..)) {
+                    let minus = self.arena.constant(Q::from(-1));
+                    b = self.arena.mul(minus, b).map_err(kind_err)?;
+                }
+                self.arena.sum(vec![a, b]).map_err(kind_err)?
+            }
+            ExprKind::Mul(a, b) => {
+                let (a, b) = (self.expr(a, order)?, self.expr(b, order)?);
+                self.arena.mul(a, b).map_err(kind_err)?
+            }
+            ExprKind::Div(a, b) => {
+                let ExprKind::Int(den) = b.kind else {
+                    return Err(ModelError::new(b.span, "`/` needs a nonzero integer literal on its right"));
+                };
+                if den == 0 {
+                    return Err(ModelError::new(b.span, "`/` needs a nonzero integer literal on its right"));
+                }
+                let a = self.expr(a, order)?;
+                let inv = self.arena.constant(Q::new(1, den as i128));
+                self.arena.mul(inv, a).map_err(kind_err)?
+            }
+            ExprKind::Cross(a, b) => {
+                let (a, b) = (self.expr(a, order)?, self.expr(b, order)?);
+                self.arena.cross(a, b).map_err(kind_err)?
+            }
+            ExprKind::Dot(a, b) => {
+                let (a, b) = (self.expr(a, order)?, self.expr(b, order)?);
+                self.arena.dot(a, b).map_err(kind_err)?
+            }
+            ExprKind::Deriv {
+                frame,
+                order: n,
+                expr,
+            } => {
+                let f = self.frame(frame)?;
+                let total = order.saturating_add(*n);
+                if total > self.limits.order_limit {
+                    return Err(ModelError::new(
+                        e.span,
+                        format!(
+                            "derivative of order {total} is above the order limit of {}",
+                            self.limits.order_limit
+                        ),
+                    ));
+                }
+                let inner = self.expr(expr, total)?;
+                self.arena.deriv(f, *n, inner)
+            }
+        })
+    }
+
+    fn name(&mut self, n: &Name) -> Result<ExprId, ModelError> {
+        if let Some(b) = self.bindings.get(&n.text) {
+            return Ok(match *b {
+                Binding::Composite(id) => id,
+                Binding::Scalar(s) => self.arena.scalar(crate::symbols::ScalarId(s)),
+            });
+        }
+        match self.symbols.letter_by_name(&n.text) {
+            Some(Ok(l)) => Ok(self.arena.letter(l)),
+            Some(Err(v)) => Err(self.fixed_derivative(n, v)),
+            None => Err(ModelError::new(
+                n.span,
+                format!(
+                    "unknown name `{}`: not a vector, scalar, composite or input atom of the model",
+                    n.text
+                ),
+            )),
+        }
+    }
+}

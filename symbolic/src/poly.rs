@@ -1,0 +1,549 @@
+//! Canonical vector and scalar polynomials: the normal form every derived expression reaches.
+//!
+//! A vector polynomial is a sum of terms `q · s · w`: an exact rational `q`, a monomial `s` of
+//! scalar factors (masses, dot products and triple products of letters) and a *word* `w`, the
+//! right-nested cross product `w0 × (w1 × (… × wn))` of letters.
+//!
+//! **Invariant**: every word is a basis word: its last letter is a greatest letter of the word
+//! (and a two-letter word has distinct letters). Cross products obey antisymmetry and the Jacobi
+//! identity, so the right-nested words whose innermost letter is the greatest span every cross
+//! product, with none of the redundancy of a sort-only form: Ω × (w1 × p) + (Ω × w1) × p +
+//! w1 × (Ω × p) becomes the single term 2 Ω × (w1 × p). In three dimensions this basis is exact
+//! up to degree three; beyond that, exact equality is decided by [`crate::equiv`].
+
+use crate::error::DeriveError;
+use crate::symbols::{Letter, ScalarId};
+use num_rational::Ratio;
+use num_traits::{One, Zero};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Exact rational coefficient.
+pub type Q = Ratio<i128>;
+
+/// A right-nested cross product of letters, `w[0] × (w[1] × (…))`; one letter is the letter itself.
+pub type Word = Vec<Letter>;
+
+/// A scalar factor of a term.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SFactor {
+    /// A constant scalar symbol (a mass).
+    Sym(ScalarId),
+    /// `a · b`, with `a <= b`.
+    Dot(Letter, Letter),
+    /// `a · (b × c)`, with `a < b < c`.
+    Triple(Letter, Letter, Letter),
+}
+
+/// A product of scalar factors, sorted; the empty product is 1.
+pub type SMono = Vec<SFactor>;
+
+/// One term's shape: its scalar monomial and its word. Ordered by degree, then word, then scalars.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Term {
+    /// The scalar factors.
+    pub scalar: SMono,
+    /// The cross-product word.
+    pub word: Word,
+}
+
+impl Ord for Term {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        (self.word.len(), &self.word, &self.scalar).cmp(&(
+            other.word.len(),
+            &other.word,
+            &other.scalar,
+        ))
+    }
+}
+
+impl PartialOrd for Term {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A canonical vector polynomial: terms with nonzero coefficients, in structural order.
+#[derive(Clone, Default, PartialEq, Eq)]
+pub struct VPoly {
+    /// The terms and their coefficients (never zero).
+    pub terms: BTreeMap<Term, Q>,
+}
+
+/// A canonical scalar polynomial: monomials with nonzero coefficients.
+#[derive(Clone, Default, PartialEq, Eq)]
+pub struct SPoly {
+    /// The monomials and their coefficients (never zero).
+    pub terms: BTreeMap<SMono, Q>,
+}
+
+impl fmt::Debug for VPoly {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_map().entries(self.terms.iter().map(|(t, q)| (t, q.to_string()))).finish()
+    }
+}
+
+impl fmt::Debug for SPoly {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_map().entries(self.terms.iter().map(|(t, q)| (t, q.to_string()))).finish()
+    }
+}
+
+/// The limits that stop a derivation before it blows up.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// The most terms any intermediate polynomial may have.
+    pub term_limit: usize,
+    /// The highest total order of local derivative.
+    pub order_limit: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            term_limit: 1_000_000,
+            order_limit: 8,
+        }
+    }
+}
+
+/// Adds `q` to the entry `key` of `map`, dropping it if the sum is zero, and checks the size.
+fn accumulate<K: Ord>(
+    map: &mut BTreeMap<K, Q>,
+    key: K,
+    q: Q,
+    limits: &Limits,
+) -> Result<(), DeriveError> {
+    use std::collections::btree_map::Entry;
+    match map.entry(key) {
+        Entry::Vacant(e) => {
+            e.insert(q);
+            if map.len() > limits.term_limit {
+                return Err(DeriveError::TermLimit {
+                    limit: limits.term_limit,
+                    reached: map.len(),
+                });
+            }
+        }
+        Entry::Occupied(mut e) => {
+            let sum = num_traits::CheckedAdd::checked_add(e.get(), &q).ok_or(DeriveError::Overflow)?;
+            if sum.is_zero() {
+                e.remove();
+            } else {
+                *e.get_mut() = sum;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn mul_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
+    use num_traits::CheckedMul;
+    a.checked_mul(b).ok_or(DeriveError::Overflow)
+}
+
+/// The product of two scalar monomials.
+pub fn mono_mul(a: &[SFactor], b: &[SFactor]) -> SMono {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    out.extend_from_slice(a);
+    out.extend_from_slice(b);
+    out.sort();
+    out
+}
+
+/// `x × w` for a letter and a basis word, as basis words with integer coefficients.
+fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
+    match w {
+        [] => {}
+        [y] => match x.cmp(y) {
+            std::cmp::Ordering::Less => out.push((vec![x, *y], sign)),
+            std::cmp::Ordering::Equal => {}
+            std::cmp::Ordering::Greater => out.push((vec![*y, x], -sign)),
+        },
+        [v1, rest @ ..] => {
+            let last = *w.last().expect("nonempty");
+            if x <= last {
+                let mut word = Vec::with_capacity(w.len() + 1);
+                word.push(x);
+                word.extend_from_slice(w);
+                out.push((word, sign));
+            } else {
+                // x is greater than every letter of w: move it inwards with the derivation rule
+                // x × (v1 × W) = (x × v1) × W + v1 × (x × W), where (x × v1) × W = W × (v1 × x).
+                lie(rest, &[*v1, x], out, sign);
+                let mut inner = Vec::new();
+                ad(x, rest, &mut inner, 1);
+                for (word, c) in inner {
+                    ad(*v1, &word, out, sign * c);
+                }
+            }
+        }
+    }
+}
+
+/// `u × v` for two basis words, as basis words with integer coefficients (Jacobi:
+/// (u1 × U) × V = u1 × (U × V) − U × (u1 × V)).
+fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
+    match u {
+        [] => {}
+        [x] => ad(*x, v, out, sign),
+        [u1, rest @ ..] => {
+            let mut uv = Vec::new();
+            lie(rest, v, &mut uv, 1);
+            for (word, c) in uv {
+                ad(*u1, &word, out, sign * c);
+            }
+            let mut u1v = Vec::new();
+            ad(*u1, v, &mut u1v, 1);
+            for (word, c) in u1v {
+                lie(rest, &word, out, -sign * c);
+            }
+        }
+    }
+}
+
+/// The cross product of two basis words in the basis.
+pub fn cross_words(u: &[Letter], v: &[Letter]) -> Vec<(Word, i64)> {
+    let mut out = Vec::new();
+    lie(u, v, &mut out, 1);
+    out
+}
+
+/// A word flattened into a scalar multiple of one letter or of one cross of two letters, using
+/// a × (b × c) = b (a · c) − c (a · b); this is how dot products of words are reduced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Flat {
+    One(Letter),
+    Two(Letter, Letter),
+}
+
+fn dot_factor(a: Letter, b: Letter) -> SFactor {
+    SFactor::Dot(a.min(b), a.max(b))
+}
+
+fn flatten(word: &[Letter]) -> Vec<(i64, SMono, Flat)> {
+    match word {
+        [] => Vec::new(),
+        [x] => vec![(1, Vec::new(), Flat::One(*x))],
+        [x, rest @ ..] => {
+            let mut out = Vec::new();
+            for (c, s, f) in flatten(rest) {
+                match f {
+                    Flat::One(y) => match x.cmp(&y) {
+                        std::cmp::Ordering::Less => out.push((c, s, Flat::Two(*x, y))),
+                        std::cmp::Ordering::Equal => {}
+                        std::cmp::Ordering::Greater => out.push((-c, s, Flat::Two(y, *x))),
+                    },
+                    Flat::Two(y, z) => {
+                        out.push((c, mono_mul(&s, &[dot_factor(*x, z)]), Flat::One(y)));
+                        out.push((-c, mono_mul(&s, &[dot_factor(*x, y)]), Flat::One(z)));
+                    }
+                }
+            }
+            out
+        }
+    }
+}
+
+/// `a · (b × c)` as a signed canonical triple, or `None` when two letters coincide.
+fn triple(a: Letter, b: Letter, c: Letter) -> Option<(i64, SFactor)> {
+    let mut v = [a, b, c];
+    let mut sign = 1;
+    for i in 0..3 {
+        for j in 0..2 - i {
+            if v[j] > v[j + 1] {
+                v.swap(j, j + 1);
+                sign = -sign;
+            }
+        }
+    }
+    if v[0] == v[1] || v[1] == v[2] {
+        None
+    } else {
+        Some((sign, SFactor::Triple(v[0], v[1], v[2])))
+    }
+}
+
+fn dot_flat(a: Flat, b: Flat) -> Vec<(i64, SMono)> {
+    match (a, b) {
+        (Flat::One(x), Flat::One(y)) => vec![(1, vec![dot_factor(x, y)])],
+        (Flat::One(x), Flat::Two(y, z)) | (Flat::Two(y, z), Flat::One(x)) => {
+            triple(x, y, z).map(|(s, t)| (s, vec![t])).into_iter().collect()
+        }
+        (Flat::Two(a, b), Flat::Two(c, d)) => vec![
+            (1, mono_mul(&[dot_factor(a, c)], &[dot_factor(b, d)])),
+            (-1, mono_mul(&[dot_factor(a, d)], &[dot_factor(b, c)])),
+        ],
+    }
+}
+
+impl VPoly {
+    /// The zero vector.
+    pub fn zero() -> Self {
+        VPoly::default()
+    }
+
+    /// One letter.
+    pub fn letter(l: Letter) -> Self {
+        let mut p = VPoly::zero();
+        p.terms.insert(
+            Term {
+                scalar: Vec::new(),
+                word: vec![l],
+            },
+            Q::one(),
+        );
+        p
+    }
+
+    /// Whether this is the zero vector.
+    pub fn is_zero(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// The number of terms.
+    pub fn len(&self) -> usize {
+        self.terms.len()
+    }
+
+    /// Whether there are no terms.
+    pub fn is_empty(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// Adds `q · other` to `self`.
+    pub fn add_scaled(&mut self, other: &VPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
+        for (t, c) in &other.terms {
+            accumulate(&mut self.terms, t.clone(), mul_q(c, q)?, limits)?;
+        }
+        Ok(())
+    }
+
+    /// Adds `q · term`; the term's word must be a basis word.
+    pub fn add_term(&mut self, term: Term, q: Q, limits: &Limits) -> Result<(), DeriveError> {
+        accumulate(&mut self.terms, term, q, limits)
+    }
+
+    /// `self × other`.
+    pub fn cross(&self, other: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
+        let mut out = VPoly::zero();
+        for (ta, qa) in &self.terms {
+            for (tb, qb) in &other.terms {
+                let q = mul_q(qa, qb)?;
+                let scalar = mono_mul(&ta.scalar, &tb.scalar);
+                for (word, c) in cross_words(&ta.word, &tb.word) {
+                    let term = Term {
+                        scalar: scalar.clone(),
+                        word,
+                    };
+                    accumulate(&mut out.terms, term, mul_q(&q, &Q::from(c as i128))?, limits)?;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// `self · other`.
+    pub fn dot(&self, other: &VPoly, limits: &Limits) -> Result<SPoly, DeriveError> {
+        let mut out = SPoly::default();
+        for (ta, qa) in &self.terms {
+            let fa = flatten(&ta.word);
+            for (tb, qb) in &other.terms {
+                let q = mul_q(qa, qb)?;
+                let base = mono_mul(&ta.scalar, &tb.scalar);
+                for (ca, sa, a) in &fa {
+                    for (cb, sb, b) in flatten(&tb.word) {
+                        for (c, s) in dot_flat(*a, b) {
+                            let mono = mono_mul(&mono_mul(&base, sa), &mono_mul(&sb, &s));
+                            let k = Q::from((ca * cb * c) as i128);
+                            accumulate(&mut out.terms, mono, mul_q(&q, &k)?, limits)?;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// `s · self` for a scalar polynomial `s`.
+    pub fn scale(&self, s: &SPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
+        let mut out = VPoly::zero();
+        for (m, qs) in &s.terms {
+            for (t, qt) in &self.terms {
+                let term = Term {
+                    scalar: mono_mul(m, &t.scalar),
+                    word: t.word.clone(),
+                };
+                accumulate(&mut out.terms, term, mul_q(qs, qt)?, limits)?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Every letter that occurs, in words or in scalar factors.
+    pub fn letters(&self) -> std::collections::BTreeSet<Letter> {
+        let mut out = std::collections::BTreeSet::new();
+        for t in self.terms.keys() {
+            out.extend(t.word.iter().copied());
+            for f in &t.scalar {
+                factor_letters(f, &mut out);
+            }
+        }
+        out
+    }
+
+    /// Every scalar symbol that occurs.
+    pub fn scalar_symbols(&self) -> std::collections::BTreeSet<ScalarId> {
+        let mut out = std::collections::BTreeSet::new();
+        for t in self.terms.keys() {
+            for f in &t.scalar {
+                if let SFactor::Sym(s) = f {
+                    out.insert(*s);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The letters in one scalar factor.
+pub fn factor_letters(f: &SFactor, out: &mut std::collections::BTreeSet<Letter>) {
+    match *f {
+        SFactor::Sym(_) => {}
+        SFactor::Dot(a, b) => {
+            out.insert(a);
+            out.insert(b);
+        }
+        SFactor::Triple(a, b, c) => {
+            out.insert(a);
+            out.insert(b);
+            out.insert(c);
+        }
+    }
+}
+
+impl SPoly {
+    /// A constant.
+    pub fn constant(q: Q) -> Self {
+        let mut p = SPoly::default();
+        if !q.is_zero() {
+            p.terms.insert(Vec::new(), q);
+        }
+        p
+    }
+
+    /// One scalar factor.
+    pub fn factor(f: SFactor) -> Self {
+        let mut p = SPoly::default();
+        p.terms.insert(vec![f], Q::one());
+        p
+    }
+
+    /// Adds `q · other` to `self`.
+    pub fn add_scaled(&mut self, other: &SPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
+        for (m, c) in &other.terms {
+            accumulate(&mut self.terms, m.clone(), mul_q(c, q)?, limits)?;
+        }
+        Ok(())
+    }
+
+    /// `self · other`.
+    pub fn mul(&self, other: &SPoly, limits: &Limits) -> Result<SPoly, DeriveError> {
+        let mut out = SPoly::default();
+        for (ma, qa) in &self.terms {
+            for (mb, qb) in &other.terms {
+                accumulate(&mut out.terms, mono_mul(ma, mb), mul_q(qa, qb)?, limits)?;
+            }
+        }
+        Ok(out)
+    }
+
+    /// The value if this is a constant.
+    pub fn as_constant(&self) -> Option<Q> {
+        match self.terms.len() {
+            0 => Some(Q::zero()),
+            1 => self.terms.get(&Vec::new()).copied(),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::symbols::VectorId;
+
+    fn l(i: u32) -> Letter {
+        Letter::new(VectorId(i), false, 0)
+    }
+
+    fn is_basis(w: &[Letter]) -> bool {
+        let last = *w.last().unwrap();
+        w.iter().all(|x| *x <= last) && !(w.len() == 2 && w[0] == w[1])
+    }
+
+    #[test]
+    fn products_stay_in_the_basis() {
+        let letters: Vec<Letter> = (0..4).map(l).collect();
+        let mut words: Vec<Word> = letters.iter().map(|x| vec![*x]).collect();
+        for _ in 0..2 {
+            let mut next = Vec::new();
+            for a in &letters {
+                for w in &words {
+                    for (word, _) in cross_words(&[*a], w) {
+                        assert!(is_basis(&word), "{word:?}");
+                        next.push(word);
+                    }
+                }
+            }
+            words.extend(next);
+            words.sort();
+            words.dedup();
+        }
+        for u in words.iter().take(12) {
+            for v in words.iter().take(12) {
+                for (word, _) in cross_words(u, v) {
+                    assert!(is_basis(&word), "{u:?} x {v:?} -> {word:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jacobi_triple_collapses_to_one_term() {
+        // Omega < w1 < p: Ω × (w1 × p) + (Ω × w1) × p + w1 × (Ω × p) = 2 Ω × (w1 × p)
+        let (om, w1, p) = (l(0), l(1), l(2));
+        let lim = Limits::default();
+        let one = |x| VPoly::letter(x);
+        let a = one(om).cross(&one(w1).cross(&one(p), &lim).unwrap(), &lim).unwrap();
+        let b = one(om).cross(&one(w1), &lim).unwrap().cross(&one(p), &lim).unwrap();
+        let c = one(w1).cross(&one(om).cross(&one(p), &lim).unwrap(), &lim).unwrap();
+        let mut sum = a.clone();
+        sum.add_scaled(&b, &Q::one(), &lim).unwrap();
+        sum.add_scaled(&c, &Q::one(), &lim).unwrap();
+        let mut twice = VPoly::zero();
+        twice.add_scaled(&a, &Q::from(2), &lim).unwrap();
+        assert_eq!(sum, twice);
+        assert_eq!(sum.len(), 1);
+    }
+
+    #[test]
+    fn self_cross_vanishes() {
+        let lim = Limits::default();
+        let a = VPoly::letter(l(3));
+        assert!(a.cross(&a, &lim).unwrap().is_zero());
+    }
+
+    #[test]
+    fn term_limit_is_reported() {
+        let lim = Limits {
+            term_limit: 3,
+            order_limit: 8,
+        };
+        let mut sum = VPoly::zero();
+        let err = (0..5)
+            .try_for_each(|i| sum.add_scaled(&VPoly::letter(l(i)), &Q::one(), &lim))
+            .unwrap_err();
+        assert_eq!(err, DeriveError::TermLimit { limit: 3, reached: 4 });
+    }
+}

@@ -1,0 +1,417 @@
+//! Rendering in Unicode, ASCII and LaTeX, in the paper's style.
+//!
+//! Two views of one canonical form: [`Renderer::canonical_lines`], one canonical term a line in
+//! canonical order (what snapshots guard, so one changed term is a one-line diff), and
+//! [`Renderer::display`], the same terms grouped as a person writes them: composite vectors folded
+//! back to their names where the fold is exact (d̃₀Ω × p_CM), and common right operands collected
+//! (2 (Ω + w₁) × d̃₁p_O1M). Both come from the same canonical form.
+
+use crate::model::Model;
+use crate::poly::{SFactor, Term, VPoly, Q};
+use crate::symbols::{Letter, Symbols};
+use num_traits::{One, Signed, Zero};
+use std::collections::BTreeMap;
+
+/// An output notation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Unicode, the paper's symbols: d̃₀Ω × p_CO1.
+    Unicode,
+    /// Plain ASCII with the input names: d0_Omega x p_CO1.
+    Ascii,
+    /// LaTeX in the paper's style: \frac{\tilde d_0 \bar\Omega}{dt} \times \bar p_{CO1}.
+    Latex,
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "unicode" => Ok(Format::Unicode),
+            "ascii" => Ok(Format::Ascii),
+            "latex" => Ok(Format::Latex),
+            _ => Err(format!(
+                "unknown format `{s}` (expected unicode, ascii or latex)"
+            )),
+        }
+    }
+}
+
+const GREEK: &[(&str, &str, &str)] = &[
+    ("Omega", "Ω", "\\Omega"),
+    ("omega", "ω", "\\omega"),
+    ("alpha", "α", "\\alpha"),
+    ("beta", "β", "\\beta"),
+    ("gamma", "γ", "\\gamma"),
+    ("delta", "δ", "\\delta"),
+    ("epsilon", "ε", "\\varepsilon"),
+    ("theta", "θ", "\\theta"),
+    ("lambda", "λ", "\\lambda"),
+    ("mu", "μ", "\\mu"),
+    ("nu", "ν", "\\nu"),
+    ("rho", "ρ", "\\rho"),
+    ("sigma", "σ", "\\sigma"),
+    ("tau", "τ", "\\tau"),
+    ("phi", "φ", "\\varphi"),
+    ("psi", "ψ", "\\psi"),
+    ("Phi", "Φ", "\\Phi"),
+    ("Psi", "Ψ", "\\Psi"),
+    ("Theta", "Θ", "\\Theta"),
+    ("Lambda", "Λ", "\\Lambda"),
+];
+
+/// A name split into base and subscript: `p_CO1` → (p, CO1), `w1` → (w, 1), `Omega` → (Omega, "").
+fn split_name(name: &str) -> (&str, &str) {
+    if let Some((base, sub)) = name.split_once('_') {
+        return (base, sub);
+    }
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    if digits > 0 && digits < name.len() {
+        name.split_at(name.len() - digits)
+    } else {
+        (name, "")
+    }
+}
+
+fn subscript_digits(s: &str) -> Option<String> {
+    s.chars()
+        .map(|c| c.to_digit(10).map(|d| char::from_u32(0x2080 + d).unwrap_or(c)))
+        .collect()
+}
+
+fn superscript(n: u32) -> String {
+    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    n.to_string()
+        .chars()
+        .map(|c| SUP[c.to_digit(10).unwrap_or(0) as usize])
+        .collect()
+}
+
+fn latex_sub(s: &str) -> String {
+    if s.chars().count() == 1 {
+        format!("_{s}")
+    } else {
+        format!("_{{{s}}}")
+    }
+}
+
+/// A display expression: what grouping produces and rendering prints.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+enum Disp {
+    Letter(Letter),
+    Named(String),
+    /// A sum of coefficient · operand.
+    Sum(Vec<(Q, Disp)>),
+    Cross(Box<Disp>, Box<Disp>),
+}
+
+/// Renders the forms of one model.
+pub struct Renderer<'a> {
+    symbols: &'a Symbols,
+    format: Format,
+    composites: Vec<(String, Vec<(Letter, Q)>)>,
+}
+
+impl<'a> Renderer<'a> {
+    /// A renderer for `model`'s symbols in `format`.
+    pub fn new(model: &'a Model, format: Format) -> Self {
+        Renderer {
+            symbols: &model.symbols,
+            format,
+            composites: model.linear_composites(),
+        }
+    }
+
+    /// A symbol name in this notation.
+    pub fn symbol(&self, name: &str, vector: bool) -> String {
+        if self.format == Format::Ascii {
+            return name.to_string();
+        }
+        let (base, sub) = split_name(name);
+        let greek = GREEK.iter().find(|g| g.0 == base);
+        match self.format {
+            Format::Unicode => {
+                let base = greek.map_or(base, |g| g.1);
+                match (sub.is_empty(), subscript_digits(sub)) {
+                    (true, _) => base.to_string(),
+                    (false, Some(digits)) => format!("{base}{digits}"),
+                    (false, None) => format!("{base}_{sub}"),
+                }
+            }
+            _ => {
+                let base = greek.map_or(base.to_string(), |g| g.2.to_string());
+                let bar = if vector {
+                    if base.starts_with('\\') {
+                        format!("\\bar{base}")
+                    } else {
+                        format!("\\bar {base}")
+                    }
+                } else {
+                    base
+                };
+                if sub.is_empty() {
+                    bar
+                } else {
+                    format!("{bar}{}", latex_sub(sub))
+                }
+            }
+        }
+    }
+
+    /// One letter: d̃H^n v in this notation.
+    pub fn letter(&self, l: Letter) -> String {
+        if self.format == Format::Ascii {
+            return self.symbols.letter_name(l);
+        }
+        let v = self.symbols.vector(l.vector());
+        let sym = self.symbol(&v.name, true);
+        let n = u32::from(l.order());
+        if n == 0 {
+            return sym;
+        }
+        let home = self.symbols.frame(v.home);
+        let inertial = home.parent.is_none();
+        match self.format {
+            Format::Unicode => {
+                let pow = if n > 1 { superscript(n) } else { String::new() };
+                if inertial {
+                    let dt = if n > 1 {
+                        format!("dt{pow}")
+                    } else {
+                        "dt".into()
+                    };
+                    format!("d{pow}{sym}/{dt}")
+                } else {
+                    let frame = subscript_digits(&home.name)
+                        .unwrap_or_else(|| format!("_{}", home.name));
+                    format!("d̃{frame}{pow}{sym}")
+                }
+            }
+            _ => {
+                let pow = if n > 1 { format!("^{n}") } else { String::new() };
+                let d = if inertial {
+                    format!("d{pow}")
+                } else {
+                    format!("\\tilde d{}{pow}", latex_sub(&home.name))
+                };
+                format!("\\frac{{{d} {sym}}}{{dt{pow}}}")
+            }
+        }
+    }
+
+    fn cross_op(&self) -> &'static str {
+        match self.format {
+            Format::Unicode => " × ",
+            Format::Ascii => " x ",
+            Format::Latex => " \\times ",
+        }
+    }
+
+    fn paren(&self, s: String) -> String {
+        match self.format {
+            Format::Latex => format!("\\left({s}\\right)"),
+            _ => format!("({s})"),
+        }
+    }
+
+    fn factor(&self, f: &SFactor) -> String {
+        let dot = match self.format {
+            Format::Unicode => " · ",
+            Format::Ascii => " . ",
+            Format::Latex => " \\cdot ",
+        };
+        match *f {
+            SFactor::Sym(s) => self.symbol(&self.symbols.scalars[s.0 as usize].name, false),
+            SFactor::Dot(a, b) => self.paren(format!("{}{dot}{}", self.letter(a), self.letter(b))),
+            SFactor::Triple(a, b, c) => self.paren(format!(
+                "{}{dot}{}",
+                self.letter(a),
+                self.paren(format!("{}{}{}", self.letter(b), self.cross_op(), self.letter(c)))
+            )),
+        }
+    }
+
+    /// A coefficient's magnitude, empty when it is one.
+    fn magnitude(&self, q: &Q) -> String {
+        let a = q.abs();
+        if a.is_one() {
+            String::new()
+        } else if a.is_integer() {
+            a.to_string()
+        } else if self.format == Format::Latex {
+            format!("\\frac{{{}}}{{{}}}", a.numer(), a.denom())
+        } else {
+            a.to_string()
+        }
+    }
+
+    fn minus(&self) -> &'static str {
+        match self.format {
+            Format::Unicode => "−",
+            _ => "-",
+        }
+    }
+
+    fn disp(&self, d: &Disp, nested: bool) -> String {
+        match d {
+            Disp::Letter(l) => self.letter(*l),
+            Disp::Named(n) => self.symbol(n, true),
+            Disp::Sum(items) => {
+                let s = self.signed_sum(items.iter().map(|(q, d)| (*q, self.disp(d, true))));
+                if nested {
+                    self.paren(s)
+                } else {
+                    s
+                }
+            }
+            Disp::Cross(a, b) => {
+                let s = format!(
+                    "{}{}{}",
+                    self.disp(a, true),
+                    self.cross_op(),
+                    self.disp(b, true)
+                );
+                if nested {
+                    self.paren(s)
+                } else {
+                    s
+                }
+            }
+        }
+    }
+
+    /// Joins signed items: `a + 2 b − c`.
+    fn signed_sum(&self, items: impl Iterator<Item = (Q, String)>) -> String {
+        let mut out = String::new();
+        for (i, (q, body)) in items.enumerate() {
+            let mag = self.magnitude(&q);
+            let body = if mag.is_empty() {
+                body
+            } else {
+                format!("{mag} {body}")
+            };
+            match (i, q.is_negative()) {
+                (0, false) => out.push_str(&body),
+                (0, true) => out.push_str(&format!("{}{body}", self.minus())),
+                (_, false) => out.push_str(&format!(" + {body}")),
+                (_, true) => out.push_str(&format!(" {} {body}", self.minus())),
+            }
+        }
+        if out.is_empty() {
+            "0".into()
+        } else {
+            out
+        }
+    }
+
+    fn word(&self, word: &[Letter]) -> Disp {
+        let mut it = word.iter().rev();
+        let mut acc = Disp::Letter(*it.next().expect("a word has a letter"));
+        for &l in it {
+            acc = Disp::Cross(Box::new(Disp::Letter(l)), Box::new(acc));
+        }
+        acc
+    }
+
+    /// A term without its sign: magnitude, scalar factors, then the word.
+    fn body(&self, scalar: &[SFactor], vector: &Disp) -> String {
+        let mut parts: Vec<String> = scalar.iter().map(|f| self.factor(f)).collect();
+        let nested = !parts.is_empty() && matches!(vector, Disp::Sum(_));
+        parts.push(self.disp(vector, nested));
+        parts.join(" ")
+    }
+
+    /// One canonical term with its sign: `2 Ω × (w₁ × p_O1M)`, `−d̃₀Ω × p_CO1`.
+    pub fn term(&self, t: &Term, q: &Q) -> String {
+        self.signed_sum(std::iter::once((*q, self.body(&t.scalar, &self.word(&t.word)))))
+    }
+
+    /// Every canonical term, one a line, in canonical order.
+    pub fn canonical_lines(&self, p: &VPoly) -> Vec<String> {
+        p.terms.iter().map(|(t, q)| self.term(t, q)).collect()
+    }
+
+    /// The canonical form as one sum.
+    pub fn canonical(&self, p: &VPoly) -> String {
+        self.signed_sum(
+            p.terms
+                .iter()
+                .map(|(t, q)| (*q, self.body(&t.scalar, &self.word(&t.word)))),
+        )
+    }
+
+    /// The form grouped for reading: composites folded, common right operands collected.
+    pub fn display(&self, p: &VPoly) -> String {
+        let groups = self.group(p);
+        self.signed_sum(groups.iter().map(|(q, s, d)| (*q, self.body(s, d))))
+    }
+
+    fn group(&self, p: &VPoly) -> Vec<(Q, Vec<SFactor>, Disp)> {
+        // 1. Fold composites on the innermost operand: terms equal but for their last letter whose
+        //    coefficients are in the composite's proportions become one term.
+        type Key = (Vec<SFactor>, Vec<Letter>);
+        let mut inner: BTreeMap<Key, (usize, Vec<(Letter, Q)>)> = BTreeMap::new();
+        for (i, (t, q)) in p.terms.iter().enumerate() {
+            let (last, prefix) = t.word.split_last().expect("a word has a letter");
+            let e = inner
+                .entry((t.scalar.clone(), prefix.to_vec()))
+                .or_insert((i, Vec::new()));
+            e.1.push((*last, *q));
+        }
+        let mut items: Vec<(usize, Q, Vec<SFactor>, Vec<Letter>, Disp)> = Vec::new();
+        for ((scalar, prefix), (first, mut letters)) in inner {
+            for (name, parts) in &self.composites {
+                while let Some(lambda) = proportion(&letters, parts) {
+                    letters.retain(|(l, _)| !parts.iter().any(|(pl, _)| pl == l));
+                    items.push((first, lambda, scalar.clone(), prefix.clone(), Disp::Named(name.clone())));
+                }
+            }
+            for (l, q) in letters {
+                items.push((first, q, scalar.clone(), prefix.clone(), Disp::Letter(l)));
+            }
+        }
+        // 2. Collect common right operands with equal coefficients: q h1 × t + q h2 × t =
+        //    q (h1 + h2) × t.
+        type TailKey = (Vec<SFactor>, Disp, Q);
+        let mut by_tail: BTreeMap<TailKey, (usize, Vec<Disp>)> = BTreeMap::new();
+        let mut out = Vec::new();
+        for (first, q, scalar, prefix, innermost) in items {
+            let Some((head, rest)) = prefix.split_first() else {
+                out.push((first, q, scalar, innermost));
+                continue;
+            };
+            let mut tail = innermost;
+            for &l in rest.iter().rev() {
+                tail = Disp::Cross(Box::new(Disp::Letter(l)), Box::new(tail));
+            }
+            let e = by_tail.entry((scalar, tail, q)).or_insert((first, Vec::new()));
+            e.0 = e.0.min(first);
+            e.1.push(Disp::Letter(*head));
+        }
+        for ((scalar, tail, q), (first, mut heads)) in by_tail {
+            heads.sort();
+            let head = if heads.len() == 1 {
+                heads.pop().expect("one head")
+            } else {
+                Disp::Sum(heads.into_iter().map(|h| (Q::one(), h)).collect())
+            };
+            out.push((first, q, scalar, Disp::Cross(Box::new(head), Box::new(tail))));
+        }
+        out.sort_by(|a, b| (a.0, &a.3).cmp(&(b.0, &b.3)));
+        out.into_iter().map(|(_, q, s, d)| (q, s, d)).collect()
+    }
+}
+
+/// The λ with `letters ⊇ λ · parts` exactly on the parts' letters, if there is one.
+fn proportion(letters: &[(Letter, Q)], parts: &[(Letter, Q)]) -> Option<Q> {
+    let coef = |l: Letter| letters.iter().find(|(x, _)| *x == l).map(|(_, q)| *q);
+    let (l0, k0) = parts.first()?;
+    let lambda = coef(*l0)? / *k0;
+    if lambda.is_zero() {
+        return None;
+    }
+    parts
+        .iter()
+        .all(|(l, k)| coef(*l) == Some(lambda * *k))
+        .then_some(lambda)
+}

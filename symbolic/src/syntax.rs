@@ -1,0 +1,176 @@
+//! The syntax tree of the model language: what the parser produces and the model lowers.
+//!
+//! Every node keeps the [`Span`] of its source so that an error found later (an unknown frame, a
+//! type mismatch) can point at the place in the model that caused it.
+
+use proc_macro2::Span;
+
+/// A whole model file: its items in source order.
+#[derive(Debug, Clone)]
+pub struct ModelAst {
+    /// The items, in the order they were written.
+    pub items: Vec<Item>,
+}
+
+/// A name as written: an identifier, or (for frames only) an integer literal such as `0`.
+#[derive(Debug, Clone)]
+pub struct Name {
+    /// The text of the name (`p_CO1`, `Omega`, `0`).
+    pub text: String,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// One top-level item.
+#[derive(Debug, Clone)]
+pub enum Item {
+    /// `frame A;` or `frame 1 in 0 turns w1;`
+    Frame(FrameDecl),
+    /// `vector p_CO1 fixed in 0;` or `vector p_O1M, p_O1j moves in 1;`
+    Vector(VectorDecl),
+    /// `scalar m, m_M;`
+    Scalar(ScalarDecl),
+    /// `let p_CM = p_CO1 + p_O1M;`
+    Let(LetDecl),
+    /// `mode fixed { zero w1; fixed p_O1M; }`
+    Mode(ModeDecl),
+    /// `derive eq7 = dd[A](p_CM);`
+    Derive(DeriveDecl),
+}
+
+/// `frame NAME;` (a root) or `frame NAME in PARENT turns OMEGA;`.
+#[derive(Debug, Clone)]
+pub struct FrameDecl {
+    /// Doc comment lines (`///`), trimmed.
+    pub doc: Vec<String>,
+    /// The frame's name.
+    pub name: Name,
+    /// The parent frame and the angular velocity of this frame relative to it; `None` for a root.
+    pub parent: Option<(Name, Name)>,
+}
+
+/// How a declared vector behaves in its home frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// `fixed in F`: constant in F, no local derivative there.
+    Fixed,
+    /// `moves in F`: its local derivatives in F of every order are inputs.
+    Moves,
+}
+
+/// `vector NAME, NAME... (fixed|moves) in FRAME;`
+#[derive(Debug, Clone)]
+pub struct VectorDecl {
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The declared names (one or more).
+    pub names: Vec<Name>,
+    /// Fixed or moving in the home frame.
+    pub motion: Motion,
+    /// The keyword's span (`fixed` / `moves`).
+    pub motion_span: Span,
+    /// The home frame.
+    pub frame: Name,
+}
+
+/// `scalar NAME, NAME...;` constant scalar symbols (masses).
+#[derive(Debug, Clone)]
+pub struct ScalarDecl {
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The declared names.
+    pub names: Vec<Name>,
+}
+
+/// `let NAME = EXPR;` a named composite, expanded in derivations and folded back for display.
+#[derive(Debug, Clone)]
+pub struct LetDecl {
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The composite's name.
+    pub name: Name,
+    /// Its definition.
+    pub value: Expr,
+}
+
+/// `mode NAME { RULE; ... }`
+#[derive(Debug, Clone)]
+pub struct ModeDecl {
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The mode's name.
+    pub name: Name,
+    /// Its assumptions, in source order.
+    pub rules: Vec<Rule>,
+}
+
+/// One assumption of a mode.
+#[derive(Debug, Clone)]
+pub enum Rule {
+    /// `zero a, d1_b;`: each named symbol or derivative atom is identically zero (so are its
+    /// higher derivatives).
+    Zero(Vec<Name>),
+    /// `fixed p, q;`: each named vector is fixed in its home frame.
+    Fixed(Vec<Name>),
+    /// `small a, b degree N;`: drop every term of degree N or more in the named symbols.
+    Small {
+        /// The small symbols.
+        names: Vec<Name>,
+        /// The degree at which terms are dropped.
+        degree: u32,
+        /// Where the degree was written.
+        degree_span: Span,
+    },
+}
+
+/// `derive NAME = EXPR;`
+#[derive(Debug, Clone)]
+pub struct DeriveDecl {
+    /// Doc comment lines: the first one is the quantity's title.
+    pub doc: Vec<String>,
+    /// The equation's name (`eq7`).
+    pub name: Name,
+    /// The quantity to derive.
+    pub value: Expr,
+}
+
+/// An expression of the model language.
+#[derive(Debug, Clone)]
+pub struct Expr {
+    /// What kind of expression.
+    pub kind: ExprKind,
+    /// The span of the whole expression.
+    pub span: Span,
+}
+
+/// The kinds of expression.
+#[derive(Debug, Clone)]
+pub enum ExprKind {
+    /// A symbol, composite or atom name (`p_CO1`, `p_CM`, `d1_p_O1M`).
+    Name(Name),
+    /// An integer literal.
+    Int(i64),
+    /// `-e`
+    Neg(Box<Expr>),
+    /// `a + b`
+    Add(Box<Expr>, Box<Expr>),
+    /// `a - b`
+    Sub(Box<Expr>, Box<Expr>),
+    /// `a * b` (at least one side a scalar)
+    Mul(Box<Expr>, Box<Expr>),
+    /// `a / n` with n an integer literal
+    Div(Box<Expr>, Box<Expr>),
+    /// `a ^ b`, the cross product
+    Cross(Box<Expr>, Box<Expr>),
+    /// `dot(a, b)`
+    Dot(Box<Expr>, Box<Expr>),
+    /// `d[F](e)`, `dd[F](e)` or `d[F; n](e)`: the n-th local derivative in frame F
+    Deriv {
+        /// The frame the derivative is seen from.
+        frame: Name,
+        /// The order (1 or more).
+        order: u32,
+        /// The differentiated expression.
+        expr: Box<Expr>,
+    },
+}
