@@ -146,7 +146,10 @@ pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result
     out.push_str(&format!("= {}\n", r.display(d.form())));
     out.push_str(&format!("terms: {}", d.form().len()));
     if !d.applied.neglected.is_empty() {
-        out.push_str(&format!(" (the mode neglects {})", d.applied.neglected.len()));
+        out.push_str(&format!(
+            " (the mode neglects {})",
+            d.applied.neglected.len()
+        ));
     }
     out.push('\n');
     for line in r.canonical_lines(d.form()) {
@@ -178,7 +181,9 @@ pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(CliError(format!("input `{name}`: {v} is not a finite number")))
+            Err(CliError(format!(
+                "input `{name}`: {v} is not a finite number"
+            )))
         }
     };
     let mut out = BTreeMap::new();

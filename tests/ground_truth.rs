@@ -52,7 +52,10 @@ fn general_mode_equals_the_truth() {
             let s = paper_scenario(false, &mut rng);
             worst = worst.max(rel_err(&eval(&model, d.form(), &s), &truth(&s)));
         }
-        assert!(worst <= TOLERANCE, "{eq} general: worst relative error {worst:e}");
+        assert!(
+            worst <= TOLERANCE,
+            "{eq} general: worst relative error {worst:e}"
+        );
     }
 }
 
@@ -67,7 +70,10 @@ fn fixed_mode_equals_the_truth_with_the_manipulator_fixed() {
             let s = paper_scenario(true, &mut rng);
             worst = worst.max(rel_err(&eval(&model, d.form(), &s), &truth(&s)));
         }
-        assert!(worst <= TOLERANCE, "{eq} fixed: worst relative error {worst:e}");
+        assert!(
+            worst <= TOLERANCE,
+            "{eq} fixed: worst relative error {worst:e}"
+        );
     }
 }
 
@@ -80,7 +86,10 @@ fn fixed_mode_differs_from_the_truth_when_the_manipulator_moves() {
         let d = model.derive(eq, "fixed").unwrap();
         let s = paper_scenario(false, &mut rng);
         let err = rel_err(&eval(&model, d.form(), &s), &truth(&s));
-        assert!(err > 1e-3, "{eq}: the fixed form matched a moving manipulator");
+        assert!(
+            err > 1e-3,
+            "{eq}: the fixed form matched a moving manipulator"
+        );
     }
 }
 
@@ -93,7 +102,8 @@ fn limited_mode_is_the_first_order_part_in_the_angular_velocities() {
     for (eq, truth) in EQUATIONS {
         let general = model.derive(eq, "general").unwrap();
         let limited = model.derive(eq, "limited").unwrap();
-        let f = |s: &Scenario, l: f64| assignment(&model, general.form(), s, l).eval(general.form());
+        let f =
+            |s: &Scenario, l: f64| assignment(&model, general.form(), s, l).eval(general.form());
         let mut worst: f64 = 0.0;
         for _ in 0..STATES {
             let s = paper_scenario(false, &mut rng);
@@ -112,8 +122,14 @@ fn limited_mode_is_the_first_order_part_in_the_angular_velocities() {
                 worst = worst.max(rel_err(&rest, &(c2 * lambda * lambda)));
             }
         }
-        assert!(worst <= TOLERANCE, "{eq} limited: worst relative error {worst:e}");
-        assert!(!limited.applied.neglected.is_empty(), "{eq}: limited neglects nothing");
+        assert!(
+            worst <= TOLERANCE,
+            "{eq} limited: worst relative error {worst:e}"
+        );
+        assert!(
+            !limited.applied.neglected.is_empty(),
+            "{eq}: limited neglects nothing"
+        );
     }
 }
 

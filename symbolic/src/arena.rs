@@ -143,7 +143,9 @@ impl Arena {
     /// `a × b`.
     pub fn cross(&mut self, a: ExprId, b: ExprId) -> Result<ExprId, KindError> {
         if self.kind(a) != Kind::Vector || self.kind(b) != Kind::Vector {
-            return Err(KindError("`^` (cross product) needs a vector on both sides"));
+            return Err(KindError(
+                "`^` (cross product) needs a vector on both sides",
+            ));
         }
         Ok(self.intern(Node::Cross(a, b), Kind::Vector))
     }

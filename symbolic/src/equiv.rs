@@ -172,9 +172,9 @@ fn monomial(q: Q, factors: &[SFactor]) -> CPoly {
 }
 
 fn scalar_components(s: &crate::poly::SPoly) -> CPoly {
-    s.terms
-        .iter()
-        .fold(CPoly::default(), |acc, (m, q)| acc.add(&monomial(*q, m), Q::one()))
+    s.terms.iter().fold(CPoly::default(), |acc, (m, q)| {
+        acc.add(&monomial(*q, m), Q::one())
+    })
 }
 
 /// Whether two canonical forms are exactly equal, component by component.

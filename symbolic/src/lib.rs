@@ -30,7 +30,7 @@ pub mod render;
 pub mod symbols;
 pub mod syntax;
 
-pub use arena::{Arena, ExprId, Expanded};
+pub use arena::{Arena, Expanded, ExprId};
 pub use chain::chain_model;
 pub use error::{DeriveError, ModelError};
 pub use eval::{Assignment, InputError, Value};

@@ -1,7 +1,7 @@
 //! A model: the frames, symbols, composites, modes and equations of one mechanism, lowered from
 //! the syntax tree with every semantic check (names, frames, kinds, orders) done once, here.
 
-use crate::arena::{Arena, ExprId, Expander, Kind};
+use crate::arena::{Arena, Expander, ExprId, Kind};
 use crate::error::{DeriveError, ModelError};
 use crate::mode::{Applied, Mode, Truncation};
 use crate::poly::{Limits, VPoly, Q};
@@ -230,7 +230,10 @@ impl Lowering {
         if self.names.contains_key(&name.text) {
             return Err(ModelError::new(
                 name.span,
-                format!("duplicate name: a {what} called `{}`, but that name is already declared", name.text),
+                format!(
+                    "duplicate name: a {what} called `{}`, but that name is already declared",
+                    name.text
+                ),
             ));
         }
         self.names.insert(name.text.clone(), name.span);
@@ -542,10 +545,16 @@ impl Lowering {
             }
             ExprKind::Div(a, b) => {
                 let ExprKind::Int(den) = b.kind else {
-                    return Err(ModelError::new(b.span, "`/` needs a nonzero integer literal on its right"));
+                    return Err(ModelError::new(
+                        b.span,
+                        "`/` needs a nonzero integer literal on its right",
+                    ));
                 };
                 if den == 0 {
-                    return Err(ModelError::new(b.span, "`/` needs a nonzero integer literal on its right"));
+                    return Err(ModelError::new(
+                        b.span,
+                        "`/` needs a nonzero integer literal on its right",
+                    ));
                 }
                 let a = self.expr(a, order)?;
                 let inv = self.arena.constant(Q::new(1, den as i128));

@@ -79,13 +79,17 @@ pub struct SPoly {
 
 impl fmt::Debug for VPoly {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_map().entries(self.terms.iter().map(|(t, q)| (t, q.to_string()))).finish()
+        f.debug_map()
+            .entries(self.terms.iter().map(|(t, q)| (t, q.to_string())))
+            .finish()
     }
 }
 
 impl fmt::Debug for SPoly {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_map().entries(self.terms.iter().map(|(t, q)| (t, q.to_string()))).finish()
+        f.debug_map()
+            .entries(self.terms.iter().map(|(t, q)| (t, q.to_string())))
+            .finish()
     }
 }
 
@@ -126,7 +130,8 @@ fn accumulate<K: Ord>(
             }
         }
         Entry::Occupied(mut e) => {
-            let sum = num_traits::CheckedAdd::checked_add(e.get(), &q).ok_or(DeriveError::Overflow)?;
+            let sum =
+                num_traits::CheckedAdd::checked_add(e.get(), &q).ok_or(DeriveError::Overflow)?;
             if sum.is_zero() {
                 e.remove();
             } else {
@@ -267,9 +272,10 @@ fn triple(a: Letter, b: Letter, c: Letter) -> Option<(i64, SFactor)> {
 fn dot_flat(a: Flat, b: Flat) -> Vec<(i64, SMono)> {
     match (a, b) {
         (Flat::One(x), Flat::One(y)) => vec![(1, vec![dot_factor(x, y)])],
-        (Flat::One(x), Flat::Two(y, z)) | (Flat::Two(y, z), Flat::One(x)) => {
-            triple(x, y, z).map(|(s, t)| (s, vec![t])).into_iter().collect()
-        }
+        (Flat::One(x), Flat::Two(y, z)) | (Flat::Two(y, z), Flat::One(x)) => triple(x, y, z)
+            .map(|(s, t)| (s, vec![t]))
+            .into_iter()
+            .collect(),
         (Flat::Two(a, b), Flat::Two(c, d)) => vec![
             (1, mono_mul(&[dot_factor(a, c)], &[dot_factor(b, d)])),
             (-1, mono_mul(&[dot_factor(a, d)], &[dot_factor(b, c)])),
@@ -336,7 +342,12 @@ impl VPoly {
                         scalar: scalar.clone(),
                         word,
                     };
-                    accumulate(&mut out.terms, term, mul_q(&q, &Q::from(c as i128))?, limits)?;
+                    accumulate(
+                        &mut out.terms,
+                        term,
+                        mul_q(&q, &Q::from(c as i128))?,
+                        limits,
+                    )?;
                 }
             }
         }
@@ -515,9 +526,17 @@ mod tests {
         let (om, w1, p) = (l(0), l(1), l(2));
         let lim = Limits::default();
         let one = |x| VPoly::letter(x);
-        let a = one(om).cross(&one(w1).cross(&one(p), &lim).unwrap(), &lim).unwrap();
-        let b = one(om).cross(&one(w1), &lim).unwrap().cross(&one(p), &lim).unwrap();
-        let c = one(w1).cross(&one(om).cross(&one(p), &lim).unwrap(), &lim).unwrap();
+        let a = one(om)
+            .cross(&one(w1).cross(&one(p), &lim).unwrap(), &lim)
+            .unwrap();
+        let b = one(om)
+            .cross(&one(w1), &lim)
+            .unwrap()
+            .cross(&one(p), &lim)
+            .unwrap();
+        let c = one(w1)
+            .cross(&one(om).cross(&one(p), &lim).unwrap(), &lim)
+            .unwrap();
         let mut sum = a.clone();
         sum.add_scaled(&b, &Q::one(), &lim).unwrap();
         sum.add_scaled(&c, &Q::one(), &lim).unwrap();
@@ -544,6 +563,12 @@ mod tests {
         let err = (0..5)
             .try_for_each(|i| sum.add_scaled(&VPoly::letter(l(i)), &Q::one(), &lim))
             .unwrap_err();
-        assert_eq!(err, DeriveError::TermLimit { limit: 3, reached: 4 });
+        assert_eq!(
+            err,
+            DeriveError::TermLimit {
+                limit: 3,
+                reached: 4
+            }
+        );
     }
 }

@@ -75,7 +75,10 @@ fn split_name(name: &str) -> (&str, &str) {
 
 fn subscript_digits(s: &str) -> Option<String> {
     s.chars()
-        .map(|c| c.to_digit(10).map(|d| char::from_u32(0x2080 + d).unwrap_or(c)))
+        .map(|c| {
+            c.to_digit(10)
+                .map(|d| char::from_u32(0x2080 + d).unwrap_or(c))
+        })
         .collect()
 }
 
@@ -182,13 +185,17 @@ impl<'a> Renderer<'a> {
                     };
                     format!("d{pow}{sym}/{dt}")
                 } else {
-                    let frame = subscript_digits(&home.name)
-                        .unwrap_or_else(|| format!("_{}", home.name));
+                    let frame =
+                        subscript_digits(&home.name).unwrap_or_else(|| format!("_{}", home.name));
                     format!("d̃{frame}{pow}{sym}")
                 }
             }
             _ => {
-                let pow = if n > 1 { format!("^{n}") } else { String::new() };
+                let pow = if n > 1 {
+                    format!("^{n}")
+                } else {
+                    String::new()
+                };
                 let d = if inertial {
                     format!("d{pow}")
                 } else {
@@ -226,7 +233,12 @@ impl<'a> Renderer<'a> {
             SFactor::Triple(a, b, c) => self.paren(format!(
                 "{}{dot}{}",
                 self.letter(a),
-                self.paren(format!("{}{}{}", self.letter(b), self.cross_op(), self.letter(c)))
+                self.paren(format!(
+                    "{}{}{}",
+                    self.letter(b),
+                    self.cross_op(),
+                    self.letter(c)
+                ))
             )),
         }
     }
@@ -323,7 +335,10 @@ impl<'a> Renderer<'a> {
 
     /// One canonical term with its sign: `2 Ω × (w₁ × p_O1M)`, `−d̃₀Ω × p_CO1`.
     pub fn term(&self, t: &Term, q: &Q) -> String {
-        self.signed_sum(std::iter::once((*q, self.body(&t.scalar, &self.word(&t.word)))))
+        self.signed_sum(std::iter::once((
+            *q,
+            self.body(&t.scalar, &self.word(&t.word)),
+        )))
     }
 
     /// Every canonical term, one a line, in canonical order.
@@ -363,7 +378,13 @@ impl<'a> Renderer<'a> {
             for (name, parts) in &self.composites {
                 while let Some(lambda) = proportion(&letters, parts) {
                     letters.retain(|(l, _)| !parts.iter().any(|(pl, _)| pl == l));
-                    items.push((first, lambda, scalar.clone(), prefix.clone(), Disp::Named(name.clone())));
+                    items.push((
+                        first,
+                        lambda,
+                        scalar.clone(),
+                        prefix.clone(),
+                        Disp::Named(name.clone()),
+                    ));
                 }
             }
             for (l, q) in letters {
@@ -384,7 +405,9 @@ impl<'a> Renderer<'a> {
             for &l in rest.iter().rev() {
                 tail = Disp::Cross(Box::new(Disp::Letter(l)), Box::new(tail));
             }
-            let e = by_tail.entry((scalar, tail, q)).or_insert((first, Vec::new()));
+            let e = by_tail
+                .entry((scalar, tail, q))
+                .or_insert((first, Vec::new()));
             e.0 = e.0.min(first);
             e.1.push(Disp::Letter(*head));
         }
@@ -395,7 +418,12 @@ impl<'a> Renderer<'a> {
             } else {
                 Disp::Sum(heads.into_iter().map(|h| (Q::one(), h)).collect())
             };
-            out.push((first, q, scalar, Disp::Cross(Box::new(head), Box::new(tail))));
+            out.push((
+                first,
+                q,
+                scalar,
+                Disp::Cross(Box::new(head), Box::new(tail)),
+            ));
         }
         out.sort_by(|a, b| (a.0, &a.3).cmp(&(b.0, &b.3)));
         out.into_iter().map(|(_, q, s, d)| (q, s, d)).collect()

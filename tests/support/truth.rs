@@ -657,11 +657,6 @@ pub fn rel_err(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 }
 
 impl TVec3 {
-    /// The constant vector `v`.
-    pub fn constant(v: &Vector3<f64>) -> Self {
-        Self(std::array::from_fn(|i| Taylor::constant(v[i])))
-    }
-
     /// `self × rhs`, component by component.
     pub fn cross(&self, rhs: &TVec3) -> TVec3 {
         let (a, b) = (&self.0, &rhs.0);
@@ -1169,6 +1164,118 @@ mod tests {
         assert!(rel_err(&from_one, &s.inputs()["d1d1_p_O1M"]) < 1e-12);
         // Ten vectors and five angular velocities, each with three local derivatives.
         assert_eq!(s.inputs().len(), (10 + 5) * (1 + LOCAL_ORDERS));
+    }
+
+    /// The world series of the vector `name` at `t`, from the f64 route.
+    fn world_at(s: &Scenario, name: &str, t: f64) -> Vector3<f64> {
+        world_vector_at(s, vector_index(s, name), t)
+    }
+
+    #[test]
+    fn expression_local_derivatives_match_finite_differences() {
+        for s in scenarios() {
+            let [a, b, c] = [0, 1, 2].map(|i| s.vectors[i].name.clone());
+            // (a . b) (b x c) - c / 2, seen from every frame, first and second order.
+            let texpr = TExpr::Sum(vec![
+                TExpr::Product(
+                    Box::new(TExpr::Dot(
+                        Box::new(TExpr::Vector(a.clone())),
+                        Box::new(TExpr::Vector(b.clone())),
+                    )),
+                    Box::new(TExpr::Cross(
+                        Box::new(TExpr::Vector(b.clone())),
+                        Box::new(TExpr::Vector(c.clone())),
+                    )),
+                ),
+                TExpr::Product(
+                    Box::new(TExpr::Constant(-0.5)),
+                    Box::new(TExpr::Vector(c.clone())),
+                ),
+            ]);
+            let at = |t: f64| {
+                let (a, b, c) = (
+                    world_at(&s, &a, t),
+                    world_at(&s, &b, t),
+                    world_at(&s, &c, t),
+                );
+                b.cross(&c) * a.dot(&b) - c * 0.5
+            };
+            assert!(rel_err(&s.eval_series(&texpr).value(), &at(0.0)) < 1e-13);
+            for f in 0..s.frames.len() {
+                let r0 = rotation_at(&s, f, 0.0);
+                for n in 1..=2 {
+                    let local = TExpr::Local {
+                        frame: f,
+                        order: n,
+                        expr: Box::new(texpr.clone()),
+                    };
+                    let seen = |t: f64| rotation_at(&s, f, t).transpose() * at(t);
+                    let numeric = r0 * fd(seen, n);
+                    assert!(
+                        rel_err(&s.eval_series(&local).value(), &numeric) < TOL,
+                        "frame {f}, n = {n}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nested_local_derivatives_match_finite_differences() {
+        for s in scenarios() {
+            let v = s.vectors[0].name.clone();
+            for outer in 0..s.frames.len() {
+                for inner in 0..s.frames.len() {
+                    let texpr = TExpr::Local {
+                        frame: outer,
+                        order: 1,
+                        expr: Box::new(TExpr::Local {
+                            frame: inner,
+                            order: 1,
+                            expr: Box::new(TExpr::Vector(v.clone())),
+                        }),
+                    };
+                    // The inner derivative by a central difference at each t, then the outer.
+                    let inner_at = |t: f64| {
+                        let seen = |h: f64| {
+                            rotation_at(&s, inner, t + h).transpose() * world_at(&s, &v, t + h)
+                        };
+                        rotation_at(&s, inner, t) * fd(seen, 1)
+                    };
+                    let seen = |t: f64| rotation_at(&s, outer, t).transpose() * inner_at(t);
+                    let numeric = rotation_at(&s, outer, 0.0) * fd(seen, 1);
+                    assert!(
+                        rel_err(&s.eval_series(&texpr).value(), &numeric) < TOL,
+                        "d[{outer}](d[{inner}]({v}))"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn scalar_expressions_differentiate_plainly_in_every_frame() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let s = paper_scenario(false, &mut rng);
+        let dot = TExpr::Dot(
+            Box::new(TExpr::Vector("p_O1M".into())),
+            Box::new(TExpr::Vector("Omega".into())),
+        );
+        let plain = s.eval_value(&dot);
+        for f in 0..s.frames.len() {
+            let local = TExpr::Local {
+                frame: f,
+                order: 2,
+                expr: Box::new(dot.clone()),
+            };
+            let TValue::Scalar(plain) = plain else {
+                panic!("a dot product is a scalar")
+            };
+            assert_eq!(
+                s.eval_value(&local),
+                TValue::Scalar(plain.derivative().derivative())
+            );
+        }
     }
 
     #[test]
