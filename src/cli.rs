@@ -56,6 +56,20 @@ pub enum Command {
         #[arg(long)]
         interpret: bool,
     },
+    /// The Rust source of an equation's kernel under a mode.
+    Emit {
+        /// The equation.
+        equation: String,
+        /// The mode.
+        #[arg(long, default_value = "general")]
+        mode: String,
+        /// The naive term-by-term form instead of the optimised one.
+        #[arg(long)]
+        naive: bool,
+        /// Print the operation count as JSON instead of the source.
+        #[arg(long)]
+        counts: bool,
+    },
 }
 
 /// An error of a command: one line that names the problem.
@@ -109,14 +123,23 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
                     s
                 }
             };
-            if !interpret {
+            let v = if *interpret {
+                eval_interpreted(&model, equation, mode, &text)?
+            } else if cli.model.is_some() {
                 return Err(CliError(
-                    "compiled kernels are not part of this build yet: run with --interpret".into(),
+                    "compiled kernels exist for the paper's model only: add --interpret to evaluate a model file".into(),
                 ));
-            }
-            let v = eval_interpreted(&model, equation, mode, &text)?;
+            } else {
+                eval_compiled(&model, equation, mode, &text)?
+            };
             Ok(format!("{}\n", json_vector(v)))
         }
+        Command::Emit {
+            equation,
+            mode,
+            naive,
+            counts,
+        } => emit(&model, equation, mode, *naive, *counts),
     }
 }
 
@@ -226,4 +249,70 @@ pub fn eval_interpreted(
 /// A vector as a JSON array with full precision (shortest round trip).
 pub fn json_vector(v: [f64; 3]) -> String {
     serde_json::Value::from(v.to_vec()).to_string()
+}
+
+/// `dtilde eval` (compiled): the kernel of `dtilde-generated` on the given inputs.
+pub fn eval_compiled(
+    model: &Model,
+    equation: &str,
+    mode: &str,
+    text: &str,
+) -> Result<[f64; 3], CliError> {
+    let d = model.derive(equation, mode).map_err(CliError::new)?;
+    let named = parse_inputs(text)?;
+    // The interpreter's checks name a missing, unknown or misshapen input the same way.
+    Assignment::for_form(model, d.form(), &named).map_err(CliError::new)?;
+    let kernel = dtilde_generated::KERNELS
+        .iter()
+        .find(|k| k.equation == d.equation && k.mode == d.mode)
+        .ok_or_else(|| CliError(format!("no compiled kernel for {equation} [{mode}]")))?;
+    let vectors: Vec<nalgebra::Vector3<f64>> = kernel
+        .vector_inputs
+        .iter()
+        .map(|n| match named.get(*n) {
+            Some(Value::Vector(v)) => Ok(nalgebra::Vector3::from(*v)),
+            _ => Err(CliError(format!("input `{n}` must be a vector [x, y, z]"))),
+        })
+        .collect::<Result<_, _>>()?;
+    let scalars: Vec<f64> = kernel
+        .scalar_inputs
+        .iter()
+        .map(|n| match named.get(*n) {
+            Some(Value::Scalar(x)) => Ok(*x),
+            _ => Err(CliError(format!("input `{n}` must be a number"))),
+        })
+        .collect::<Result<_, _>>()?;
+    let v = (kernel.eval)(&vectors, &scalars)
+        .ok_or_else(|| CliError(format!("the kernel of {equation} [{mode}] rejected its inputs")))?;
+    Ok([v.x, v.y, v.z])
+}
+
+/// `dtilde emit`: the kernel's Rust source, formatted, or its operation count as JSON.
+pub fn emit(
+    model: &Model,
+    equation: &str,
+    mode: &str,
+    naive: bool,
+    counts: bool,
+) -> Result<String, CliError> {
+    use dtilde_codegen::{emit, Kernel, Options};
+    let k = Kernel::new(model, equation, mode).map_err(CliError::new)?;
+    let options = if naive { Options::NAIVE } else { Options::OPTIMISED };
+    if counts {
+        let c = k.count(options);
+        return Ok(format!(
+            "{}\n",
+            serde_json::json!({"mul": c.mul, "add": c.add, "neg": c.neg})
+        ));
+    }
+    let (name, doc) = if naive {
+        (format!("{}_naive", k.name), format!("The naive term-by-term form of `{}`.", k.name))
+    } else {
+        (k.name.clone(), k.doc())
+    };
+    let mut tokens = emit::function(&k, &name, options, &doc);
+    if !naive && k.has_companion() {
+        tokens.extend(emit::companion(&k));
+    }
+    emit::pretty(tokens).map_err(CliError::new)
 }

@@ -1,0 +1,298 @@
+//! Rust tokens: each kernel a function generic over `T: RealField + Copy`, over nalgebra.
+
+use crate::kernel::{Input, InputKind, Kernel, KernelError, Options};
+use crate::scalar::{SDag, SId, SOp};
+use dtilde_symbolic::Model;
+use num_traits::ToPrimitive;
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+/// The expression of one scalar operation; leaves are written in place, others by name.
+fn operand(p: &SDag, id: SId, args: &HashMap<InputKind, Ident>, names: &HashMap<SId, usize>) -> TokenStream {
+    match &p.ops[id.0 as usize] {
+        SOp::Component(l, i) => {
+            let arg = &args[&InputKind::Vector(*l)];
+            let c = ident(["x", "y", "z"][*i as usize]);
+            quote!(#arg.#c)
+        }
+        SOp::Scalar(s) => {
+            let arg = &args[&InputKind::Scalar(*s)];
+            quote!(#arg)
+        }
+        SOp::Const(q) => {
+            let v = q.numer().to_f64().unwrap_or(f64::NAN) / q.denom().to_f64().unwrap_or(f64::NAN);
+            quote!(::nalgebra::convert::<f64, T>(#v))
+        }
+        _ => {
+            let t = format_ident!("t{}", names[&id]);
+            quote!(#t)
+        }
+    }
+}
+
+/// The body: one `let` per live operation, then the outputs.
+fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input]) -> TokenStream {
+    let args: HashMap<InputKind, Ident> = inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
+    let roots: Vec<SId> = outs.concat();
+    let live = p.live(&roots);
+    // Temporaries are numbered in program order, counting only the operations that are emitted.
+    let mut names: HashMap<SId, usize> = HashMap::new();
+    let mut lets = Vec::new();
+    for (i, op) in p.ops.iter().enumerate() {
+        if !live[i] {
+            continue;
+        }
+        let o = |id: &SId| operand(p, *id, &args, &names);
+        let e = match op {
+            SOp::Add(a, b) => {
+                let (a, b) = (o(a), o(b));
+                quote!(#a + #b)
+            }
+            SOp::Sub(a, b) => {
+                let (a, b) = (o(a), o(b));
+                quote!(#a - #b)
+            }
+            SOp::Mul(a, b) => {
+                let (a, b) = (o(a), o(b));
+                quote!(#a * #b)
+            }
+            SOp::Neg(a) => {
+                let a = o(a);
+                quote!(-#a)
+            }
+            _ => continue,
+        };
+        let n = names.len();
+        names.insert(SId(i as u32), n);
+        let t = format_ident!("t{}", n);
+        lets.push(quote!(let #t: T = #e;));
+    }
+    let vectors: Vec<TokenStream> = outs
+        .iter()
+        .map(|c| {
+            let (x, y, z) = (
+                operand(p, c[0], &args, &names),
+                operand(p, c[1], &args, &names),
+                operand(p, c[2], &args, &names),
+            );
+            quote!(::nalgebra::Vector3::new(#x, #y, #z))
+        })
+        .collect();
+    let result = if vectors.len() == 1 {
+        vectors[0].clone()
+    } else {
+        quote!((#(#vectors),*))
+    };
+    quote!(#(#lets)* #result)
+}
+
+fn params(inputs: &[Input]) -> Vec<TokenStream> {
+    inputs
+        .iter()
+        .map(|i| {
+            let a = ident(&i.rust);
+            match i.kind {
+                InputKind::Vector(_) => quote!(#a: ::nalgebra::Vector3<T>),
+                InputKind::Scalar(_) => quote!(#a: T),
+            }
+        })
+        .collect()
+}
+
+/// Doc attributes, one a line, so that formatted code shows them as `///` comments.
+fn doc_attrs(doc: &str) -> TokenStream {
+    let lines = doc.lines().map(|l| if l.is_empty() { String::new() } else { format!(" {l}") });
+    quote!(#(#[doc = #lines])*)
+}
+
+/// The kernel function under `options`, named `name`.
+pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> TokenStream {
+    let (p, outs) = k.program(&[&k.kept], options);
+    let body = body(&p, &outs, &k.inputs);
+    let params = params(&k.inputs);
+    let name = ident(name);
+    let doc = doc_attrs(doc);
+    quote! {
+        #doc
+        #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
+        #[inline]
+        pub fn #name<T: ::nalgebra::RealField + Copy>(#(#params),*) -> ::nalgebra::Vector3<T> {
+            #body
+        }
+    }
+}
+
+/// The companion of a truncating mode's kernel: the kept form and the neglected part, so that a
+/// controller can check at run time whether the approximation holds.
+pub fn companion(k: &Kernel<'_>) -> TokenStream {
+    let (p, outs) = k.program(&[&k.kept, &k.neglected], Options::OPTIMISED);
+    let count = p.count(&outs.concat());
+    let body = body(&p, &outs, &k.companion_inputs);
+    let params = params(&k.companion_inputs);
+    let name = format_ident!("{}_with_neglected", k.name);
+    let base = &k.name;
+    let doc = format!(
+        "[`{base}`] together with the terms its mode neglects: returns `(kept, neglected)`; the \
+         approximation holds while `neglected` is small next to `kept`.\n\n\
+         The neglected part has {} terms. Operation count of both together: {} mul, {} add, {} neg.",
+        k.neglected.len(),
+        count.mul,
+        count.add,
+        count.neg
+    );
+    let doc = doc_attrs(&doc);
+    quote! {
+        #doc
+        #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
+        #[inline]
+        pub fn #name<T: ::nalgebra::RealField + Copy>(#(#params),*)
+            -> (::nalgebra::Vector3<T>, ::nalgebra::Vector3<T>) {
+            #body
+        }
+    }
+}
+
+/// The call of a kernel on slices of inputs in its order, for the generic dispatcher.
+fn dispatch_arm(k: &Kernel<'_>) -> TokenStream {
+    let name = ident(&k.name);
+    let (mut v, mut s) = (0usize, 0usize);
+    let args: Vec<TokenStream> = k
+        .inputs
+        .iter()
+        .map(|i| match i.kind {
+            InputKind::Vector(_) => {
+                v += 1;
+                let n = v - 1;
+                quote!(vectors[#n])
+            }
+            InputKind::Scalar(_) => {
+                s += 1;
+                let n = s - 1;
+                quote!(scalars[#n])
+            }
+        })
+        .collect();
+    let (e, m) = (&k.equation, &k.mode);
+    quote! {
+        (#e, #m) if vectors.len() == #v && scalars.len() == #s => Some(#name::<T>(#(#args),*)),
+    }
+}
+
+/// Every kernel of a model, its companions, optionally naive variants, and a dispatch table.
+pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelError> {
+    let mut items = Vec::new();
+    let mut table = Vec::new();
+    let mut arms = Vec::new();
+    for eq in &model.equations {
+        for mode in &model.modes {
+            let k = Kernel::new(model, &eq.name, &mode.name)?;
+            items.push(function(&k, &k.name, Options::OPTIMISED, &k.doc()));
+            if k.has_companion() {
+                items.push(companion(&k));
+            }
+            if naive {
+                let doc = format!(
+                    "The naive term-by-term form of [`{}`], for comparison.",
+                    k.name
+                );
+                items.push(function(
+                    &k,
+                    &format!("{}_naive", k.name),
+                    Options::NAIVE,
+                    &doc,
+                ));
+            }
+            let (e, m) = (&k.equation, &k.mode);
+            let vector_inputs: Vec<&str> = k
+                .inputs
+                .iter()
+                .filter(|i| matches!(i.kind, InputKind::Vector(_)))
+                .map(|i| i.name.as_str())
+                .collect();
+            let scalar_inputs: Vec<&str> = k
+                .inputs
+                .iter()
+                .filter(|i| matches!(i.kind, InputKind::Scalar(_)))
+                .map(|i| i.name.as_str())
+                .collect();
+            let c = k.count(Options::OPTIMISED);
+            let n = k.count(Options::NAIVE);
+            let (cm, ca, cn, nm, na, nn) = (c.mul, c.add, c.neg, n.mul, n.add, n.neg);
+            arms.push(dispatch_arm(&k));
+            table.push(quote! {
+                Kernel {
+                    equation: #e,
+                    mode: #m,
+                    vector_inputs: &[#(#vector_inputs),*],
+                    scalar_inputs: &[#(#scalar_inputs),*],
+                    eval: |vectors, scalars| eval::<f64>(#e, #m, vectors, scalars),
+                    ops: OpCount { mul: #cm, add: #ca, neg: #cn },
+                    naive_ops: OpCount { mul: #nm, add: #na, neg: #nn },
+                }
+            });
+        }
+    }
+    Ok(quote! {
+        #(#items)*
+
+        /// Operation counts of a kernel (a subtraction counts as an add).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct OpCount {
+            /// Multiplications.
+            pub mul: usize,
+            /// Additions and subtractions.
+            pub add: usize,
+            /// Negations.
+            pub neg: usize,
+        }
+
+        /// One compiled kernel, for dispatch by equation and mode name.
+        #[derive(Debug, Clone, Copy)]
+        pub struct Kernel {
+            /// The equation's name.
+            pub equation: &'static str,
+            /// The mode's name.
+            pub mode: &'static str,
+            /// The vector inputs, in the order `eval` takes them.
+            pub vector_inputs: &'static [&'static str],
+            /// The scalar inputs, in the order `eval` takes them.
+            pub scalar_inputs: &'static [&'static str],
+            /// The kernel in f64, inputs in the order above (`None` for slices of other lengths).
+            pub eval: fn(&[::nalgebra::Vector3<f64>], &[f64]) -> Option<::nalgebra::Vector3<f64>>,
+            /// The optimised kernel's operation count.
+            pub ops: OpCount,
+            /// The naive term-by-term form's operation count.
+            pub naive_ops: OpCount,
+        }
+
+        /// Every kernel of the model.
+        pub const KERNELS: &[Kernel] = &[#(#table),*];
+
+        /// Runs the kernel of `equation` under `mode` on inputs in the order of its [`Kernel`]
+        /// entry, for any scalar type; `None` for an unknown kernel or slices of other lengths.
+        pub fn eval<T: ::nalgebra::RealField + Copy>(
+            equation: &str,
+            mode: &str,
+            vectors: &[::nalgebra::Vector3<T>],
+            scalars: &[T],
+        ) -> Option<::nalgebra::Vector3<T>> {
+            let _ = scalars;
+            match (equation, mode) {
+                #(#arms)*
+                _ => None,
+            }
+        }
+    })
+}
+
+/// A kernel's source, formatted.
+pub fn pretty(tokens: TokenStream) -> Result<String, KernelError> {
+    let file: syn::File = syn::parse2(tokens)
+        .map_err(|e| KernelError(format!("internal error: emitted code does not parse: {e}")))?;
+    Ok(prettyplease::unparse(&file))
+}

@@ -1,0 +1,89 @@
+//! The proc macro's expansion, as an ordinary function over `proc_macro2` tokens so that it is
+//! tested without a compiler: `kernels!(file = "model.dtl")`, `kernels!(file = "...", naive)`, or
+//! `kernels! { frame A; ... }` with the model inline.
+
+use crate::emit::model_kernels;
+use dtilde_symbolic::Model;
+use proc_macro2::{Span, TokenStream};
+use quote::quote;
+use syn::parse::{Parse, ParseStream};
+use syn::{LitStr, Token};
+
+/// Where the model comes from.
+enum Source {
+    File { path: LitStr, naive: bool },
+    Inline(TokenStream),
+}
+
+impl Parse for Source {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let fork = input.fork();
+        let is_file = fork.parse::<syn::Ident>().is_ok_and(|i| i == "file") && fork.peek(Token![=]);
+        if !is_file {
+            return Ok(Source::Inline(input.parse()?));
+        }
+        input.parse::<syn::Ident>()?;
+        input.parse::<Token![=]>()?;
+        let path: LitStr = input.parse()?;
+        let mut naive = false;
+        while input.parse::<Option<Token![,]>>()?.is_some() {
+            if input.is_empty() {
+                break;
+            }
+            let opt: syn::Ident = input.parse()?;
+            if opt == "naive" {
+                naive = true;
+            } else {
+                return Err(syn::Error::new(
+                    opt.span(),
+                    format!("unknown option `{opt}`: the only option is `naive`"),
+                ));
+            }
+        }
+        if !input.is_empty() {
+            return Err(input.error("expected `,` and an option, or the end of the macro input"));
+        }
+        Ok(Source::File { path, naive })
+    }
+}
+
+/// Expands `kernels!(...)`: the kernels of every equation × mode, or `compile_error!`s whose
+/// spans point into the model (inline) or at the file's path (with the line and column).
+pub fn expand(input: TokenStream) -> TokenStream {
+    match try_expand(input) {
+        Ok(tokens) => tokens,
+        Err(e) => e.to_compile_error(),
+    }
+}
+
+fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
+    match syn::parse2::<Source>(input)? {
+        Source::Inline(tokens) => {
+            let model = Model::parse_tokens(tokens).map_err(|e| e.to_syn())?;
+            kernels(&model, false, Span::call_site())
+        }
+        Source::File { path, naive } => {
+            let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
+            let full = std::path::Path::new(&dir).join(path.value());
+            let text = std::fs::read_to_string(&full).map_err(|e| {
+                syn::Error::new(
+                    path.span(),
+                    format!("cannot read model `{}`: {e}", full.display()),
+                )
+            })?;
+            let model = Model::parse(&text)
+                .map_err(|e| syn::Error::new(path.span(), format!("{}:{e}", path.value())))?;
+            let kernels = kernels(&model, naive, path.span())?;
+            // Depending on the file makes a change to it rebuild the kernels.
+            let full = full.to_string_lossy().into_owned();
+            Ok(quote! {
+                const _: &str = include_str!(#full);
+                #kernels
+            })
+        }
+    }
+}
+
+fn kernels(model: &Model, naive: bool, span: Span) -> syn::Result<TokenStream> {
+    model_kernels(model, naive).map_err(|e| syn::Error::new(span, e.to_string()))
+}

@@ -1,0 +1,261 @@
+//! A kernel: one equation under one mode, its inputs, and its programs at every optimisation stage.
+
+use crate::scalar::{program, OpCount, SDag, SId};
+use crate::vector::VDag;
+use dtilde_symbolic::poly::VPoly;
+use dtilde_symbolic::symbols::{Letter, ScalarId};
+use dtilde_symbolic::{Model, Renderer};
+
+/// Which optimisation passes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// Factor common operands out of the terms (and collect angular-velocity sums).
+    pub factor: bool,
+    /// Compute each repeated vector subexpression once.
+    pub vector_cse: bool,
+    /// Compute each repeated scalar operation once.
+    pub component_cse: bool,
+    /// Fold ones, signs and small constant coefficients.
+    pub fold: bool,
+}
+
+impl Options {
+    /// The naive term-by-term form.
+    pub const NAIVE: Options = Options {
+        factor: false,
+        vector_cse: false,
+        component_cse: false,
+        fold: false,
+    };
+    /// Every pass.
+    pub const OPTIMISED: Options = Options {
+        factor: true,
+        vector_cse: true,
+        component_cse: true,
+        fold: true,
+    };
+}
+
+/// The passes in order, each stage including the ones before it.
+pub const STAGES: [(&str, Options); 5] = [
+    ("naive (term by term)", Options::NAIVE),
+    (
+        "+ factoring and angular-velocity sums",
+        Options {
+            factor: true,
+            ..Options::NAIVE
+        },
+    ),
+    (
+        "+ vector-level CSE",
+        Options {
+            factor: true,
+            vector_cse: true,
+            ..Options::NAIVE
+        },
+    ),
+    (
+        "+ component-level CSE",
+        Options {
+            factor: true,
+            vector_cse: true,
+            component_cse: true,
+            fold: false,
+        },
+    ),
+    ("+ folding of ones, signs and constants", Options::OPTIMISED),
+];
+
+/// One input of a kernel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Input {
+    /// Its name in the paper's notation (`d1d1_p_O1M`).
+    pub name: String,
+    /// Its Rust argument name (`d1d1_p_o1m`).
+    pub rust: String,
+    /// A vector input's letter, or a scalar input's symbol.
+    pub kind: InputKind,
+}
+
+/// Whether an input is a vector or a scalar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum InputKind {
+    /// A `Vector3<T>` argument.
+    Vector(Letter),
+    /// A `T` argument.
+    Scalar(ScalarId),
+}
+
+/// One equation under one mode, ready to emit.
+pub struct Kernel<'m> {
+    /// The model it comes from.
+    pub model: &'m Model,
+    /// The equation's name.
+    pub equation: String,
+    /// The mode's name.
+    pub mode: String,
+    /// The function's name (`eq7_limited`).
+    pub name: String,
+    /// What the mode keeps.
+    pub kept: VPoly,
+    /// What the mode's truncation neglects (empty without truncation).
+    pub neglected: VPoly,
+    /// The inputs of `kept`, in structural order.
+    pub inputs: Vec<Input>,
+    /// The inputs of `kept` and `neglected` together (for the companion).
+    pub companion_inputs: Vec<Input>,
+}
+
+/// A kernel that cannot be emitted, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KernelError(pub String);
+
+impl std::fmt::Display for KernelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for KernelError {}
+
+/// A valid Rust identifier from a name in the paper's notation: lower case.
+pub fn rust_name(name: &str) -> Result<String, KernelError> {
+    let lower = name.to_lowercase();
+    match syn::parse_str::<syn::Ident>(&lower) {
+        Ok(_) => Ok(lower),
+        Err(_) => Err(KernelError(format!(
+            "`{name}` does not make a Rust identifier (`{lower}`): rename it"
+        ))),
+    }
+}
+
+fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError> {
+    let mut letters = std::collections::BTreeSet::new();
+    let mut scalars = std::collections::BTreeSet::new();
+    for f in forms {
+        letters.extend(f.letters());
+        scalars.extend(f.scalar_symbols());
+    }
+    let mut out = Vec::new();
+    for l in letters {
+        let name = model.symbols.letter_name(l);
+        out.push(Input {
+            rust: rust_name(&name)?,
+            name,
+            kind: InputKind::Vector(l),
+        });
+    }
+    for s in scalars {
+        let name = model.symbols.scalars[s.0 as usize].name.clone();
+        out.push(Input {
+            rust: rust_name(&name)?,
+            name,
+            kind: InputKind::Scalar(s),
+        });
+    }
+    let mut seen = std::collections::BTreeMap::new();
+    for i in &out {
+        if let Some(other) = seen.insert(i.rust.clone(), i.name.clone()) {
+            return Err(KernelError(format!(
+                "inputs `{other}` and `{}` are both `{}` in Rust: rename one",
+                i.name, i.rust
+            )));
+        }
+    }
+    Ok(out)
+}
+
+impl<'m> Kernel<'m> {
+    /// The kernel of `equation` under `mode`.
+    pub fn new(model: &'m Model, equation: &str, mode: &str) -> Result<Self, KernelError> {
+        let d = model
+            .derive(equation, mode)
+            .map_err(|e| KernelError(e.to_string()))?;
+        let name = format!("{}_{}", rust_name(equation)?, rust_name(mode)?);
+        let inputs = inputs_of(model, &[&d.applied.kept])?;
+        let companion_inputs = inputs_of(model, &[&d.applied.kept, &d.applied.neglected])?;
+        Ok(Kernel {
+            model,
+            equation: d.equation,
+            mode: d.mode,
+            name,
+            kept: d.applied.kept,
+            neglected: d.applied.neglected,
+            inputs,
+            companion_inputs,
+        })
+    }
+
+    /// Whether the mode truncates, so that a companion returning the neglected part exists.
+    pub fn has_companion(&self) -> bool {
+        self.model
+            .mode(&self.mode)
+            .is_ok_and(|m| !m.truncations.is_empty())
+    }
+
+    /// The scalar program of the given forms under `options`, and their components.
+    pub fn program(&self, forms: &[&VPoly], options: Options) -> (SDag, Vec<[SId; 3]>) {
+        let mut dag = VDag::new(options.vector_cse);
+        let roots: Vec<_> = forms.iter().map(|f| dag.build(f, options.factor)).collect();
+        program(&dag, &roots, options.component_cse, options.fold)
+    }
+
+    /// The operation count of the kernel under `options`.
+    pub fn count(&self, options: Options) -> OpCount {
+        let (p, outs) = self.program(&[&self.kept], options);
+        p.count(&outs.concat())
+    }
+
+    /// The operation count after each pass, in order.
+    pub fn stage_counts(&self) -> Vec<(&'static str, OpCount)> {
+        STAGES.iter().map(|(n, o)| (*n, self.count(*o))).collect()
+    }
+
+    /// The rustdoc of the kernel: its expanded form in Unicode and LaTeX, and its op counts.
+    pub fn doc(&self) -> String {
+        let eq = self.model.equation(&self.equation).ok();
+        let title = eq.and_then(|e| e.doc.first()).cloned().unwrap_or_default();
+        let mode_doc = self
+            .model
+            .mode(&self.mode)
+            .ok()
+            .and_then(|m| m.doc.first().cloned())
+            .unwrap_or_else(|| "no assumption".into());
+        let uni = Renderer::new(self.model, dtilde_symbolic::Format::Unicode);
+        let tex = Renderer::new(self.model, dtilde_symbolic::Format::Latex);
+        let mut s = format!(
+            "`{}` under mode `{}`: {title}\n\n",
+            self.equation, self.mode
+        );
+        s.push_str(&format!("Mode `{}`: {mode_doc}\n\n", self.mode));
+        s.push_str("# Expanded form\n\n```text\n");
+        s.push_str(&uni.display(&self.kept));
+        s.push_str(&format!(
+            "\n```\n\n{} canonical terms:\n\n```text\n",
+            self.kept.len()
+        ));
+        for line in uni.canonical_lines(&self.kept) {
+            s.push_str(&format!("{line}\n"));
+        }
+        s.push_str("```\n\nLaTeX:\n\n```text\n");
+        s.push_str(&tex.display(&self.kept));
+        s.push_str("\n```\n\n# Operation count\n\n| pass | mul | add | neg |\n|---|---|---|---|\n");
+        for (name, c) in self.stage_counts() {
+            s.push_str(&format!("| {name} | {} | {} | {} |\n", c.mul, c.add, c.neg));
+        }
+        s.push_str("\n# Inputs\n\n");
+        for i in &self.inputs {
+            s.push_str(&format!("- `{}`: `{}`\n", i.rust, i.name));
+        }
+        s
+    }
+}
+
+/// The operation count of an expression as written (its named parts, such as ω1 = Ω + w1,
+/// computed once), under the same lowering as the kernels: how a hand-derived form is costed.
+pub fn written_count(model: &Model, expr: dtilde_symbolic::ExprId) -> Result<OpCount, KernelError> {
+    let mut dag = VDag::new(true);
+    let root = crate::vector::from_arena(&mut dag, &model.arena, expr)?;
+    let (p, outs) = program(&dag, &[root], true, true);
+    Ok(p.count(&outs.concat()))
+}

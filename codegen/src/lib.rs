@@ -1,0 +1,18 @@
+//! # dtilde-codegen
+//!
+//! Turns a canonical form of dtilde-symbolic into a Rust function over nalgebra, generic over the
+//! scalar. The pipeline: the vector DAG ([`vector`]: term by term, or factored), then scalar
+//! operations ([`scalar`]: component-level CSE and folding), then tokens ([`emit`]). Every stage is
+//! judged by its operation count ([`OpCount`]), reported in the emitted rustdoc.
+#![warn(missing_docs)]
+
+pub mod emit;
+pub mod expand;
+pub mod kernel;
+pub mod scalar;
+pub mod vector;
+
+pub use emit::{model_kernels, pretty};
+pub use expand::expand;
+pub use kernel::{Kernel, KernelError, Options, STAGES};
+pub use scalar::OpCount;

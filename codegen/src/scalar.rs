@@ -1,0 +1,255 @@
+//! The component level: the vector DAG lowered to scalar operations, with component-level CSE
+//! (interning, commutative operands ordered) and folding of ones, signs and small constants.
+
+use crate::vector::{VDag, VId, VNode};
+use dtilde_symbolic::poly::{SFactor, Q};
+use dtilde_symbolic::symbols::{Letter, ScalarId};
+use num_traits::{One, Signed, Zero};
+use std::collections::HashMap;
+
+/// A scalar operation's id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct SId(pub u32);
+
+/// One scalar operation.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum SOp {
+    /// A component (0, 1, 2) of an input vector.
+    Component(Letter, u8),
+    /// A scalar input.
+    Scalar(ScalarId),
+    /// A rational constant.
+    Const(Q),
+    /// `a + b`
+    Add(SId, SId),
+    /// `a - b`
+    Sub(SId, SId),
+    /// `a * b`
+    Mul(SId, SId),
+    /// `-a`
+    Neg(SId),
+}
+
+/// Operation counts, each kind apart (a subtraction counts as an add).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct OpCount {
+    /// Multiplications.
+    pub mul: usize,
+    /// Additions and subtractions.
+    pub add: usize,
+    /// Negations.
+    pub neg: usize,
+}
+
+impl OpCount {
+    /// All operations together.
+    pub fn total(&self) -> usize {
+        self.mul + self.add + self.neg
+    }
+}
+
+/// The scalar program; with `intern`, equal operations are one (component-level CSE).
+#[derive(Debug, Default)]
+pub struct SDag {
+    /// The operations, operands before their uses.
+    pub ops: Vec<SOp>,
+    memo: HashMap<SOp, SId>,
+    intern: bool,
+    fold: bool,
+}
+
+impl SDag {
+    /// An empty program.
+    pub fn new(intern: bool, fold: bool) -> Self {
+        SDag {
+            intern,
+            fold,
+            ..SDag::default()
+        }
+    }
+
+    fn push(&mut self, op: SOp) -> SId {
+        // Leaves are always shared: reading an input or naming a constant costs nothing.
+        let leaf = matches!(op, SOp::Component(..) | SOp::Scalar(_) | SOp::Const(_));
+        if self.intern || leaf {
+            if let Some(&id) = self.memo.get(&op) {
+                return id;
+            }
+        }
+        let id = SId(self.ops.len() as u32);
+        self.ops.push(op.clone());
+        if self.intern || leaf {
+            self.memo.insert(op, id);
+        }
+        id
+    }
+
+    fn add(&mut self, a: SId, b: SId) -> SId {
+        let (a, b) = if self.intern {
+            (a.min(b), a.max(b))
+        } else {
+            (a, b)
+        };
+        self.push(SOp::Add(a, b))
+    }
+
+    fn sub(&mut self, a: SId, b: SId) -> SId {
+        self.push(SOp::Sub(a, b))
+    }
+
+    fn mul(&mut self, a: SId, b: SId) -> SId {
+        let (a, b) = if self.intern {
+            (a.min(b), a.max(b))
+        } else {
+            (a, b)
+        };
+        self.push(SOp::Mul(a, b))
+    }
+
+    /// `q · x` as a positive part and a sign: folding turns 2 x into x + x and drops ones.
+    fn scaled(&mut self, q: Q, x: SId) -> (bool, SId) {
+        let negative = q.is_negative();
+        let a = q.abs();
+        if a.is_one() {
+            return (negative, x);
+        }
+        if self.fold && a == Q::from(2) {
+            return (negative, self.add(x, x));
+        }
+        let c = self.push(SOp::Const(a));
+        (negative, self.mul(c, x))
+    }
+
+    /// `Σ q_i x_i`, accumulated from the right so that sums sharing a suffix share operations.
+    fn linear(&mut self, items: &[(Q, SId)]) -> SId {
+        let mut acc: Option<(bool, SId)> = None;
+        for &(q, x) in items.iter().rev() {
+            let (neg, term) = if self.fold {
+                self.scaled(q, x)
+            } else if q.is_one() {
+                (false, x)
+            } else {
+                let c = self.push(SOp::Const(q));
+                (false, self.mul(c, x))
+            };
+            acc = Some(match acc {
+                None => (neg, term),
+                Some((acc_neg, a)) => match (neg, acc_neg) {
+                    (false, false) => (false, self.add(term, a)),
+                    (false, true) => (false, self.sub(term, a)),
+                    (true, false) => (false, self.sub(a, term)),
+                    (true, true) => (true, self.add(term, a)),
+                },
+            });
+        }
+        match acc {
+            None => self.push(SOp::Const(Q::zero())),
+            Some((false, x)) => x,
+            Some((true, x)) => self.push(SOp::Neg(x)),
+        }
+    }
+
+    fn dot(&mut self, a: [SId; 3], b: [SId; 3]) -> SId {
+        let p: Vec<(Q, SId)> = (0..3).map(|i| (Q::one(), self.mul(a[i], b[i]))).collect();
+        self.linear(&p)
+    }
+
+    fn cross(&mut self, a: [SId; 3], b: [SId; 3]) -> [SId; 3] {
+        let mut c = |i: usize, j: usize| {
+            let l = self.mul(a[i], b[j]);
+            let r = self.mul(a[j], b[i]);
+            self.sub(l, r)
+        };
+        [c(1, 2), c(2, 0), c(0, 1)]
+    }
+
+    fn input(&mut self, l: Letter) -> [SId; 3] {
+        [0, 1, 2].map(|i| self.push(SOp::Component(l, i)))
+    }
+
+    fn factor(&mut self, f: &SFactor) -> SId {
+        match *f {
+            SFactor::Sym(s) => self.push(SOp::Scalar(s)),
+            SFactor::Dot(a, b) => {
+                let (a, b) = (self.input(a), self.input(b));
+                self.dot(a, b)
+            }
+            SFactor::Triple(a, b, c) => {
+                let (a, b, c) = (self.input(a), self.input(b), self.input(c));
+                let bc = self.cross(b, c);
+                self.dot(a, bc)
+            }
+        }
+    }
+
+    /// Lowers every node of a vector DAG, each once; returns the components of each node.
+    pub fn lower(&mut self, dag: &VDag) -> Vec<[SId; 3]> {
+        let mut out: Vec<[SId; 3]> = Vec::with_capacity(dag.nodes.len());
+        for node in &dag.nodes {
+            let v = match node {
+                VNode::Input(l) => self.input(*l),
+                VNode::Cross(a, b) => self.cross(out[a.0 as usize], out[b.0 as usize]),
+                VNode::Lin(items) => [0, 1, 2].map(|i| {
+                    let comps: Vec<(Q, SId)> = items
+                        .iter()
+                        .map(|(q, v)| (*q, out[v.0 as usize][i]))
+                        .collect();
+                    self.linear(&comps)
+                }),
+                VNode::Scaled(factors, v) => {
+                    let mut s = self.factor(&factors[0]);
+                    for f in &factors[1..] {
+                        let x = self.factor(f);
+                        s = self.mul(s, x);
+                    }
+                    let v = out[v.0 as usize];
+                    [0, 1, 2].map(|i| self.mul(s, v[i]))
+                }
+            };
+            out.push(v);
+        }
+        out
+    }
+
+    /// The operations reachable from `roots`, in program order.
+    pub fn live(&self, roots: &[SId]) -> Vec<bool> {
+        let mut live = vec![false; self.ops.len()];
+        let mut stack: Vec<SId> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut live[id.0 as usize], true) {
+                continue;
+            }
+            match self.ops[id.0 as usize] {
+                SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) => stack.extend([a, b]),
+                SOp::Neg(a) => stack.push(a),
+                _ => {}
+            }
+        }
+        live
+    }
+
+    /// The operation counts of what `roots` need.
+    pub fn count(&self, roots: &[SId]) -> OpCount {
+        let mut c = OpCount::default();
+        for (op, live) in self.ops.iter().zip(self.live(roots)) {
+            if !live {
+                continue;
+            }
+            match op {
+                SOp::Add(..) | SOp::Sub(..) => c.add += 1,
+                SOp::Mul(..) => c.mul += 1,
+                SOp::Neg(_) => c.neg += 1,
+                _ => {}
+            }
+        }
+        c
+    }
+}
+
+/// Lowers `roots` of a fresh vector DAG; returns the program and each root's components.
+pub fn program(dag: &VDag, roots: &[VId], intern: bool, fold: bool) -> (SDag, Vec<[SId; 3]>) {
+    let mut s = SDag::new(intern, fold);
+    let comps = s.lower(dag);
+    let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
+    (s, outs)
+}

@@ -1,0 +1,225 @@
+//! The vector level: a canonical form becomes a DAG of inputs, cross products and linear
+//! combinations, term by term (naive) or factored.
+//!
+//! Factoring applies the distributive law greedily on either side of a cross product: the terms
+//! sharing an outer operand become a × (Σ rest), the terms sharing everything but the outer operand
+//! become (Σ heads) × tail, whichever group is larger first. Right groups are where the
+//! angular-velocity sums come from (ω1 = Ω + w1 in 2 (Ω + w1) × d̃1 p); interning the DAG computes
+//! each of them, and every other repeated subexpression, once.
+
+use dtilde_symbolic::poly::{SFactor, VPoly, Word, Q};
+use dtilde_symbolic::symbols::Letter;
+use num_traits::One;
+use std::collections::{BTreeMap, HashMap};
+
+/// A node of the vector DAG.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct VId(pub u32);
+
+/// What a vector node computes.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum VNode {
+    /// An input vector.
+    Input(Letter),
+    /// `a × b`.
+    Cross(VId, VId),
+    /// `Σ q · v`, items sorted.
+    Lin(Vec<(Q, VId)>),
+    /// A product of scalar factors times a vector.
+    Scaled(Vec<SFactor>, VId),
+}
+
+/// The vector DAG; with `intern` equal nodes are one node (vector-level CSE).
+#[derive(Debug, Default)]
+pub struct VDag {
+    /// The nodes, children before parents.
+    pub nodes: Vec<VNode>,
+    memo: HashMap<VNode, VId>,
+    intern: bool,
+}
+
+impl VDag {
+    /// An empty DAG, interning or not.
+    pub fn new(intern: bool) -> Self {
+        VDag {
+            intern,
+            ..VDag::default()
+        }
+    }
+
+    fn add(&mut self, node: VNode) -> VId {
+        if self.intern {
+            if let Some(&id) = self.memo.get(&node) {
+                return id;
+            }
+        }
+        let id = VId(self.nodes.len() as u32);
+        self.nodes.push(node.clone());
+        if self.intern {
+            self.memo.insert(node, id);
+        }
+        id
+    }
+
+    fn input(&mut self, l: Letter) -> VId {
+        self.add(VNode::Input(l))
+    }
+
+    fn cross(&mut self, a: VId, b: VId) -> VId {
+        self.add(VNode::Cross(a, b))
+    }
+
+    /// `Σ q · v`; a single item with coefficient one is the item itself.
+    fn lin(&mut self, mut items: Vec<(Q, VId)>) -> VId {
+        if items.len() == 1 && items[0].0.is_one() {
+            return items[0].1;
+        }
+        items.sort();
+        self.add(VNode::Lin(items))
+    }
+
+    /// The right-nested cross product of a word.
+    fn word(&mut self, word: &[Letter]) -> VId {
+        let (last, rest) = word.split_last().expect("a word has a letter");
+        let mut acc = self.input(*last);
+        for &l in rest.iter().rev() {
+            let x = self.input(l);
+            acc = self.cross(x, acc);
+        }
+        acc
+    }
+
+    /// A canonical form as a DAG node, term by term or factored.
+    pub fn build(&mut self, p: &VPoly, factor: bool) -> VId {
+        let mut by_scalar: BTreeMap<&[SFactor], Vec<(Q, Word)>> = BTreeMap::new();
+        for (t, q) in &p.terms {
+            by_scalar
+                .entry(t.scalar.as_slice())
+                .or_default()
+                .push((*q, t.word.clone()));
+        }
+        let mut items = Vec::new();
+        for (scalar, terms) in by_scalar {
+            let v = if factor {
+                self.factor(terms)
+            } else {
+                let items = terms.iter().map(|(q, w)| (*q, self.word(w))).collect();
+                self.lin(items)
+            };
+            items.push(if scalar.is_empty() {
+                (Q::one(), v)
+            } else {
+                (Q::one(), self.add(VNode::Scaled(scalar.to_vec(), v)))
+            });
+        }
+        if items.is_empty() {
+            return self.lin(Vec::new());
+        }
+        self.lin(items)
+    }
+
+    /// Pulls a coefficient common to every item out: `(c, items / c)`.
+    fn common(items: Vec<(Q, Word)>) -> (Q, Vec<(Q, Word)>) {
+        let c = items[0].0;
+        if items.iter().all(|(q, _)| *q == c) {
+            (c, items.into_iter().map(|(_, w)| (Q::one(), w)).collect())
+        } else {
+            (Q::one(), items)
+        }
+    }
+
+    fn factor(&mut self, terms: Vec<(Q, Word)>) -> VId {
+        let mut items: Vec<(Q, VId)> = Vec::new();
+        let (singles, mut rest): (Vec<_>, Vec<_>) =
+            terms.into_iter().partition(|(_, w)| w.len() == 1);
+        for (q, w) in singles {
+            let x = self.input(w[0]);
+            items.push((q, x));
+        }
+        while !rest.is_empty() {
+            let mut heads: BTreeMap<Letter, usize> = BTreeMap::new();
+            let mut tails: BTreeMap<&[Letter], usize> = BTreeMap::new();
+            for (_, w) in &rest {
+                *heads.entry(w[0]).or_default() += 1;
+                *tails.entry(&w[1..]).or_default() += 1;
+            }
+            let best_head = heads
+                .iter()
+                .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)));
+            let best_tail = tails
+                .iter()
+                .max_by_key(|(t, n)| (**n, std::cmp::Reverse(*t)));
+            let (head, head_n) = best_head.map(|(l, n)| (*l, *n)).expect("terms remain");
+            let (tail, tail_n) = best_tail
+                .map(|(t, n)| (t.to_vec(), *n))
+                .expect("terms remain");
+            if head_n.max(tail_n) == 1 {
+                for (q, w) in rest.drain(..) {
+                    let x = self.word(&w);
+                    items.push((q, x));
+                }
+                break;
+            }
+            if head_n >= tail_n {
+                // a × x + a × y = a × (x + y)
+                let (group, others): (Vec<_>, Vec<_>) =
+                    rest.into_iter().partition(|(_, w)| w[0] == head);
+                rest = others;
+                let inner: Vec<(Q, Word)> = group
+                    .into_iter()
+                    .map(|(q, w)| (q, w[1..].to_vec()))
+                    .collect();
+                let (c, inner) = Self::common(inner);
+                let a = self.input(head);
+                let x = self.factor(inner);
+                items.push((c, self.cross(a, x)));
+            } else {
+                // a × t + b × t = (a + b) × t
+                let (group, others): (Vec<_>, Vec<_>) =
+                    rest.into_iter().partition(|(_, w)| w[1..] == tail[..]);
+                rest = others;
+                let heads: Vec<(Q, Word)> =
+                    group.into_iter().map(|(q, w)| (q, vec![w[0]])).collect();
+                let (c, heads) = Self::common(heads);
+                let h = self.factor(heads);
+                let t = self.word(&tail);
+                items.push((c, self.cross(h, t)));
+            }
+        }
+        self.lin(items)
+    }
+}
+
+/// An arena expression lowered as written: sums stay sums, products stay products.
+pub fn from_arena(
+    dag: &mut VDag,
+    arena: &dtilde_symbolic::Arena,
+    id: dtilde_symbolic::ExprId,
+) -> Result<VId, crate::kernel::KernelError> {
+    use dtilde_symbolic::arena::Node;
+    let err =
+        |what: &str| crate::kernel::KernelError(format!("a written form cannot contain {what}"));
+    Ok(match arena.node(id) {
+        Node::Letter(l) => dag.input(*l),
+        Node::Sum(items) => {
+            let mut v = Vec::new();
+            for &i in items {
+                v.push((Q::one(), from_arena(dag, arena, i)?));
+            }
+            dag.lin(v)
+        }
+        Node::Mul(s, x) => {
+            let Node::Const(q) = arena.node(*s) else {
+                return Err(err("a product with a scalar symbol"));
+            };
+            let x = from_arena(dag, arena, *x)?;
+            dag.lin(vec![(*q, x)])
+        }
+        Node::Cross(a, b) => {
+            let (a, b) = (from_arena(dag, arena, *a)?, from_arena(dag, arena, *b)?);
+            dag.cross(a, b)
+        }
+        Node::Deriv { .. } => return Err(err("a derivative")),
+        Node::Dot(..) | Node::Scalar(_) | Node::Const(_) => return Err(err("a scalar")),
+    })
+}
