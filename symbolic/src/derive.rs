@@ -8,6 +8,7 @@
 use crate::error::DeriveError;
 use crate::poly::{factor_letters, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols};
+use crate::syntax::Motion;
 use num_traits::One;
 
 /// Differentiates canonical polynomials in the frames of one model.
@@ -25,14 +26,15 @@ impl<'a> Differentiator<'a> {
     /// d̃F/dt of one letter: the next local derivative in its home frame plus the transport term.
     pub fn letter(&self, l: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
         let mut out = VPoly::zero();
-        let next = l.raised(1);
-        if self.symbols.exists(next) {
-            if u32::from(next.order()) > self.limits.order_limit {
-                return Err(DeriveError::OrderLimit {
+        if self.symbols.vector(l.vector()).motion == Motion::Moves {
+            let order = u32::from(l.order()) + 1;
+            let next = l
+                .raised(1)
+                .filter(|_| order <= self.limits.order_limit)
+                .ok_or(DeriveError::OrderLimit {
                     limit: self.limits.order_limit,
-                    order: next.order().into(),
-                });
-            }
+                    order,
+                })?;
             out = VPoly::letter(next);
         }
         let home = self.symbols.home(l);

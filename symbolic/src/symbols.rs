@@ -56,9 +56,12 @@ impl Letter {
         self.0
     }
 
-    /// The same symbol, `extra` orders of derivative higher.
-    pub fn raised(self, extra: u8) -> Letter {
-        Letter(self.0 + extra as u32)
+    /// The same symbol, `extra` orders of derivative higher; `None` past the highest order a
+    /// letter can hold (255), so the order never carries into the symbol's index.
+    pub fn raised(self, extra: u8) -> Option<Letter> {
+        self.order()
+            .checked_add(extra)
+            .map(|_| Letter(self.0 + extra as u32))
     }
 }
 
