@@ -1,5 +1,8 @@
 //! The commands of `dtilde`, each returning the text it prints.
 
+mod audit;
+mod diff;
+
 use clap::{Parser, Subcommand};
 use dtilde_symbolic::{Assignment, Format, Model, Renderer, Value};
 use std::collections::BTreeMap;
@@ -69,6 +72,27 @@ pub enum Command {
         /// Print the operation count as JSON instead of the source.
         #[arg(long)]
         counts: bool,
+    },
+    /// The paper's printed forms against the derived ones: the verdicts, the differing terms.
+    Audit {
+        /// text, or json: an array of objects (equation, printed, derived, verdict, missing, extra).
+        #[arg(long, value_enum, default_value = "text")]
+        format: audit::AuditFormat,
+        /// Printed forms to read together with the model, instead of the paper's.
+        #[arg(long, value_name = "FILE")]
+        printed: Option<PathBuf>,
+    },
+    /// Two model files compared term by term: the derived terms that appear, vanish or change.
+    Diff {
+        /// The old model file.
+        old: PathBuf,
+        /// The new model file.
+        new: PathBuf,
+        /// One equation only (every equation of either model by default).
+        equation: Option<String>,
+        /// One mode only (every mode of either model by default).
+        #[arg(long)]
+        mode: Option<String>,
     },
 }
 
@@ -140,6 +164,15 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             naive,
             counts,
         } => emit(&model, equation, mode, *naive, *counts),
+        Command::Audit { format, printed } => {
+            audit::run(cli.model.as_deref(), printed.as_deref(), *format)
+        }
+        Command::Diff {
+            old,
+            new,
+            equation,
+            mode,
+        } => diff::run(old, new, equation.as_deref(), mode.as_deref()),
     }
 }
 

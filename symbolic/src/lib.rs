@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod arena;
+pub mod audit;
 mod chain;
 pub mod derive;
 pub mod equiv;
@@ -35,10 +36,15 @@ pub use chain::chain_model;
 pub use error::{DeriveError, ModelError};
 pub use eval::{Assignment, InputError, Value};
 pub use mode::Mode;
-pub use model::{Derivation, Error, Model};
+pub use model::{Derivation, Error, Model, Printed, PrintedForm};
 pub use poly::{Limits, VPoly, Q};
 pub use render::{Format, Renderer};
 
 /// The paper's model: its frames, vectors, modes and the equations (7), (21) and (31), written
 /// once in the model language. The CLI, the tests and the kernels all read this text.
 pub const PAPER_MODEL: &str = include_str!("../models/paper.dtl");
+
+/// The paper's printed forms of (7)-(31), transcribed as printed, mistakes included, with the few
+/// symbols and equations they need beyond [`PAPER_MODEL`]: read together with it
+/// ([`Model::paper_printed`]), they are what `dtilde audit` compares with the derived forms.
+pub const PAPER_PRINTED: &str = include_str!("../models/paper_printed.dtl");

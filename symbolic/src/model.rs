@@ -6,7 +6,7 @@ use crate::error::{DeriveError, ModelError};
 use crate::mode::{Applied, Mode, Truncation};
 use crate::poly::{Limits, VPoly, Q};
 use crate::symbols::{Frame, FrameId, Letter, ScalarSym, Symbols, VectorId, VectorSym};
-use crate::syntax::{self, ExprKind, Item, ModelAst, Motion, Name, Rule};
+use crate::syntax::{self, ExprKind, Item, ModelAst, Motion, Name, PrintedBody, Rule};
 use proc_macro2::Span;
 use std::collections::HashMap;
 
@@ -34,6 +34,38 @@ pub struct Equation {
     pub span: Span,
 }
 
+/// A form of an equation as a paper prints it (`printed "(7)" of eq7 in general = …;`), for the
+/// audit to compare with the derived one.
+#[derive(Debug, Clone)]
+pub struct Printed {
+    /// The paper's label, `(7)`.
+    pub label: String,
+    /// Doc comment lines: where it is printed and the choices of its transcription.
+    pub doc: Vec<String>,
+    /// The equation it is a form of (an equation of the model).
+    pub equation: String,
+    /// The mode it is a form under (a mode of the model).
+    pub mode: String,
+    /// The form.
+    pub form: PrintedForm,
+    /// Where its label was written.
+    pub span: Span,
+}
+
+/// What a printed form is, lowered.
+#[derive(Debug, Clone)]
+pub enum PrintedForm {
+    /// A well-formed vector expression, as printed.
+    Form(ExprId),
+    /// A form no expression states, why, and its nearest well-formed reading if one is clear.
+    IllFormed {
+        /// Why it is ill-formed.
+        reason: String,
+        /// The nearest well-formed reading, a vector expression.
+        reading: Option<ExprId>,
+    },
+}
+
 /// A lowered model.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -47,6 +79,8 @@ pub struct Model {
     pub modes: Vec<Mode>,
     /// Equations in declaration order.
     pub equations: Vec<Equation>,
+    /// Printed forms in declaration order.
+    pub printed: Vec<Printed>,
     /// The limits every derivation of this model stops at.
     pub limits: Limits,
 }
@@ -109,6 +143,35 @@ impl Model {
     /// The paper's model, from the model file shipped with this crate.
     pub fn paper() -> Model {
         Model::parse(crate::PAPER_MODEL).expect("the shipped paper model is valid (tested)")
+    }
+
+    /// The paper's model read together with the paper's printed forms
+    /// ([`crate::PAPER_PRINTED`]), the model the audit reads.
+    pub fn paper_printed() -> Model {
+        Model::parse_sources(&[crate::PAPER_MODEL, crate::PAPER_PRINTED])
+            .expect("the shipped paper model and printed forms are valid (tested)")
+    }
+
+    /// Parses and lowers several model texts read together, in order, as one model (a model and
+    /// a file of printed forms that uses its names). An error comes with the index of the text it
+    /// is in.
+    pub fn parse_sources(sources: &[&str]) -> Result<Model, (usize, ModelError)> {
+        let mut asts = Vec::with_capacity(sources.len());
+        for (i, src) in sources.iter().enumerate() {
+            asts.push(crate::parse::parse_model(src).map_err(|e| (i, e))?);
+        }
+        let joined = |n: usize| ModelAst {
+            items: asts[..n].iter().flat_map(|a| a.items.clone()).collect(),
+        };
+        Model::from_ast(&joined(asts.len())).map_err(|e| {
+            // Spans do not say which text they are in: the error is in the first text whose
+            // items, added to those before it, fail. Lowering reads items in order and reports a
+            // clash at the later name, so that is where it is.
+            let at = (1..asts.len())
+                .find(|&n| Model::from_ast(&joined(n)).is_err())
+                .map_or(asts.len().saturating_sub(1), |n| n - 1);
+            (at, e)
+        })
     }
 
     /// Lowers a syntax tree.
@@ -186,6 +249,10 @@ impl Model {
     pub fn linear_composites(&self) -> Vec<(String, Vec<(Letter, Q)>)> {
         let mut out = Vec::new();
         for c in &self.composites {
+            // A scalar composite (`let k = 2 * m;`) folds nothing, and is no vector to expand.
+            if self.arena.kind(c.expr) != Kind::Vector {
+                continue;
+            }
             let Ok(v) = self.expand(c.expr) else { continue };
             let linear: Option<Vec<(Letter, Q)>> = v
                 .terms
@@ -218,6 +285,9 @@ struct Lowering {
     composites: Vec<Composite>,
     modes: Vec<Mode>,
     equations: Vec<Equation>,
+    printed: Vec<Printed>,
+    /// The equation and mode names of each printed form, checked once every item is read.
+    printed_refs: Vec<(Name, Name)>,
     limits: Limits,
     /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
     /// share one namespace; frames, modes and equations each have their own.
@@ -324,19 +394,121 @@ impl Lowering {
                         span: d.name.span,
                     });
                 }
+                Item::Printed(p) => {
+                    let printed = self.printed(p)?;
+                    self.printed.push(printed);
+                    self.printed_refs.push((p.equation.clone(), p.mode.clone()));
+                }
             }
         }
         if !self.modes.iter().any(|m| m.name == "general") {
             self.modes.insert(0, Mode::general());
         }
+        self.check_printed_refs()?;
         Ok(Model {
             symbols: self.symbols,
             arena: self.arena,
             composites: self.composites,
             modes: self.modes,
             equations: self.equations,
+            printed: self.printed,
             limits: self.limits,
         })
+    }
+
+    /// Lowers a printed form: a label, and vector expressions.
+    fn printed(&mut self, p: &syntax::PrintedDecl) -> Result<Printed, ModelError> {
+        if p.label.text.trim().is_empty() {
+            return Err(ModelError::new(
+                p.label.span,
+                "the label of a printed form must not be empty",
+            ));
+        }
+        let duplicate = self.printed.iter().any(|q| {
+            (q.label.as_str(), q.equation.as_str(), q.mode.as_str())
+                == (&p.label.text, &p.equation.text, &p.mode.text)
+        });
+        if duplicate {
+            return Err(ModelError::new(
+                p.label.span,
+                format!(
+                    "duplicate printed form \"{}\" of `{}` in `{}`",
+                    p.label.text, p.equation.text, p.mode.text
+                ),
+            ));
+        }
+        let form = match &p.body {
+            PrintedBody::Form(e) => PrintedForm::Form(self.printed_expr(e, &p.label)?),
+            PrintedBody::IllFormed { reason, reading } => {
+                if reason.trim().is_empty() {
+                    return Err(ModelError::new(
+                        p.label.span,
+                        format!(
+                            "printed form \"{}\" is ill-formed, so say why: the reason is empty",
+                            p.label.text
+                        ),
+                    ));
+                }
+                let reading = match reading {
+                    Some(e) => Some(self.printed_expr(e, &p.label)?),
+                    None => None,
+                };
+                PrintedForm::IllFormed {
+                    reason: reason.clone(),
+                    reading,
+                }
+            }
+        };
+        Ok(Printed {
+            label: p.label.text.clone(),
+            doc: p.doc.clone(),
+            equation: p.equation.text.clone(),
+            mode: p.mode.text.clone(),
+            form,
+            span: p.label.span,
+        })
+    }
+
+    /// A printed form's expression, which states a vector as every equation does.
+    fn printed_expr(&mut self, e: &syntax::Expr, label: &Name) -> Result<ExprId, ModelError> {
+        let id = self.expr(e, 0)?;
+        if self.arena.kind(id) != Kind::Vector {
+            return Err(ModelError::new(
+                e.span,
+                format!(
+                    "printed form \"{}\" must be a vector, this is a scalar",
+                    label.text
+                ),
+            ));
+        }
+        Ok(id)
+    }
+
+    /// Every printed form names an equation and a mode of the model (declared anywhere in it).
+    fn check_printed_refs(&self) -> Result<(), ModelError> {
+        for (equation, mode) in &self.printed_refs {
+            if !self.equations.iter().any(|q| q.name == equation.text) {
+                return Err(ModelError::new(
+                    equation.span,
+                    format!(
+                        "unknown equation `{}` (the model has: {})",
+                        equation.text,
+                        join(self.equations.iter().map(|q| q.name.as_str()))
+                    ),
+                ));
+            }
+            if !self.modes.iter().any(|m| m.name == mode.text) {
+                return Err(ModelError::new(
+                    mode.span,
+                    format!(
+                        "unknown mode `{}` (the model has: {})",
+                        mode.text,
+                        join(self.modes.iter().map(|m| m.name.as_str()))
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Declares every frame first (parents may be declared later), then checks the tree: one

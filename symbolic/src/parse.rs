@@ -12,8 +12,8 @@
 
 use crate::error::ModelError;
 use crate::syntax::{
-    DeriveDecl, Expr, ExprKind, FrameDecl, Item, LetDecl, ModeDecl, ModelAst, Motion, Name, Rule,
-    ScalarDecl, VectorDecl,
+    DeriveDecl, Expr, ExprKind, FrameDecl, Item, LetDecl, ModeDecl, ModelAst, Motion, Name,
+    PrintedBody, PrintedDecl, Rule, ScalarDecl, VectorDecl,
 };
 use proc_macro2::{Delimiter, Literal, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
@@ -30,7 +30,9 @@ const MAX_OPERATORS: usize = 1000;
 
 const TOO_DEEP: &str = "expression nested too deeply (limit 64)";
 const TOO_LONG: &str = "expression too long (limit 1000 operators): split it with `let`";
-const ITEM_EXPECTED: &str = "expected `frame`, `vector`, `scalar`, `let`, `mode` or `derive`";
+// The items of the mechanism first, then the one that states a paper's printed form.
+const ITEM_EXPECTED: &str =
+    "expected `frame`, `vector`, `scalar`, `let`, `mode` or `derive`, or a `printed` form";
 const BAD_ATTRIBUTE: &str = "unexpected attribute, only `///` doc comments are allowed";
 const FRAME_EXPECTED: &str = "expected a frame name (an identifier or an integer)";
 const FLOAT: &str = "only integer literals are allowed (write 1/2, not 0.5)";
@@ -193,6 +195,7 @@ fn item(input: ParseStream, end: End) -> syn::Result<Item> {
             let (name, value) = definition(input, end, "derive")?;
             Item::Derive(DeriveDecl { doc, name, value })
         }
+        "printed" => Item::Printed(printed(input, end, doc)?),
         _ => {
             return Err(Error::new(
                 keyword.span(),
@@ -335,6 +338,78 @@ fn definition(input: ParseStream, end: End, keyword: &str) -> syn::Result<(Name,
     let message = format!("expected `;` after `{keyword} {} = ...`", name.text);
     punct::<Token![;]>(input, end, &message)?;
     Ok((name, value))
+}
+
+/// `STRING "of" IDENT "in" IDENT ("=" expr | "ill_formed" STRING ("reading" expr)?) ";"`, after
+/// the keyword `printed`.
+fn printed(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<PrintedDecl> {
+    let label = string(
+        input,
+        end,
+        "expected the label of the printed form, a string such as \"(7)\"",
+    )?;
+    let head = format!("printed \"{}\"", label.text);
+    keyword(input, end, "of", &format!("expected `of` after `{head}`"))?;
+    let equation = ident_name(input, end, "expected the name of an equation after `of`")?;
+    let head = format!("{head} of {}", equation.text);
+    keyword(input, end, "in", &format!("expected `in` after `{head}`"))?;
+    let mode = ident_name(input, end, "expected the name of a mode after `in`")?;
+    let head = format!("{head} in {}", mode.text);
+    let body = if input.parse::<Option<Token![=]>>()?.is_some() {
+        let form = expr(input, end, 0, &mut Operators(0))?;
+        punct::<Token![;]>(input, end, &format!("expected `;` after `{head} = ...`"))?;
+        PrintedBody::Form(form)
+    } else if peek_keyword(input, "ill_formed") {
+        input.call(Ident::parse_any)?;
+        let reason = string(
+            input,
+            end,
+            "expected the reason, a string, after `ill_formed`",
+        )?;
+        let reading = if peek_keyword(input, "reading") {
+            input.call(Ident::parse_any)?;
+            let reading = expr(input, end, 0, &mut Operators(0))?;
+            let message = format!("expected `;` after `{head} ill_formed \"...\" reading ...`");
+            punct::<Token![;]>(input, end, &message)?;
+            Some(reading)
+        } else {
+            let message = format!("expected `reading` or `;` after `{head} ill_formed \"...\"`");
+            punct::<Token![;]>(input, end, &message)?;
+            None
+        };
+        PrintedBody::IllFormed {
+            reason: reason.text,
+            reading,
+        }
+    } else {
+        let message = format!("expected `=` or `ill_formed` after `{head}`");
+        return Err(mismatch(input, end, &message));
+    };
+    Ok(PrintedDecl {
+        doc,
+        label,
+        equation,
+        mode,
+        body,
+    })
+}
+
+/// A string literal without suffix, as its value and span; `message` says what something else
+/// should have been.
+fn string(input: ParseStream, end: End, message: &str) -> syn::Result<Name> {
+    if input.cursor().literal().is_none() {
+        return Err(mismatch(input, end, message));
+    }
+    let token: Literal = input.parse()?;
+    let span = token.span();
+    let text = token.to_string();
+    match Lit::new(token) {
+        Lit::Str(s) if s.suffix().is_empty() => Ok(Name {
+            text: s.value(),
+            span,
+        }),
+        _ => Err(Error::new(span, format!("{message}, found `{text}`"))),
+    }
 }
 
 /// `mode IDENT "{" rule* "}"`, after the keyword.
@@ -937,6 +1012,47 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
     }
 
     #[test]
+    fn parses_printed_forms() {
+        let model = parse_model(
+            "/// As printed.\nprinted \"(7)\" of eq7 in general = a ^ (b + c);\n\
+             printed \"(12)\" of eq7 in r#in ill_formed \"Ω² × p\" reading a ^ (a ^ p);\n\
+             printed \"(30)\" of eq31 in general ill_formed \"no operand\";",
+        )
+        .unwrap();
+        match model.items.as_slice() {
+            [Item::Printed(seven), Item::Printed(twelve), Item::Printed(thirty)] => {
+                assert_eq!(seven.doc, ["As printed."]);
+                assert_eq!(
+                    (seven.label.text.as_str(), seven.equation.text.as_str()),
+                    ("(7)", "eq7")
+                );
+                assert_eq!(seven.mode.text, "general");
+                assert_eq!(seven.label.span.start().column, 8);
+                match &seven.body {
+                    PrintedBody::Form(form) => assert_eq!(show(form), "(^ a (+ b c))"),
+                    other => panic!("{other:?}"),
+                }
+                assert_eq!(twelve.mode.text, "in");
+                match &twelve.body {
+                    PrintedBody::IllFormed {
+                        reason,
+                        reading: Some(reading),
+                    } => {
+                        assert_eq!(reason, "Ω² × p");
+                        assert_eq!(show(reading), "(^ a (^ a p))");
+                    }
+                    other => panic!("{other:?}"),
+                }
+                assert!(matches!(
+                    &thirty.body,
+                    PrintedBody::IllFormed { reason, reading: None } if reason == "no operand"
+                ));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn frame_names_may_be_integers() {
         let model = parse_model("frame 00 in A turns w;").unwrap();
         match model.items.as_slice() {
@@ -947,8 +1063,7 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
 
     #[test]
     fn reports_errors_where_they_are() {
-        let expected_item =
-            "expected `frame`, `vector`, `scalar`, `let`, `mode` or `derive`, found";
+        let expected_item = format!("{ITEM_EXPECTED}, found");
         let cases: &[(&str, &str, usize, usize)] = &[
             // Items.
             ("fram A;", &format!("{expected_item} `fram`"), 1, 1),
@@ -1016,6 +1131,23 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ("let x = d[A] a;", "expected `(` after `d[...]`, found `a`", 1, 14),
             ("let x = d[A]", "expected `(` after `d[...]`, found end of input", 1, 12),
             ("let x = d[A](a b);", "expected an operator or `)`, found `b`", 1, 16),
+            // Printed forms.
+            ("printed (7) of e in general = a;", "expected the label of the printed form, a string such as \"(7)\", found `(`", 1, 9),
+            ("printed 7 of e in general = a;", "expected the label of the printed form, a string such as \"(7)\", found `7`", 1, 9),
+            ("printed b\"(7)\" of e in general = a;", "expected the label of the printed form, a string such as \"(7)\", found `b\"(7)\"`", 1, 9),
+            ("printed \"(7)\"x of e in general = a;", "expected the label of the printed form, a string such as \"(7)\", found `\"(7)\"x`", 1, 9),
+            ("printed \"(7)\" e in general = a;", "expected `of` after `printed \"(7)\"`, found `e`", 1, 15),
+            ("printed \"(7)\" of in general = a;", "expected `in` after `printed \"(7)\" of in`, found `general`", 1, 21),
+            ("printed \"(7)\" of ;", "expected the name of an equation after `of`, found `;`", 1, 18),
+            ("printed \"(7)\" of e general = a;", "expected `in` after `printed \"(7)\" of e`, found `general`", 1, 20),
+            ("printed \"(7)\" of e in = a;", "expected the name of a mode after `in`, found `=`", 1, 23),
+            ("printed \"(7)\" of e in g a;", "expected `=` or `ill_formed` after `printed \"(7)\" of e in g`, found `a`", 1, 25),
+            ("printed \"(7)\" of e in g = a", "expected `;` after `printed \"(7)\" of e in g = ...`, found end of input", 1, 27),
+            ("printed \"(7)\" of e in g = ;", "expected an expression, found `;`", 1, 27),
+            ("printed \"(7)\" of e in g ill_formed why;", "expected the reason, a string, after `ill_formed`, found `why`", 1, 36),
+            ("printed \"(7)\" of e in g ill_formed \"why\" a;", "expected `reading` or `;` after `printed \"(7)\" of e in g ill_formed \"...\"`, found `a`", 1, 42),
+            ("printed \"(7)\" of e in g ill_formed \"why\" reading;", "expected an expression, found `;`", 1, 49),
+            ("printed \"(7)\" of e in g ill_formed \"why\" reading a b;", "expected `;` after `printed \"(7)\" of e in g ill_formed \"...\" reading ...`, found `b`", 1, 52),
             // Text the tokenizer cannot read.
             ("let x = (a;", "unclosed `(`", 1, 9),
             ("let x = a);", "unmatched `)`", 1, 10),

@@ -36,6 +36,8 @@ pub enum Item {
     Mode(ModeDecl),
     /// `derive eq7 = dd[A](p_CM);`
     Derive(DeriveDecl),
+    /// `printed "(7)" of eq7 in general = EXPR;`: a form as a paper prints it, to be audited.
+    Printed(PrintedDecl),
 }
 
 /// `frame NAME;` (a root) or `frame NAME in PARENT turns OMEGA;`.
@@ -132,6 +134,41 @@ pub struct DeriveDecl {
     pub name: Name,
     /// The quantity to derive.
     pub value: Expr,
+}
+
+/// `printed LABEL of EQUATION in MODE = EXPR;` or
+/// `printed LABEL of EQUATION in MODE ill_formed REASON (reading EXPR)?;`
+///
+/// A form of `EQUATION` under `MODE` as a paper prints it, mistakes included, for the audit to
+/// compare with the derived one.
+#[derive(Debug, Clone)]
+pub struct PrintedDecl {
+    /// Doc comment lines: where the form is printed, and every choice of the transcription.
+    pub doc: Vec<String>,
+    /// The paper's label, `"(7)"`: the string's value and where it was written.
+    pub label: Name,
+    /// The equation it is a form of.
+    pub equation: Name,
+    /// The mode it is a form under.
+    pub mode: Name,
+    /// The form.
+    pub body: PrintedBody,
+}
+
+/// What a printed form is.
+#[derive(Debug, Clone)]
+pub enum PrintedBody {
+    /// `= EXPR`: the form as printed.
+    Form(Expr),
+    /// `ill_formed REASON (reading EXPR)?`: a form that no expression states (a scalar crossed with
+    /// a vector, an operator with no operand), and the nearest well-formed reading where one is
+    /// clear.
+    IllFormed {
+        /// Why it is ill-formed, as written (the string's value).
+        reason: String,
+        /// The nearest well-formed reading, if there is a clear one.
+        reading: Option<Expr>,
+    },
 }
 
 /// An expression of the model language.

@@ -1,0 +1,260 @@
+//! `dtilde diff OLD NEW [EQ] [--mode M]`: two models compared term by term, per equation × mode,
+//! so that a change to a mechanism reads as a change of physics: the derived terms that appear,
+//! vanish or change coefficient.
+//!
+//! The two models' letters are different integers (a letter is its symbol's declaration index),
+//! so the old form is carried over into the new model's symbols first, by name: a symbol the new
+//! model lacks, or a derivative of one whose home frame changed, joins them as a symbol of its
+//! own. Both forms are then canonical over the same letters and compare term by term; equality is
+//! still decided by components ([`dtilde_symbolic::equiv`]).
+
+use super::CliError;
+use dtilde_symbolic::poly::{SFactor, SPoly, Term};
+use dtilde_symbolic::symbols::{Frame, FrameId, Letter, ScalarId, VectorId, VectorSym};
+use dtilde_symbolic::{equiv, Format, Model, Renderer, VPoly, Q};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// `dtilde diff`: reads both model files and compares them.
+pub fn run(
+    old: &Path,
+    new: &Path,
+    equation: Option<&str>,
+    mode: Option<&str>,
+) -> Result<String, CliError> {
+    let (old_model, new_model) = (read(old)?, read(new)?);
+    let mut out = format!("--- {}\n+++ {}\n", old.display(), new.display());
+    out.push_str(&diff(&old_model, &new_model, equation, mode)?);
+    Ok(out)
+}
+
+fn read(path: &Path) -> Result<Model, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError(format!("cannot read model {}: {e}", path.display())))?;
+    Model::parse(&text).map_err(|e| CliError(format!("{}:{e}", path.display())))
+}
+
+/// Names in the order of the old model, then those only the new one has.
+fn union<'a>(
+    old: impl Iterator<Item = &'a str>,
+    new: impl Iterator<Item = &'a str>,
+) -> Vec<&'a str> {
+    let mut out: Vec<&str> = old.collect();
+    for n in new {
+        if !out.contains(&n) {
+            out.push(n);
+        }
+    }
+    out
+}
+
+/// The term-by-term comparison of every equation × mode (or the one asked for) of two models.
+pub fn diff(
+    old: &Model,
+    new: &Model,
+    equation: Option<&str>,
+    mode: Option<&str>,
+) -> Result<String, CliError> {
+    let equations = union(
+        old.equations.iter().map(|e| e.name.as_str()),
+        new.equations.iter().map(|e| e.name.as_str()),
+    );
+    let modes = union(
+        old.modes.iter().map(|m| m.name.as_str()),
+        new.modes.iter().map(|m| m.name.as_str()),
+    );
+    let equations = pick(&equations, equation, "equation")?;
+    let modes = pick(&modes, mode, "mode")?;
+    let merged = Merged::new(old, new);
+    let r = Renderer::new(&merged.model, Format::Unicode);
+    let (mut out, mut changed, mut forms) = (String::new(), 0, 0);
+    for eq in &equations {
+        for m in &modes {
+            let a = form(old, eq, m)?
+                .map(|p| merged.carry(&p))
+                .transpose()
+                .map_err(CliError::new)?;
+            let b = form(new, eq, m)?;
+            if a.is_none() && b.is_none() {
+                continue;
+            }
+            forms += 1;
+            let block = block(&r, a.as_ref(), b.as_ref());
+            changed += usize::from(!block.starts_with("unchanged"));
+            out.push_str(&format!("{eq} [{m}]: {block}"));
+        }
+    }
+    out.push_str(&format!("{changed} of {forms} forms changed\n"));
+    Ok(out)
+}
+
+/// Every name, or the one asked for if either model has it.
+fn pick(all: &[&str], asked: Option<&str>, what: &str) -> Result<Vec<String>, CliError> {
+    match asked {
+        None => Ok(all.iter().map(|&n| n.to_owned()).collect()),
+        Some(a) if all.contains(&a) => Ok(vec![a.to_owned()]),
+        Some(a) => Err(CliError(format!(
+            "unknown {what} `{a}` (the models have: {})",
+            all.join(", ")
+        ))),
+    }
+}
+
+/// The derived form of `eq` under `mode`, if the model has both.
+fn form(model: &Model, eq: &str, mode: &str) -> Result<Option<VPoly>, CliError> {
+    if model.equation(eq).is_err() || model.mode(mode).is_err() {
+        return Ok(None);
+    }
+    let d = model.derive(eq, mode).map_err(CliError::new)?;
+    Ok(Some(d.form().clone()))
+}
+
+/// One equation × mode: its summary, then a line per term that appears (+), vanishes (-) or
+/// changes coefficient (~).
+fn block(r: &Renderer, old: Option<&VPoly>, new: Option<&VPoly>) -> String {
+    let empty = VPoly::zero();
+    let (a, b) = (old.unwrap_or(&empty), new.unwrap_or(&empty));
+    match (old, new) {
+        (None, Some(b)) => return lines("only in the new model", '+', b, r),
+        (Some(a), None) => return lines("only in the old model", '-', a, r),
+        _ => {}
+    }
+    if equiv::equivalent(a, b) {
+        return format!("unchanged, {} terms\n", b.len());
+    }
+    let terms: BTreeSet<&Term> = a.terms.keys().chain(b.terms.keys()).collect();
+    let (mut appear, mut vanish, mut change) = (Vec::new(), Vec::new(), Vec::new());
+    for t in terms {
+        match (a.terms.get(t), b.terms.get(t)) {
+            (None, Some(q)) => appear.push(format!("  + {}\n", r.term(t, q))),
+            (Some(q), None) => vanish.push(format!("  - {}\n", r.term(t, q))),
+            (Some(p), Some(q)) if p != q => {
+                change.push(format!("  ~ {} (was {})\n", r.term(t, q), r.term(t, p)))
+            }
+            _ => {}
+        }
+    }
+    let mut out = format!(
+        "{} {} appear, {} vanish, {} change coefficient\n",
+        appear.len(),
+        if appear.len() == 1 { "term" } else { "terms" },
+        vanish.len(),
+        change.len()
+    );
+    for line in appear.iter().chain(&vanish).chain(&change) {
+        out.push_str(line);
+    }
+    out
+}
+
+/// A form one model has and the other lacks: all its terms appear (`+`) or vanish (`-`).
+fn lines(what: &str, sign: char, p: &VPoly, r: &Renderer) -> String {
+    let mut out = format!("{what}, {} terms\n", p.len());
+    for (t, q) in &p.terms {
+        out.push_str(&format!("  {sign} {}\n", r.term(t, q)));
+    }
+    out
+}
+
+/// The new model with the old one's symbols added where it lacks them: the common ground both
+/// forms are written over.
+struct Merged<'a> {
+    old: &'a Model,
+    model: Model,
+    /// For each old vector: its id for order 0, and for its derivatives.
+    vectors: Vec<(VectorId, VectorId)>,
+    scalars: Vec<ScalarId>,
+}
+
+impl<'a> Merged<'a> {
+    fn new(old: &'a Model, new: &Model) -> Merged<'a> {
+        let mut model = new.clone();
+        let mut vectors = Vec::new();
+        for v in &old.symbols.vectors {
+            let home_name = &old.symbols.frame(v.home).name;
+            let same = model
+                .symbols
+                .vector_by_name(&v.name)
+                .filter(|&id| model.symbols.vector(id).angular == v.angular);
+            let same_home = same.filter(|&id| {
+                model.symbols.frame(model.symbols.vector(id).home).name == *home_name
+            });
+            let ids = match (same, same_home) {
+                (_, Some(id)) => (id, id),
+                // Its derivatives were taken in another frame: they are other atoms.
+                (Some(id), None) => (id, add_vector(&mut model, old, v)),
+                (None, _) => {
+                    let id = add_vector(&mut model, old, v);
+                    (id, id)
+                }
+            };
+            vectors.push(ids);
+        }
+        let scalars = old
+            .symbols
+            .scalars
+            .iter()
+            .map(|s| {
+                model.symbols.scalar_by_name(&s.name).unwrap_or_else(|| {
+                    model.symbols.scalars.push(s.clone());
+                    ScalarId(model.symbols.scalars.len() as u32 - 1)
+                })
+            })
+            .collect();
+        Merged {
+            old,
+            model,
+            vectors,
+            scalars,
+        }
+    }
+
+    fn letter(&self, l: Letter) -> VPoly {
+        let (zero, higher) = self.vectors[l.vector().0 as usize];
+        let id = if l.order() == 0 { zero } else { higher };
+        VPoly::letter(self.model.symbols.letter(id, l.order()))
+    }
+
+    /// An old form, re-canonicalised over the merged letters.
+    fn carry(&self, p: &VPoly) -> Result<VPoly, dtilde_symbolic::DeriveError> {
+        let lim = &self.old.limits;
+        let mut out = VPoly::zero();
+        for (t, q) in &p.terms {
+            let mut s = SPoly::constant(Q::from(1));
+            for f in &t.scalar {
+                let factor = match *f {
+                    SFactor::Sym(x) => SPoly::factor(SFactor::Sym(self.scalars[x.0 as usize])),
+                    SFactor::Dot(a, b) => self.letter(a).dot(&self.letter(b), lim)?,
+                    SFactor::Triple(a, b, c) => self
+                        .letter(a)
+                        .dot(&self.letter(b).cross(&self.letter(c), lim)?, lim)?,
+                };
+                s = s.mul(&factor, lim)?;
+            }
+            let mut word = t.word.iter().rev();
+            let last = word.next().expect("a term's word has a letter");
+            let mut v = self.letter(*last);
+            for &l in word {
+                v = self.letter(l).cross(&v, lim)?;
+            }
+            out.add_scaled(&v.scale(&s, lim)?, q, lim)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Adds an old vector symbol to the merged model, with its home frame (by name, or a copy).
+fn add_vector(model: &mut Model, old: &Model, v: &VectorSym) -> VectorId {
+    let frame = &old.symbols.frame(v.home);
+    let home = model.symbols.frame_by_name(&frame.name).unwrap_or_else(|| {
+        // Only rendering reads it: a root renders d/dt, any other frame d̃ with its name.
+        model.symbols.frames.push(Frame {
+            parent: frame.parent.map(|_| FrameId(0)),
+            omega: None,
+            ..(*frame).clone()
+        });
+        FrameId(model.symbols.frames.len() as u32 - 1)
+    });
+    model.symbols.vectors.push(VectorSym { home, ..v.clone() });
+    VectorId(model.symbols.vectors.len() as u32 - 1)
+}
