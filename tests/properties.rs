@@ -3,22 +3,25 @@
 //!
 //! 1. `simplification_keeps_the_value`: the canonical expansion of a derivative-free expression
 //!    (antisymmetry, the Jacobi basis, dot and triple products, rational coefficients) has the
-//!    value of the tree as written, evaluated directly with nalgebra.
+//!    value of the tree as written, evaluated directly with nalgebra (10,000 cases).
 //! 2. `every_rewrite_keeps_the_value_with_derivatives`: with local derivatives in any frame of a
 //!    branching frame tree, the canonical expansion (transport theorem, product rule, then
 //!    simplification) has the value of the independent truth of `support/truth.rs`: explicit
-//!    rotations, and local derivatives from their definition on Taylor series.
+//!    rotations, and local derivatives from their definition on Taylor series (2,000 cases;
+//!    `branching_model_is_the_truths_tree` checks that both describe the same frames and
+//!    vectors).
 //! 3. `exact_equivalence_agrees_with_the_canonical_form`: the component polynomials of the tree
 //!    as written equal those of its canonical form, and two expressions of different value are
-//!    never judged equivalent.
+//!    never judged equivalent (2,000 cases, each a pair).
 //! 4. `derivations_are_deterministic`: the paper model, parsed and derived twice and in two
 //!    threads, renders byte for byte the same for every equation × mode.
 //! 5. `term_limit_stops_a_blow_up`: a derivation too big for its term limit stops with an
 //!    error that names the limit, without hanging or panicking.
 //!
 //! Failing cases are shrunk and reported with the expression in the model language, so a
-//! reproduction can be pasted into a model file as `derive bug = …;`. Nothing is written to the
-//! source tree on failure (`failure_persistence: None`).
+//! reproduction can be pasted into a model file as `derive bug = …;`
+//! (`reported_expressions_parse_to_the_same_form` checks that the text is the expression).
+//! Nothing is written to the source tree on failure (`failure_persistence: None`).
 
 #[path = "support/truth.rs"]
 mod truth;
@@ -100,12 +103,14 @@ fn branching_vectors() -> Vec<VectorSpec> {
 
 /// Relative agreement between the engine and a reference.
 ///
-/// Both sides round each operation to about 1e-16 of the magnitudes it goes through, over at
-/// most a few hundred operations; the scale passed with a comparison bounds those magnitudes
-/// (never below 1, so values that cancel to nearly zero are judged absolutely). 1e-9 of it
-/// leaves about five orders of magnitude for rounding, while a wrong rewrite (a sign, a
-/// coefficient, a dropped or extra term) moves the value by a whole term, which inputs of order
-/// one keep far above 1e-9 of the scale.
+/// Each side rounds every operation to about 1e-16 of the magnitudes it goes through, over at
+/// most a few hundred operations (the truth's Taylor arithmetic has no step size, so it is exact
+/// up to rounding too). The scale passed with a comparison bounds those magnitudes: the sum of
+/// the canonical terms' values and, for the direct evaluation, the product of its operands'
+/// sizes; it is never taken below 1, so values that cancel to nearly zero are judged
+/// absolutely. Rounding thus stays below about 1e-13 of the scale, and 1e-9 leaves four orders
+/// of margin for it, while a wrong rewrite (a sign, a coefficient, a dropped or extra term)
+/// moves the value by a whole term, which inputs of order one keep far above 1e-9 of the scale.
 const TOLERANCE: f64 = 1e-9;
 
 fn close(engine: &Vector3<f64>, reference: &Vector3<f64>, scale: f64) -> bool {
@@ -121,6 +126,7 @@ fn config(cases: u32) -> ProptestConfig {
     }
 }
 
+/// Runs `test` on `cases` values of `strategy`; a failure panics with the shrunk input.
 fn run<S: Strategy>(cases: u32, strategy: S, test: impl Fn(S::Value) -> TestCaseResult) {
     if let Err(e) = TestRunner::new(config(cases)).run(&strategy, test) {
         panic!("{e}");
@@ -354,11 +360,20 @@ impl Fixture {
         }
     }
 
-    /// The tree built in a copy of the model, and the copy.
-    fn build(&self, tree: &Tree) -> (Model, ExprId) {
+    /// The tree built in a copy of the model: the copy, the tree's id and its canonical
+    /// expansion.
+    fn expand(&self, tree: &Tree) -> (Model, ExprId, VPoly) {
         let mut model = self.model.clone();
         let id = build(tree, &mut model.arena, &self.letters);
-        (model, id)
+        let form = model
+            .expand(id)
+            .expect("small expressions stay within the limits");
+        (model, id, form)
+    }
+
+    /// A canonical form in ASCII, one sum.
+    fn render(&self, form: &VPoly) -> String {
+        Renderer::new(&self.model, Format::Ascii).canonical(form)
     }
 
     /// The tree in the model language.
@@ -536,8 +551,8 @@ fn evaluate(tree: &Tree, point: &Point) -> (Num, f64) {
     }
 }
 
-/// The budget of the derivative-free properties: depth 4, terms of up to five letters (past the
-/// three at which the Jacobi basis stops being unique).
+/// The budget of the derivative-free properties: depth 4, terms of up to five letters (past
+/// degree three, where the Jacobi basis of the canonical form stops being exact).
 const WITHOUT_DERIVATIVES: Budget = Budget {
     depth: 4,
     degree: 5,
@@ -549,20 +564,19 @@ const WITHOUT_DERIVATIVES: Budget = Budget {
 
 #[test]
 fn simplification_keeps_the_value() {
+    const CASES: u32 = 10_000;
     let fx = Fixture::parse(SMALL_MODEL);
     let trees = fx.grammar().vector(WITHOUT_DERIVATIVES);
-    run(10_000, (trees, Point::strategy(&fx)), |(tree, point)| {
-        let (model, id) = fx.build(&tree);
-        let form = model
-            .expand(id)
-            .expect("small expressions stay within the limits");
+    run(CASES, (trees, Point::strategy(&fx)), |(tree, point)| {
+        let (_, _, form) = fx.expand(&tree);
         let (direct, bound) = evaluate(&tree, &point);
         let direct = direct.vector();
         let (engine, scale) = fx.engine_value(&form, |name| point.named(&fx, name));
         prop_assert!(
             close(&engine, &direct, bound.max(scale)),
-            "derive bug = {};\nengine {engine:?}, direct {direct:?}\ncanonical {form:?}",
-            fx.source(&tree)
+            "derive bug = {};\nengine {engine:?}, direct {direct:?}\ncanonical {}",
+            fx.source(&tree),
+            fx.render(&form)
         );
         Ok(())
     });
@@ -650,10 +664,7 @@ fn every_rewrite_keeps_the_value_with_derivatives() {
         |(tree, seed, masses)| {
             let scenario =
                 Scenario::random(&frames, &vectors, &[], &mut StdRng::seed_from_u64(seed));
-            let (model, id) = fx.build(&tree);
-            let form = model
-                .expand(id)
-                .expect("small expressions stay within the limits");
+            let (model, _, form) = fx.expand(&tree);
             let (engine, scale) =
                 fx.engine_value(&form, |name| match model.symbols.scalar_by_name(name) {
                     Some(s) => Value::Scalar(masses[s.0 as usize]),
@@ -664,8 +675,9 @@ fn every_rewrite_keeps_the_value_with_derivatives() {
                 .value();
             prop_assert!(
                 close(&engine, &truth, scale),
-                "derive bug = {};\nengine {engine:?}, truth {truth:?}\ncanonical {form:?}",
-                fx.source(&tree)
+                "derive bug = {};\nengine {engine:?}, truth {truth:?}\ncanonical {}",
+                fx.source(&tree),
+                fx.render(&form)
             );
             off_the_root.set(off_the_root.get() + u32::from(tree.has_derivative_off_the_root()));
             Ok(())
@@ -681,31 +693,34 @@ fn every_rewrite_keeps_the_value_with_derivatives() {
 // ---------------------------------------------------------------------------------------------
 // 3. Exact equivalence agrees with the canonical form
 
+/// Terms of up to four letters, still past degree three: the component polynomials are
+/// multiplied out monomial by monomial, and at degree five that alone took longer than the rest
+/// of this file together.
+const FOR_EQUIVALENCE: Budget = Budget {
+    degree: 4,
+    ..WITHOUT_DERIVATIVES
+};
+
 #[test]
 fn exact_equivalence_agrees_with_the_canonical_form() {
     const CASES: u32 = 2_000;
     let fx = Fixture::parse(SMALL_MODEL);
-    let trees = fx.grammar().vector(WITHOUT_DERIVATIVES);
+    let trees = fx.grammar().vector(FOR_EQUIVALENCE);
     let different = Cell::new(0u32);
     run(
         CASES,
         (trees.clone(), trees, Point::strategy(&fx)),
         |(x, y, point)| {
-            let (model, id) = fx.build(&x);
-            let form = model
-                .expand(id)
-                .expect("small expressions stay within the limits");
+            let (model, id, form) = fx.expand(&x);
             let as_written = equiv::expr_components(&model, id).expect("no derivatives to expand");
             prop_assert!(
                 as_written == equiv::components(&form),
-                "derive bug = {};\ncanonical {form:?}",
-                fx.source(&x)
+                "derive bug = {};\ncanonical {}",
+                fx.source(&x),
+                fx.render(&form)
             );
 
-            let (other_model, other_id) = fx.build(&y);
-            let other = other_model
-                .expand(other_id)
-                .expect("small expressions stay within the limits");
+            let (_, _, other) = fx.expand(&y);
             let ((vx, bx), (vy, by)) = (evaluate(&x, &point), evaluate(&y, &point));
             if !close(&vx.vector(), &vy.vector(), bx.max(by)) {
                 different.set(different.get() + 1);
@@ -791,45 +806,21 @@ fn term_limit_stops_a_blow_up() {
     );
 }
 
+// ---------------------------------------------------------------------------------------------
+// The reports
+
+/// What a failure reports as `derive bug = …;` is the expression that failed: its model-language
+/// text, parsed as an equation of the same model, derives to the same canonical form.
 #[test]
-fn zz_stats() {
-    use proptest::strategy::ValueTree;
-    fn size(t: &Tree) -> usize {
-        match t {
-            Tree::Letter(_) | Tree::Scalar(_) | Tree::Constant(..) => 1,
-            Tree::Sum(items) => 1 + items.iter().map(size).sum::<usize>(),
-            Tree::Product(a, b) | Tree::Cross(a, b) | Tree::Dot(a, b) => 1 + size(a) + size(b),
-            Tree::Local { expr, .. } => 1 + size(expr),
-        }
-    }
-    for (text, budget) in [
-        (SMALL_MODEL, WITHOUT_DERIVATIVES),
-        (BRANCHING_MODEL, WITH_DERIVATIVES),
-    ] {
-        let fx = Fixture::parse(text);
-        let s = fx.grammar().vector(budget);
-        let mut runner = TestRunner::default();
-        let mut sizes = vec![];
-        let mut terms = vec![];
-        let mut zero = 0;
-        for i in 0..2000 {
-            let t = s.new_tree(&mut runner).unwrap().current();
-            let (m, id) = fx.build(&t);
-            let f = m.expand(id).unwrap();
-            if f.is_zero() {
-                zero += 1;
-            }
-            sizes.push(size(&t));
-            terms.push(f.len());
-            if i < 5 {
-                println!("{}  -> {} terms", fx.source(&t), f.len());
-            }
-        }
-        sizes.sort();
-        terms.sort();
-        println!(
-            "sizes median {} p90 {} max {}; terms median {} p90 {} max {}; zero {}",
-            sizes[1000], sizes[1800], sizes[1999], terms[1000], terms[1800], terms[1999], zero
-        );
-    }
+fn reported_expressions_parse_to_the_same_form() {
+    let fx = Fixture::parse(BRANCHING_MODEL);
+    let trees = fx.grammar().vector(WITH_DERIVATIVES);
+    run(500, trees, |tree| {
+        let (_, _, form) = fx.expand(&tree);
+        let text = format!("{BRANCHING_MODEL}derive bug = {};\n", fx.source(&tree));
+        let model = Model::parse(&text).unwrap_or_else(|e| panic!("{e} in\n{text}"));
+        let derived = model.derive("bug", "general").expect("within the limits");
+        prop_assert!(derived.full == form, "{text}");
+        Ok(())
+    });
 }
