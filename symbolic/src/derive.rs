@@ -6,7 +6,7 @@
 //! rule; scalars (masses, dot and triple products) have the same derivative in every frame.
 
 use crate::error::DeriveError;
-use crate::poly::{factor_letters, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols};
 use crate::syntax::Motion;
 use num_traits::One;
@@ -163,15 +163,4 @@ impl SPoly {
         p.terms.insert(mono, Q::one());
         p
     }
-}
-
-/// The letters of a scalar polynomial.
-pub fn scalar_letters(p: &SPoly) -> std::collections::BTreeSet<Letter> {
-    let mut out = std::collections::BTreeSet::new();
-    for m in p.terms.keys() {
-        for f in m {
-            factor_letters(f, &mut out);
-        }
-    }
-    out
 }

@@ -325,11 +325,6 @@ impl VPoly {
         Ok(())
     }
 
-    /// Adds `q · term`; the term's word must be a basis word.
-    pub fn add_term(&mut self, term: Term, q: Q, limits: &Limits) -> Result<(), DeriveError> {
-        accumulate(&mut self.terms, term, q, limits)
-    }
-
     /// `self × other`.
     pub fn cross(&self, other: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
         let mut out = VPoly::zero();
@@ -467,15 +462,6 @@ impl SPoly {
             }
         }
         Ok(out)
-    }
-
-    /// The value if this is a constant.
-    pub fn as_constant(&self) -> Option<Q> {
-        match self.terms.len() {
-            0 => Some(Q::zero()),
-            1 => self.terms.get(&Vec::new()).copied(),
-            _ => None,
-        }
     }
 }
 
