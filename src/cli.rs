@@ -156,7 +156,7 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             } else {
                 eval_compiled(&model, equation, mode, &text)?
             };
-            Ok(format!("{}\n", json_vector(v)))
+            Ok(format!("{}\n", json_vector(finite(v)?)))
         }
         Command::Emit {
             equation,
@@ -284,6 +284,17 @@ pub fn json_vector(v: [f64; 3]) -> String {
     serde_json::Value::from(v.to_vec()).to_string()
 }
 
+/// A result that overflowed is an error, not `null`s in the output.
+fn finite(v: [f64; 3]) -> Result<[f64; 3], CliError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(v)
+    } else {
+        Err(CliError(
+            "the result is not finite: an input is too large for f64 arithmetic".into(),
+        ))
+    }
+}
+
 /// `dtilde eval` (compiled): the kernel of `dtilde-generated` on the given inputs.
 pub fn eval_compiled(
     model: &Model,
@@ -315,8 +326,11 @@ pub fn eval_compiled(
             _ => Err(CliError(format!("input `{n}` must be a number"))),
         })
         .collect::<Result<_, _>>()?;
-    let v = (kernel.eval)(&vectors, &scalars)
-        .ok_or_else(|| CliError(format!("the kernel of {equation} [{mode}] rejected its inputs")))?;
+    let v = (kernel.eval)(&vectors, &scalars).ok_or_else(|| {
+        CliError(format!(
+            "the kernel of {equation} [{mode}] rejected its inputs"
+        ))
+    })?;
     Ok([v.x, v.y, v.z])
 }
 
@@ -330,7 +344,11 @@ pub fn emit(
 ) -> Result<String, CliError> {
     use dtilde_codegen::{emit, Kernel, Options};
     let k = Kernel::new(model, equation, mode).map_err(CliError::new)?;
-    let options = if naive { Options::NAIVE } else { Options::OPTIMISED };
+    let options = if naive {
+        Options::NAIVE
+    } else {
+        Options::OPTIMISED
+    };
     if counts {
         let c = k.count(options);
         return Ok(format!(
@@ -339,7 +357,10 @@ pub fn emit(
         ));
     }
     let (name, doc) = if naive {
-        (format!("{}_naive", k.name), format!("The naive term-by-term form of `{}`.", k.name))
+        (
+            format!("{}_naive", k.name),
+            format!("The naive term-by-term form of `{}`.", k.name),
+        )
     } else {
         (k.name.clone(), k.doc())
     };

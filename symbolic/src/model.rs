@@ -585,20 +585,19 @@ impl Lowering {
                 "no root frame: every frame has a parent, so the frames form a cycle",
             ));
         }
-        // Depths, and cycles: walking up from any frame must reach the root within n steps.
-        let n = self.symbols.frames.len();
-        for i in 0..n {
+        // Depths, and cycles: walking up from any frame must reach the root before a repeat.
+        for (i, &span) in spans.iter().enumerate() {
             let mut f = FrameId(i as u32);
             let mut depth = 0u32;
             let mut path = vec![self.symbols.frames[i].name.clone()];
+            let mut seen = vec![f];
             while let Some(p) = self.symbols.frame(f).parent {
                 depth += 1;
                 f = p;
                 path.push(self.symbols.frame(f).name.clone());
-                if depth as usize > n {
-                    path.truncate(n + 1);
+                if seen.contains(&f) {
                     return Err(ModelError::new(
-                        spans[i],
+                        span,
                         format!(
                             "frame `{}` is in a cycle of frames: {}",
                             self.symbols.frames[i].name,
@@ -606,6 +605,7 @@ impl Lowering {
                         ),
                     ));
                 }
+                seen.push(f);
             }
             self.symbols.frames[i].depth = depth;
         }
@@ -665,9 +665,25 @@ impl Lowering {
         Ok(mode)
     }
 
+    fn check_order(&self, n: &Name, order: u32) -> Result<(), ModelError> {
+        if order > self.limits.order_limit {
+            return Err(ModelError::new(
+                n.span,
+                format!(
+                    "derivative of order {order} is above the order limit of {}",
+                    self.limits.order_limit
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn mode_letter(&self, n: &Name, mode: &Name) -> Result<Letter, ModelError> {
         match self.symbols.letter_by_name(&n.text) {
-            Some(Ok(l)) => Ok(l),
+            Some(Ok(l)) => {
+                self.check_order(n, l.order().into())?;
+                Ok(l)
+            }
             Some(Err(v)) => Err(self.fixed_derivative(n, v)),
             None => Err(ModelError::new(
                 n.span,
@@ -695,7 +711,7 @@ impl Lowering {
     fn expr(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
         let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
         Ok(match &e.kind {
-            ExprKind::Name(n) => self.name(n)?,
+            ExprKind::Name(n) => self.name(n, order)?,
             ExprKind::Int(i) => self.arena.constant(Q::from(*i as i128)),
             ExprKind::Neg(a) => {
                 let a = self.expr(a, order)?;
@@ -762,7 +778,9 @@ impl Lowering {
         })
     }
 
-    fn name(&mut self, n: &Name) -> Result<ExprId, ModelError> {
+    /// Resolves a name; `order` is the derivative order around it, which with the order of a
+    /// named atom (`d1d1_p`) must stay within the order limit.
+    fn name(&mut self, n: &Name, order: u32) -> Result<ExprId, ModelError> {
         if let Some(b) = self.bindings.get(&n.text) {
             return Ok(match *b {
                 Binding::Composite(id) => id,
@@ -770,7 +788,10 @@ impl Lowering {
             });
         }
         match self.symbols.letter_by_name(&n.text) {
-            Some(Ok(l)) => Ok(self.arena.letter(l)),
+            Some(Ok(l)) => {
+                self.check_order(n, u32::from(l.order()) + order)?;
+                Ok(self.arena.letter(l))
+            }
             Some(Err(v)) => Err(self.fixed_derivative(n, v)),
             None => Err(ModelError::new(
                 n.span,
