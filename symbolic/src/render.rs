@@ -1,4 +1,4 @@
-//! Rendering in Unicode, ASCII and LaTeX, in the paper's style.
+//! Rendering in Unicode, ASCII, LaTeX and MathML, in the paper's style.
 //!
 //! Two views of one canonical form: [`Renderer::canonical_lines`], one canonical term a line in
 //! canonical order (what snapshots guard, so one changed term is a one-line diff), and
@@ -6,9 +6,11 @@
 //! back to their names where the fold is exact (d̃₀Ω × p_CM), and common right operands collected
 //! (2 (Ω + w₁) × d̃₁p_O1M). Both come from the same canonical form.
 
+mod mathml;
+
 use crate::model::Model;
 use crate::poly::{SFactor, Term, VPoly, Q};
-use crate::symbols::{Letter, Symbols};
+use crate::symbols::{FrameId, Letter, ScalarId, Symbols};
 use num_traits::{One, Signed, Zero};
 use std::collections::BTreeMap;
 
@@ -21,6 +23,10 @@ pub enum Format {
     Ascii,
     /// LaTeX in the paper's style: \frac{\tilde d_0 \bar\Omega}{dt} \times \bar p_{CO1}.
     Latex,
+    /// MathML Core presentation markup in the paper's style, for a browser: the content of a
+    /// `<math>` element (`<mover>` bars, `<msub>` subscripts, `<mfrac>` derivatives, `<mo>×</mo>`).
+    /// Not offered on the command line, whose output is text; the HTML report uses it.
+    MathMl,
 }
 
 impl std::str::FromStr for Format {
@@ -141,6 +147,12 @@ impl<'a> Renderer<'a> {
                     (false, None) => format!("{base}_{sub}"),
                 }
             }
+            Format::MathMl => {
+                let base = mathml::ident(greek.map_or(base, |g| g.1));
+                let base = if vector { mathml::bar(&base) } else { base };
+                let sub = (!sub.is_empty()).then(|| mathml::subscript(sub));
+                mathml::scripts(&base, sub.as_deref(), None)
+            }
             _ => {
                 let base = greek.map_or(base.to_string(), |g| g.2.to_string());
                 let bar = if vector {
@@ -168,67 +180,110 @@ impl<'a> Renderer<'a> {
         }
         let v = self.symbols.vector(l.vector());
         let sym = self.symbol(&v.name, true);
-        let n = u32::from(l.order());
-        if n == 0 {
-            return sym;
+        match u32::from(l.order()) {
+            0 => sym,
+            n => self.derivative(v.home, n, &sym, true),
         }
-        let home = self.symbols.frame(v.home);
-        let inertial = home.parent.is_none();
+    }
+
+    /// The `order`-th local derivative in `frame` (d/dt in the root frame) of an operand already
+    /// rendered. An `atom` operand is one symbol and is written inside the operator, as the paper
+    /// does (d̃₀p_O1M, dΩ/dt); any other operand follows it in brackets (d̃₀(Ω × p), d/dt (…)).
+    pub fn derivative(&self, frame: FrameId, order: u32, operand: &str, atom: bool) -> String {
+        let f = self.symbols.frame(frame);
+        let local = f.parent.is_some().then_some(f.name.as_str());
+        let bracketed = || self.paren(operand.to_string());
         match self.format {
+            // The model language's own notation, which names the frame even for the root.
+            Format::Ascii => format!("{}[{}]({operand})", "d".repeat(order as usize), f.name),
             Format::Unicode => {
-                let pow = if n > 1 { superscript(n) } else { String::new() };
-                if inertial {
-                    let dt = if n > 1 {
-                        format!("dt{pow}")
-                    } else {
-                        "dt".into()
-                    };
-                    format!("d{pow}{sym}/{dt}")
-                } else {
-                    let frame =
-                        subscript_digits(&home.name).unwrap_or_else(|| format!("_{}", home.name));
-                    format!("d̃{frame}{pow}{sym}")
-                }
-            }
-            _ => {
-                let pow = if n > 1 {
-                    format!("^{n}")
+                let pow = if order > 1 {
+                    superscript(order)
                 } else {
                     String::new()
                 };
-                let d = if inertial {
-                    format!("d{pow}")
+                match (local, atom) {
+                    (Some(name), _) => {
+                        let sub = subscript_digits(name).unwrap_or_else(|| format!("_{name}"));
+                        let operand = if atom {
+                            operand.to_string()
+                        } else {
+                            bracketed()
+                        };
+                        format!("d̃{sub}{pow}{operand}")
+                    }
+                    (None, true) => format!("d{pow}{operand}/dt{pow}"),
+                    (None, false) => format!("d{pow}/dt{pow} {}", bracketed()),
+                }
+            }
+            Format::Latex => {
+                let pow = if order > 1 {
+                    format!("^{order}")
                 } else {
-                    format!("\\tilde d{}{pow}", latex_sub(&home.name))
+                    String::new()
                 };
-                format!("\\frac{{{d} {sym}}}{{dt{pow}}}")
+                let d = match local {
+                    None => format!("d{pow}"),
+                    Some(name) => format!("\\tilde d{}{pow}", latex_sub(name)),
+                };
+                if atom {
+                    format!("\\frac{{{d} {operand}}}{{dt{pow}}}")
+                } else {
+                    format!("\\frac{{{d}}}{{dt{pow}}}{}", bracketed())
+                }
+            }
+            Format::MathMl => {
+                let (d, dt) = mathml::operator(local, order);
+                if atom {
+                    format!("<mfrac><mrow>{d}{operand}</mrow>{dt}</mfrac>")
+                } else {
+                    format!("<mrow><mfrac>{d}{dt}</mfrac>{}</mrow>", bracketed())
+                }
             }
         }
     }
 
-    fn cross_op(&self) -> &'static str {
+    /// The cross-product operator, with its spacing.
+    pub(crate) fn cross_op(&self) -> String {
         match self.format {
-            Format::Unicode => " × ",
-            Format::Ascii => " x ",
-            Format::Latex => " \\times ",
+            Format::Unicode => " × ".into(),
+            Format::Ascii => " x ".into(),
+            Format::Latex => " \\times ".into(),
+            Format::MathMl => mathml::op("×"),
         }
     }
 
-    fn paren(&self, s: String) -> String {
+    /// The dot-product operator, with its spacing.
+    pub(crate) fn dot_op(&self) -> String {
+        match self.format {
+            Format::Unicode => " · ".into(),
+            Format::Ascii => " . ".into(),
+            Format::Latex => " \\cdot ".into(),
+            Format::MathMl => mathml::op("·"),
+        }
+    }
+
+    /// The equals sign between two sides, with its spacing.
+    pub(crate) fn equals(&self) -> String {
+        match self.format {
+            Format::MathMl => mathml::op("="),
+            _ => " = ".into(),
+        }
+    }
+
+    /// `s` in brackets.
+    pub(crate) fn paren(&self, s: String) -> String {
         match self.format {
             Format::Latex => format!("\\left({s}\\right)"),
+            Format::MathMl => format!("<mrow>{}{s}{}</mrow>", mathml::op("("), mathml::op(")")),
             _ => format!("({s})"),
         }
     }
 
     fn factor(&self, f: &SFactor) -> String {
-        let dot = match self.format {
-            Format::Unicode => " · ",
-            Format::Ascii => " . ",
-            Format::Latex => " \\cdot ",
-        };
+        let dot = self.dot_op();
         match *f {
-            SFactor::Sym(s) => self.symbol(&self.symbols.scalars[s.0 as usize].name, false),
+            SFactor::Sym(s) => self.scalar(s),
             SFactor::Dot(a, b) => self.paren(format!("{}{dot}{}", self.letter(a), self.letter(b))),
             SFactor::Triple(a, b, c) => self.paren(format!(
                 "{}{dot}{}",
@@ -249,18 +304,76 @@ impl<'a> Renderer<'a> {
         if a.is_one() {
             String::new()
         } else if a.is_integer() {
-            a.to_string()
+            self.number(&a.to_string())
         } else if self.format == Format::Latex {
             format!("\\frac{{{}}}{{{}}}", a.numer(), a.denom())
+        } else if self.format == Format::MathMl {
+            let (n, d) = (a.numer().to_string(), a.denom().to_string());
+            format!("<mfrac>{}{}</mfrac>", mathml::num(&n), mathml::num(&d))
         } else {
             a.to_string()
         }
     }
 
-    fn minus(&self) -> &'static str {
+    /// A rational number standing alone: `2`, `−1/2`.
+    pub(crate) fn rational(&self, q: &Q) -> String {
+        let mag = self.magnitude(q);
+        let mag = if mag.is_empty() {
+            self.number("1")
+        } else {
+            mag
+        };
+        if q.is_negative() {
+            format!("{}{mag}", self.minus())
+        } else {
+            mag
+        }
+    }
+
+    /// A scalar symbol (a mass).
+    pub(crate) fn scalar(&self, s: ScalarId) -> String {
+        self.symbol(&self.symbols.scalars[s.0 as usize].name, false)
+    }
+
+    /// Math within text: as it is in plain notations, delimited in LaTeX and MathML.
+    pub(crate) fn inline(&self, math: &str) -> String {
         match self.format {
-            Format::Unicode => "−",
-            _ => "-",
+            Format::Latex => format!("${math}$"),
+            Format::MathMl => format!("<math>{math}</math>"),
+            _ => math.to_string(),
+        }
+    }
+
+    /// The frames and symbols the renderer names.
+    pub(crate) fn symbols(&self) -> &Symbols {
+        self.symbols
+    }
+
+    /// A number written out in digits.
+    pub(crate) fn number(&self, digits: &str) -> String {
+        match self.format {
+            Format::MathMl => mathml::num(digits),
+            _ => digits.to_string(),
+        }
+    }
+
+    fn minus(&self) -> String {
+        match self.format {
+            Format::Unicode => "−".into(),
+            Format::MathMl => mathml::op("−"),
+            _ => "-".into(),
+        }
+    }
+
+    /// The infix operator before a later item of a sum, with its spacing.
+    fn infix(&self, negative: bool) -> String {
+        match (self.format, negative) {
+            // Explicitly infix: an item of a long sum may stand first in a `<math>` of its own
+            // (where a page wraps the sum), and a leading + or − would otherwise be a prefix sign.
+            (Format::MathMl, false) => mathml::infix("+"),
+            (Format::MathMl, true) => mathml::infix("−"),
+            (_, false) => " + ".into(),
+            (_, true) => format!(" {} ", self.minus()),
         }
     }
 
@@ -292,9 +405,10 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Joins signed items: `a + 2 b − c`.
-    fn signed_sum(&self, items: impl Iterator<Item = (Q, String)>) -> String {
-        let mut out = String::new();
+    /// Signed items, each with the sign or operator that joins it to the ones before:
+    /// `a`, ` + 2 b`, ` − c`. Concatenated they are the sum.
+    pub(crate) fn signed_items(&self, items: impl Iterator<Item = (Q, String)>) -> Vec<String> {
+        let mut out = Vec::new();
         for (i, (q, body)) in items.enumerate() {
             let mag = self.magnitude(&q);
             let body = if mag.is_empty() {
@@ -302,15 +416,20 @@ impl<'a> Renderer<'a> {
             } else {
                 format!("{mag} {body}")
             };
-            match (i, q.is_negative()) {
-                (0, false) => out.push_str(&body),
-                (0, true) => out.push_str(&format!("{}{body}", self.minus())),
-                (_, false) => out.push_str(&format!(" + {body}")),
-                (_, true) => out.push_str(&format!(" {} {body}", self.minus())),
-            }
+            out.push(match (i, q.is_negative()) {
+                (0, false) => body,
+                (0, true) => format!("{}{body}", self.minus()),
+                (_, negative) => format!("{}{body}", self.infix(negative)),
+            });
         }
+        out
+    }
+
+    /// Joins signed items: `a + 2 b − c`, or `0` for none.
+    pub(crate) fn signed_sum(&self, items: impl Iterator<Item = (Q, String)>) -> String {
+        let out = self.signed_items(items).concat();
         if out.is_empty() {
-            "0".into()
+            self.number("0")
         } else {
             out
         }
@@ -361,6 +480,13 @@ impl<'a> Renderer<'a> {
         self.signed_sum(groups.iter().map(|(q, s, d)| (*q, self.body(s, d))))
     }
 
+    /// The items of [`Renderer::display`], each with the sign that joins it to the ones before
+    /// (empty for the zero vector): where a line may break, for a page that wraps a long form.
+    pub fn display_items(&self, p: &VPoly) -> Vec<String> {
+        let groups = self.group(p);
+        self.signed_items(groups.iter().map(|(q, s, d)| (*q, self.body(s, d))))
+    }
+
     fn group(&self, p: &VPoly) -> Vec<(Q, Vec<SFactor>, Disp)> {
         // 1. Fold composites on the innermost operand: terms equal but for their last letter whose
         //    coefficients are in the composite's proportions become one term.
@@ -373,7 +499,9 @@ impl<'a> Renderer<'a> {
                 .or_insert((i, Vec::new()));
             e.1.push((*last, *q));
         }
-        let mut items: Vec<(usize, Q, Vec<SFactor>, Vec<Letter>, Disp)> = Vec::new();
+        // (first canonical index, coefficient, scalar factors, outer letters, innermost operand)
+        type Item = (usize, Q, Vec<SFactor>, Vec<Letter>, Disp);
+        let mut items: Vec<Item> = Vec::new();
         for ((scalar, prefix), (first, mut letters)) in inner {
             for (name, parts) in &self.composites {
                 while let Some(lambda) = proportion(&letters, parts) {
