@@ -9,6 +9,11 @@ use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::PathBuf;
 
+mod explain;
+mod report;
+pub use explain::explain;
+pub use report::{page as report_page, report};
+
 /// Symbolic dynamics of a mobile robot with a manipulator: inspect and evaluate derived terms.
 #[derive(Debug, Parser)]
 #[command(name = "dtilde", version)]
@@ -24,6 +29,23 @@ pub struct Cli {
 /// One command of the CLI.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// A static HTML report of every equation × mode, its mathematics in MathML: DIR/index.html.
+    Report {
+        /// The directory to write index.html to.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// The derivation of an equation as numbered steps: each rule and the expression after it.
+    Explain {
+        /// The equation.
+        equation: String,
+        /// The mode.
+        #[arg(long, default_value = "general")]
+        mode: String,
+        /// The notation: unicode, ascii or latex.
+        #[arg(long, default_value = "unicode")]
+        format: Format,
+    },
     /// The equations and their modes.
     List,
     /// An equation fully expanded and simplified under a mode.
@@ -123,6 +145,12 @@ pub fn load_model(path: Option<&std::path::Path>) -> Result<Model, CliError> {
 pub fn run(cli: &Cli) -> Result<String, CliError> {
     let model = load_model(cli.model.as_deref())?;
     match &cli.command {
+        Command::Report { out } => report(cli.model.as_deref(), out),
+        Command::Explain {
+            equation,
+            mode,
+            format,
+        } => explain(&model, equation, mode, *format),
         Command::List => Ok(list(&model)),
         Command::Show {
             equation,

@@ -23,6 +23,7 @@ pub mod derive;
 pub mod equiv;
 pub mod error;
 pub mod eval;
+pub mod explain;
 pub mod mode;
 pub mod model;
 pub mod parse;

@@ -1,0 +1,31 @@
+//! `dtilde explain`: the derivation of an equation as numbered steps.
+
+use super::CliError;
+use dtilde_symbolic::explain::explain as derive_steps;
+use dtilde_symbolic::{Format, Model, Renderer};
+
+/// `dtilde explain`: the heading `show` prints, then each step's rule and the expression after
+/// it; the last expression is the form `show` prints.
+pub fn explain(
+    model: &Model,
+    equation: &str,
+    mode: &str,
+    format: Format,
+) -> Result<String, CliError> {
+    let explanation = derive_steps(model, equation, mode).map_err(CliError::new)?;
+    let r = Renderer::new(model, format);
+    let title = model
+        .equation(equation)
+        .map_err(CliError::new)?
+        .doc
+        .first()
+        .cloned()
+        .unwrap_or_default();
+    let mut out = format!("{} [{}] {title}\n", explanation.equation, explanation.mode);
+    for (i, step) in explanation.steps.iter().enumerate() {
+        let equals = if i == 0 { "" } else { "= " };
+        out.push_str(&format!("({}) {}\n", i + 1, step.describe(&r)));
+        out.push_str(&format!("    {equals}{}\n", step.expression(&r)));
+    }
+    Ok(out)
+}

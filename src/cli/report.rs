@@ -1,0 +1,275 @@
+//! `dtilde report`: one static page showing every equation × mode, its mathematics in MathML.
+//!
+//! The page is XHTML (well-formed XML, namespaces declared), so that it reads the same as XML and
+//! as HTML; it has no script and refers to nothing outside itself. Long sums are written as one
+//! `<math>` element per item, so the browser can wrap a form between its terms (MathML Core has
+//! no line breaking of its own). One element or item a line, so a snapshot diff stays readable.
+
+use super::CliError;
+use dtilde_codegen::{Kernel, OpCount, Options};
+use dtilde_symbolic::audit::{self, Comparison, Finding, Note};
+use dtilde_symbolic::explain::Tree;
+use dtilde_symbolic::poly::Term;
+use dtilde_symbolic::{Format, Model, PrintedForm, Renderer, VPoly, Q};
+use std::fmt::Write;
+use std::path::Path;
+
+const MATHML: &str = "http://www.w3.org/1998/Math/MathML";
+
+const STYLE: &str = "
+body { font-family: 'DejaVu Sans', sans-serif; margin: 2em auto; max-width: 74em; \
+padding: 0 1.5em; color: #1d1d1f; line-height: 1.45; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; }
+h2 { font-size: 1.3em; margin-top: 2em; border-bottom: 1px solid #bbb; }
+h3 { font-size: 1.05em; margin: 1.4em 0 0.4em; }
+nav ul { columns: 3; }
+math { font-size: 1.15em; font-family: 'STIX Two Math', 'Latin Modern Math', \
+'DejaVu Math TeX Gyre', 'Cambria Math', math; }
+.form { margin: 0.4em 0 0.6em 1em; padding: 0.2em 0; overflow-x: auto; overflow-y: hidden; }
+.form math { margin-right: 0.25em; }
+table.counts { border-collapse: collapse; margin: 0.3em 0 0.6em 1em; font-size: 0.92em; }
+table.counts th, table.counts td { border: 1px solid #ccc; padding: 0.15em 0.6em; text-align: right; }
+table.counts th { background: #f2f2f2; font-weight: normal; }
+ol.terms { margin: 0.2em 0 0.4em 1em; columns: 2; column-gap: 3em; }
+ol.terms li { margin: 0.1em 0; break-inside: avoid; }
+details { margin: 0.2em 0 0.4em 1em; }
+.audit { margin: 0.5em 0 0.5em 1em; padding: 0.1em 0.8em; border-left: 3px solid #ccc; }
+.audit p { margin: 0.3em 0; }
+p.differences { margin: 0.3em 0 0.3em 1em; line-height: 2.4; }
+p.differences span { padding: 0.1em 0.35em; margin: 0 0.1em; border-radius: 0.2em; \
+white-space: nowrap; }
+.verdict { font-weight: bold; padding: 0 0.4em; border-radius: 0.2em; }
+.matches { background: #d8f0d8; }
+.differs { background: #f8dcd4; }
+.ill-formed { background: #f5ecc6; }
+.missing { background: #e4f4e4; }
+.extra { background: #fbe6e0; }
+.extra math { text-decoration: line-through; }
+";
+
+/// `dtilde report --out DIR`: writes the page of the model (the paper's, with its printed forms,
+/// without `model`) to DIR/index.html and says where.
+pub fn report(model: Option<&Path>, out: &Path) -> Result<String, CliError> {
+    let model = match model {
+        None => Model::paper_printed(),
+        Some(_) => super::load_model(model)?,
+    };
+    let html = page(&model)?;
+    let path = out.join("index.html");
+    std::fs::create_dir_all(out)
+        .and_then(|_| std::fs::write(&path, html))
+        .map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))?;
+    Ok(format!("wrote {}\n", path.display()))
+}
+
+/// The text that a page may contain as character data or an attribute value.
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A `<math>` element around MathML content.
+fn math(content: &str) -> String {
+    format!("<math xmlns=\"{MATHML}\">{content}</math>")
+}
+
+/// The page of every equation × mode of `model`, with the audit of its printed forms.
+pub fn page(model: &Model) -> Result<String, CliError> {
+    let r = Renderer::new(model, Format::MathMl);
+    let findings = audit::audit(model).map_err(CliError::new)?;
+    let mut body = String::new();
+    let mut nav = String::new();
+    for eq in &model.equations {
+        let title = eq.doc.first().map(String::as_str).unwrap_or("");
+        let quantity = Tree::from_arena(model, eq.expr).render(&r, false);
+        let _ = writeln!(
+            body,
+            "<section id=\"{0}\">\n<h2>{0}: {1}</h2>",
+            eq.name,
+            escape(title)
+        );
+        for mode in &model.modes {
+            let id = format!("{}-{}", eq.name, mode.name);
+            let _ = writeln!(
+                nav,
+                "<li><a href=\"#{id}\">{} [{}]</a></li>",
+                eq.name, mode.name
+            );
+            let printed: Vec<&Finding> = findings
+                .iter()
+                .filter(|f| {
+                    let p = &model.printed[f.index];
+                    p.equation == eq.name && p.mode == mode.name
+                })
+                .collect();
+            body.push_str(&section(
+                model,
+                &r,
+                (&eq.name, &mode.name),
+                &quantity,
+                &printed,
+            )?);
+        }
+        body.push_str("</section>\n");
+    }
+    let mut out = String::new();
+    out.push_str("<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n");
+    out.push_str("<head>\n<meta charset=\"utf-8\"/>\n<title>dtilde report</title>\n");
+    let _ = writeln!(out, "<style>{STYLE}</style>\n</head>\n<body>");
+    out.push_str("<h1>dtilde: the derived forms of the model</h1>\n");
+    out.push_str(
+        "<p>Every equation under every mode: the form grouped for reading, its canonical terms, \
+         their counts and the operation counts of its kernel, and the paper's printed forms \
+         audited against it. Each form is computed from the model when the page is made.</p>\n",
+    );
+    let _ = writeln!(
+        out,
+        "<nav>\n<ul>\n{nav}</ul>\n</nav>\n{body}</body>\n</html>"
+    );
+    Ok(out)
+}
+
+/// One equation under one mode.
+fn section(
+    model: &Model,
+    r: &Renderer<'_>,
+    (equation, mode): (&str, &str),
+    quantity: &str,
+    printed: &[&Finding],
+) -> Result<String, CliError> {
+    let d = model.derive(equation, mode).map_err(CliError::new)?;
+    let kernel = Kernel::new(model, equation, mode).map_err(CliError::new)?;
+    let mut out = format!("<section id=\"{equation}-{mode}\">\n<h3>{equation} [{mode}]</h3>\n");
+    out.push_str(&form(r, Some(quantity), &r.display_items(d.form())));
+    out.push_str(&counts(
+        d.form().len(),
+        d.applied.neglected.len(),
+        kernel.count(Options::OPTIMISED),
+        kernel.count(Options::NAIVE),
+    ));
+    out.push_str(&terms(r, d.form()));
+    if !d.applied.neglected.is_empty() {
+        let _ = writeln!(
+            out,
+            "<details>\n<summary>the {} terms the mode neglects</summary>",
+            d.applied.neglected.len()
+        );
+        out.push_str(&terms(r, &d.applied.neglected));
+        out.push_str("</details>\n");
+    }
+    for f in printed {
+        out.push_str(&finding(model, r, f));
+    }
+    out.push_str("</section>\n");
+    Ok(out)
+}
+
+/// `lhs = items` (or the items alone), one `<math>` an item so that the line can wrap between
+/// terms.
+fn form(r: &Renderer<'_>, lhs: Option<&str>, items: &[String]) -> String {
+    let mut out = String::from("<p class=\"form\">\n");
+    if let Some(lhs) = lhs {
+        let _ = writeln!(out, "{}", math(&format!("{lhs}<mo>=</mo>")));
+    }
+    if items.is_empty() {
+        let _ = writeln!(out, "{}", math(&r.display(&VPoly::zero())));
+    }
+    for item in items {
+        let _ = writeln!(out, "{}", math(item));
+    }
+    out.push_str("</p>\n");
+    out
+}
+
+/// The term and operation counts.
+fn counts(terms: usize, neglected: usize, optimised: OpCount, naive: OpCount) -> String {
+    let ops = |c: OpCount| format!("<td>{}</td><td>{}</td><td>{}</td>", c.mul, c.add, c.neg);
+    format!(
+        "<table class=\"counts\">\n\
+         <tr><th>terms</th><th>neglected</th><th>kernel</th><th>mul</th><th>add</th><th>neg</th></tr>\n\
+         <tr><td rowspan=\"2\">{terms}</td><td rowspan=\"2\">{neglected}</td><td>optimised</td>{}</tr>\n\
+         <tr><td>naive</td>{}</tr>\n</table>\n",
+        ops(optimised),
+        ops(naive)
+    )
+}
+
+/// The canonical terms of `p` as a numbered list, each in its own `<math>`.
+fn terms(r: &Renderer<'_>, p: &VPoly) -> String {
+    let mut out = String::from("<ol class=\"terms\">\n");
+    for line in r.canonical_lines(p) {
+        let _ = writeln!(out, "<li>{}</li>", math(&line));
+    }
+    out.push_str("</ol>\n");
+    out
+}
+
+/// One printed form's audit: its verdict, the form as printed, and the terms by which it differs
+/// from the derived form marked, those it lacks and those it has in excess.
+fn finding(model: &Model, r: &Renderer<'_>, f: &Finding) -> String {
+    let p = &model.printed[f.index];
+    let verdict = f.verdict.as_str();
+    let mut out = format!(
+        "<div class=\"audit\">\n<p>printed {}: <span class=\"verdict {verdict}\">{verdict}</span>",
+        escape(&p.label)
+    );
+    if let PrintedForm::IllFormed { reason, .. } = &p.form {
+        let _ = write!(out, ", {}", escape(reason));
+    }
+    out.push_str("</p>\n");
+    if let Some(c) = &f.comparison {
+        if matches!(p.form, PrintedForm::IllFormed { .. }) {
+            let reading = if c.matches { "matches" } else { "differs" };
+            let _ = writeln!(out, "<p>its nearest reading {reading}:</p>");
+        }
+        let printed = Tree::from_arena(model, c.expr).render_items(r);
+        out.push_str(&form(r, None, &printed));
+        out.push_str(&differences(r, c));
+    }
+    out.push_str("</div>\n");
+    out
+}
+
+/// Some canonical terms and their coefficients.
+type Terms<'a> = Vec<(&'a Term, &'a Q)>;
+
+/// The terms a printed form lacks and those it has in excess, each marked, as runs of terms
+/// that wrap (an excess can be dozens of terms).
+fn differences(r: &Renderer<'_>, c: &Comparison) -> String {
+    let dropped = c.notes.iter().find_map(|n| match n {
+        Note::KeepsTruncated { terms, .. } => Some(terms),
+        _ => None,
+    });
+    let by_mode = |t: &Term| dropped.is_some_and(|p| p.terms.contains_key(t));
+    let groups: [(&str, &str, Terms<'_>); 3] = [
+        ("lacks", "missing", c.missing.terms.iter().collect()),
+        (
+            "has in excess",
+            "extra",
+            c.extra.terms.iter().filter(|(t, _)| !by_mode(t)).collect(),
+        ),
+        (
+            "has in excess, terms the mode drops:",
+            "extra",
+            c.extra.terms.iter().filter(|(t, _)| by_mode(t)).collect(),
+        ),
+    ];
+    let mut out = String::new();
+    for (words, class, terms) in groups {
+        if terms.is_empty() {
+            continue;
+        }
+        let _ = writeln!(out, "<p class=\"differences\">{words}");
+        for (t, q) in terms {
+            let _ = writeln!(
+                out,
+                "<span class=\"{class}\">{}</span>",
+                math(&r.term(t, q))
+            );
+        }
+        out.push_str("</p>\n");
+    }
+    out
+}

@@ -1,0 +1,333 @@
+//! The unexpanded forms a derivation passes through: expressions with derivatives still applied
+//! to sums and products, composites still named, products not yet multiplied out.
+//!
+//! The arena cannot hold these for the explanation because it interns, and writing a step out
+//! means keeping what a person wrote apart from its canonical form (`a × a` stays until the step
+//! that says it is zero). Each tree still has a value: [`Tree::expand`] sends it through the
+//! engine's own expansion, which is how the tests show that every step keeps the value.
+
+use crate::arena::{Arena, Expanded, ExprId, Kind, Node};
+use crate::derive::Differentiator;
+use crate::error::DeriveError;
+use crate::model::Model;
+use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
+use crate::render::Renderer;
+use crate::symbols::{FrameId, Letter, ScalarId};
+use num_traits::{One, Zero};
+use std::collections::HashMap;
+
+/// An expression as a derivation writes it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Tree {
+    /// The zero vector or scalar.
+    Zero(Kind),
+    /// An input atom.
+    Letter(Letter),
+    /// A named composite and its definition, shown by name until it is written out.
+    Composite(String, Box<Tree>),
+    /// A constant scalar symbol (a mass).
+    Scalar(ScalarId),
+    /// A rational constant standing alone as a scalar (a coefficient of a vector is in a `Sum`).
+    Const(Q),
+    /// A linear combination of operands of one kind, never empty.
+    Sum(Vec<(Q, Tree)>),
+    /// A scalar times a scalar or a vector.
+    Mul(Box<Tree>, Box<Tree>),
+    /// A cross product.
+    Cross(Box<Tree>, Box<Tree>),
+    /// A dot product.
+    Dot(Box<Tree>, Box<Tree>),
+    /// The `order`-th local derivative in `frame`, not yet carried out.
+    Deriv {
+        /// The frame it is seen from.
+        frame: FrameId,
+        /// Its order, 1 or more.
+        order: u32,
+        /// The differentiated expression.
+        expr: Box<Tree>,
+    },
+}
+
+impl Tree {
+    /// The tree of an arena expression, as the model writes it: composites named, nested sums
+    /// flattened, constant factors written as coefficients.
+    pub fn from_arena(model: &Model, id: ExprId) -> Tree {
+        let names: HashMap<ExprId, &str> = model
+            .composites
+            .iter()
+            .rev() // the first of two composites with one definition names it
+            .map(|c| (c.expr, c.name.as_str()))
+            .collect();
+        convert(&model.arena, &names, id, true).tidy(model)
+    }
+
+    /// Whether the tree is a vector or a scalar.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Tree::Zero(k) => *k,
+            Tree::Letter(_) | Tree::Composite(..) | Tree::Cross(..) => Kind::Vector,
+            Tree::Scalar(_) | Tree::Const(_) | Tree::Dot(..) => Kind::Scalar,
+            Tree::Sum(items) => items[0].1.kind(),
+            Tree::Mul(_, x) | Tree::Deriv { expr: x, .. } => x.kind(),
+        }
+    }
+
+    /// Whether a derivative is still to be carried out somewhere in the tree.
+    pub fn has_derivative(&self) -> bool {
+        self.any(&|t| matches!(t, Tree::Deriv { .. }))
+    }
+
+    /// Whether `pred` holds for this tree or a subtree.
+    pub fn any(&self, pred: &dyn Fn(&Tree) -> bool) -> bool {
+        pred(self) || self.children().into_iter().any(|c| c.any(pred))
+    }
+
+    /// The operands of the tree's top node.
+    pub fn children(&self) -> Vec<&Tree> {
+        match self {
+            Tree::Zero(_) | Tree::Letter(_) | Tree::Scalar(_) | Tree::Const(_) => Vec::new(),
+            Tree::Composite(_, t) | Tree::Deriv { expr: t, .. } => vec![t],
+            Tree::Sum(items) => items.iter().map(|(_, t)| t).collect(),
+            Tree::Mul(a, b) | Tree::Cross(a, b) | Tree::Dot(a, b) => vec![a, b],
+        }
+    }
+
+    /// The tree with `f` applied to each child (not to the tree itself).
+    pub fn map_children(&self, f: &mut dyn FnMut(&Tree) -> Tree) -> Tree {
+        let mut two = |a: &Tree, b: &Tree| (Box::new(f(a)), Box::new(f(b)));
+        match self {
+            Tree::Zero(_) | Tree::Letter(_) | Tree::Scalar(_) | Tree::Const(_) => self.clone(),
+            Tree::Mul(a, b) => {
+                let (a, b) = two(a, b);
+                Tree::Mul(a, b)
+            }
+            Tree::Cross(a, b) => {
+                let (a, b) = two(a, b);
+                Tree::Cross(a, b)
+            }
+            Tree::Dot(a, b) => {
+                let (a, b) = two(a, b);
+                Tree::Dot(a, b)
+            }
+            Tree::Composite(n, t) => Tree::Composite(n.clone(), Box::new(f(t))),
+            Tree::Sum(items) => Tree::Sum(items.iter().map(|(q, t)| (*q, f(t))).collect()),
+            Tree::Deriv { frame, order, expr } => Tree::Deriv {
+                frame: *frame,
+                order: *order,
+                expr: Box::new(f(expr)),
+            },
+        }
+    }
+
+    /// The same value in simpler writing, bottom up: zeros dropped, nested sums flattened, and
+    /// d̃H of an atom at home in H written as the next atom (d̃₀(Ω) is the input d̃₀Ω; the two
+    /// print alike, so this is notation, not a step).
+    pub fn tidy(&self, model: &Model) -> Tree {
+        let t = self.map_children(&mut |c| c.tidy(model));
+        let zero = Tree::Zero(t.kind());
+        let is_zero = |x: &Tree| matches!(x, Tree::Zero(_));
+        match t {
+            Tree::Mul(ref a, ref b) | Tree::Cross(ref a, ref b) | Tree::Dot(ref a, ref b)
+                if is_zero(a) || is_zero(b) =>
+            {
+                zero
+            }
+            Tree::Deriv { ref expr, .. } if is_zero(expr) => zero,
+            Tree::Deriv {
+                frame,
+                order: 1,
+                ref expr,
+            } => match **expr {
+                // `explain` derives the equation first, so every order met here is within the
+                // limits and `raised` has a next order.
+                Tree::Letter(l) if model.symbols.home(l) == frame => match l.raised(1) {
+                    Some(next) if model.symbols.exists(next) => Tree::Letter(next),
+                    _ => t,
+                },
+                _ => t,
+            },
+            Tree::Sum(items) => {
+                let mut flat = Vec::new();
+                for (q, item) in items {
+                    match item {
+                        Tree::Zero(_) => {}
+                        Tree::Sum(inner) => flat.extend(inner.into_iter().map(|(r, x)| (q * r, x))),
+                        other => flat.push((q, other)),
+                    }
+                }
+                match flat.len() {
+                    0 => zero,
+                    1 if flat[0].0.is_one() => flat.pop().expect("one item").1,
+                    _ => Tree::Sum(flat),
+                }
+            }
+            other => other,
+        }
+    }
+
+    /// The canonical expansion of the tree by the engine (derivatives by its transport theorem).
+    pub fn expand(&self, model: &Model) -> Result<Expanded, DeriveError> {
+        let diff = Differentiator::new(&model.symbols, model.limits);
+        expand(self, &diff, &model.limits)
+    }
+
+    /// The tree rendered; `nested` brackets a sum or a product, as an operand needs.
+    pub fn render(&self, r: &Renderer<'_>, nested: bool) -> String {
+        let bracket = |s: String| if nested { r.paren(s) } else { s };
+        match self {
+            Tree::Zero(_) => r.number("0"),
+            Tree::Letter(l) => r.letter(*l),
+            Tree::Composite(name, _) => r.symbol(name, true),
+            Tree::Scalar(s) => r.scalar(*s),
+            Tree::Const(q) => r.rational(q),
+            Tree::Sum(_) => bracket(self.render_items(r).concat()),
+            Tree::Mul(s, x) => bracket(format!("{} {}", s.render(r, true), x.render(r, true))),
+            Tree::Cross(a, b) => bracket(format!(
+                "{}{}{}",
+                a.render(r, true),
+                r.cross_op(),
+                b.render(r, true)
+            )),
+            Tree::Dot(a, b) => bracket(format!(
+                "{}{}{}",
+                a.render(r, true),
+                r.dot_op(),
+                b.render(r, true)
+            )),
+            Tree::Deriv { frame, order, expr } => {
+                let atom = match **expr {
+                    Tree::Letter(l) => l.order() == 0,
+                    Tree::Composite(..) | Tree::Scalar(_) => true,
+                    _ => false,
+                };
+                r.derivative(*frame, *order, &expr.render(r, false), atom)
+            }
+        }
+    }
+
+    /// The tree as the items of a sum, each with the sign that joins it to those before: where
+    /// a page may break a long line. A tree that is not a sum is one item.
+    pub fn render_items(&self, r: &Renderer<'_>) -> Vec<String> {
+        match self {
+            // An item needs no brackets unless it is a sum (as in the canonical display,
+            // `2 Ω × (w₁ × p)`); tidy trees have none, the rules' statements may.
+            Tree::Sum(items) => r.signed_items(
+                items
+                    .iter()
+                    .map(|(q, t)| (*q, t.render(r, matches!(t, Tree::Sum(_))))),
+            ),
+            other => vec![other.render(r, false)],
+        }
+    }
+}
+
+/// An arena node as a tree; `top` keeps the equation itself from being named as a composite.
+fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) -> Tree {
+    let sub = |i: ExprId| Box::new(convert(arena, names, i, false));
+    let tree = match arena.node(id) {
+        Node::Letter(l) => Tree::Letter(*l),
+        Node::Scalar(s) => Tree::Scalar(*s),
+        Node::Const(q) => Tree::Const(*q),
+        Node::Sum(items) => Tree::Sum(items.iter().map(|&i| (Q::one(), *sub(i))).collect()),
+        Node::Mul(s, x) => match arena.node(*s) {
+            Node::Const(q) => Tree::Sum(vec![(*q, *sub(*x))]),
+            _ => Tree::Mul(sub(*s), sub(*x)),
+        },
+        Node::Cross(a, b) => Tree::Cross(sub(*a), sub(*b)),
+        Node::Dot(a, b) => Tree::Dot(sub(*a), sub(*b)),
+        Node::Deriv { frame, order, expr } => Tree::Deriv {
+            frame: *frame,
+            order: *order,
+            expr: sub(*expr),
+        },
+    };
+    match names.get(&id) {
+        Some(name) if !top => Tree::Composite(name.to_string(), Box::new(tree)),
+        _ => tree,
+    }
+}
+
+fn expand(t: &Tree, diff: &Differentiator<'_>, lim: &Limits) -> Result<Expanded, DeriveError> {
+    let go = |x: &Tree| expand(x, diff, lim);
+    Ok(match t {
+        Tree::Zero(Kind::Vector) => Expanded::Vector(VPoly::zero()),
+        Tree::Zero(Kind::Scalar) => Expanded::Scalar(SPoly::default()),
+        Tree::Letter(l) => Expanded::Vector(VPoly::letter(*l)),
+        Tree::Composite(_, def) => go(def)?,
+        Tree::Scalar(s) => Expanded::Scalar(SPoly::factor(SFactor::Sym(*s))),
+        Tree::Const(q) => Expanded::Scalar(SPoly::constant(*q)),
+        Tree::Sum(items) => {
+            let mut acc = go(&Tree::Zero(t.kind()))?;
+            for (q, item) in items {
+                match (&mut acc, go(item)?) {
+                    (Expanded::Vector(a), Expanded::Vector(b)) => a.add_scaled(&b, q, lim)?,
+                    (Expanded::Scalar(a), Expanded::Scalar(b)) => a.add_scaled(&b, q, lim)?,
+                    _ => unreachable!("a sum's operands are of one kind"),
+                }
+            }
+            acc
+        }
+        Tree::Mul(s, x) => match (go(s)?, go(x)?) {
+            (Expanded::Scalar(s), Expanded::Vector(v)) => Expanded::Vector(v.scale(&s, lim)?),
+            (Expanded::Scalar(s), Expanded::Scalar(x)) => Expanded::Scalar(s.mul(&x, lim)?),
+            _ => unreachable!("the left factor of a product is a scalar"),
+        },
+        Tree::Cross(a, b) | Tree::Dot(a, b) => match (go(a)?, go(b)?) {
+            (Expanded::Vector(a), Expanded::Vector(b)) if matches!(t, Tree::Cross(..)) => {
+                Expanded::Vector(a.cross(&b, lim)?)
+            }
+            (Expanded::Vector(a), Expanded::Vector(b)) => Expanded::Scalar(a.dot(&b, lim)?),
+            _ => unreachable!("cross and dot products take vectors"),
+        },
+        Tree::Deriv { frame, order, expr } => {
+            let mut e = go(expr)?;
+            for _ in 0..*order {
+                e = match e {
+                    Expanded::Vector(v) => Expanded::Vector(diff.vector(&v, *frame)?),
+                    Expanded::Scalar(s) => Expanded::Scalar(diff.scalar(&s)?),
+                };
+            }
+            e
+        }
+    })
+}
+
+/// A linear combination of `kind`: the zero of that kind when there are no items.
+pub fn sum(items: Vec<(Q, Tree)>, kind: Kind) -> Tree {
+    if items.is_empty() {
+        Tree::Zero(kind)
+    } else {
+        Tree::Sum(items)
+    }
+}
+
+/// The tree multiplied out: a sum of coefficient × product of atoms, in the order written.
+pub fn monomials(t: &Tree) -> Vec<(Q, Tree)> {
+    let pairs = |a: &Tree, b: &Tree, make: fn(Box<Tree>, Box<Tree>) -> Tree| {
+        let mut out = Vec::new();
+        for (qa, ma) in monomials(a) {
+            for (qb, mb) in monomials(b) {
+                // A constant factor of a product is a coefficient.
+                let (q, m) = match ma {
+                    Tree::Const(c) => (qa * qb * c, mb.clone()),
+                    _ => (qa * qb, make(Box::new(ma.clone()), Box::new(mb.clone()))),
+                };
+                out.push((q, m));
+            }
+        }
+        out
+    };
+    match t {
+        Tree::Zero(_) => Vec::new(),
+        Tree::Composite(_, def) => monomials(def),
+        Tree::Sum(items) => items
+            .iter()
+            .flat_map(|(q, x)| monomials(x).into_iter().map(move |(r, m)| (*q * r, m)))
+            .collect(),
+        Tree::Mul(a, b) => pairs(a, b, Tree::Mul),
+        Tree::Cross(a, b) => pairs(a, b, Tree::Cross),
+        Tree::Dot(a, b) => pairs(a, b, Tree::Dot),
+        Tree::Const(q) if q.is_zero() => Vec::new(),
+        other => vec![(Q::one(), other.clone())],
+    }
+}

@@ -1,0 +1,153 @@
+//! `dtilde explain`: every step keeps the value of the one before it (the mode's steps excepted,
+//! which are checked against what the mode assumes), the last step is the form `show` prints,
+//! and the derivation of eq7 is guarded by snapshots in every mode.
+
+use dtilde::cli::{explain, show};
+use dtilde::symbolic::explain::{explain as steps_of, Form, Rule};
+use dtilde::symbolic::mode::degree;
+use dtilde::symbolic::{chain_model, Assignment, Expanded, Format, Model, VPoly, Q};
+use nalgebra::Vector3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+const EQUATIONS: [&str; 3] = ["eq7", "eq21", "eq31"];
+const MODES: [&str; 3] = ["general", "fixed", "limited"];
+const POINTS: usize = 20;
+
+/// The value of each step: an intermediate form through the engine's expansion, a canonical
+/// form as it is.
+fn values(model: &Model, equation: &str, mode: &str) -> Vec<(Rule, VPoly)> {
+    let explanation = steps_of(model, equation, mode).unwrap();
+    let value = |form: &Form| match form {
+        Form::Tree(t) => match t.expand(model).unwrap() {
+            Expanded::Vector(v) => v,
+            Expanded::Scalar(_) => panic!("{equation}: a step became a scalar"),
+        },
+        Form::Canonical(p) => p.clone(),
+    };
+    explanation
+        .steps
+        .iter()
+        .map(|s| (s.rule.clone(), value(&s.form)))
+        .collect()
+}
+
+/// Random inputs for every letter of `forms`.
+fn random_point(rng: &mut StdRng, forms: &[&VPoly]) -> Assignment<f64> {
+    let mut a = Assignment::default();
+    for form in forms {
+        for l in form.letters() {
+            let mut c = || rng.random_range(-2.0..2.0);
+            a.vectors.entry(l).or_insert(Vector3::new(c(), c(), c()));
+        }
+        for s in form.scalar_symbols() {
+            a.scalars.entry(s).or_insert(rng.random_range(0.5..3.0));
+        }
+    }
+    a
+}
+
+fn assert_close(a: Vector3<f64>, b: Vector3<f64>, what: &str) {
+    let scale = 1.0 + a.norm().max(b.norm());
+    assert!((a - b).norm() <= 1e-12 * scale, "{what}: {a:?} != {b:?}");
+}
+
+fn check_values(model: &Model, equation: &str, mode: &str, rng: &mut StdRng) {
+    let derived = model.derive(equation, mode).unwrap();
+    let steps = values(model, equation, mode);
+    let collected = steps
+        .iter()
+        .position(|(r, _)| *r == Rule::Collect)
+        .expect("a collect step");
+    // Up to the collected terms, every step is the same value, numerically and exactly.
+    for pair in steps[..=collected].windows(2) {
+        let ((_, before), (rule, after)) = (&pair[0], &pair[1]);
+        for _ in 0..POINTS {
+            let point = random_point(rng, &[before, after]);
+            let what = format!("{equation} [{mode}] at {rule:?}");
+            assert_close(point.eval(before), point.eval(after), &what);
+        }
+        assert_eq!(before, after, "{equation} [{mode}] at {rule:?}");
+    }
+    assert_eq!(steps[collected].1, derived.full);
+    // After it, the mode: zeroes substituted, then the truncation drops exactly what it names.
+    let mode_model = model.mode(mode).unwrap();
+    let mut previous = &derived.full;
+    for (rule, form) in &steps[collected + 1..] {
+        match rule {
+            Rule::Zero { letters, .. } => {
+                for _ in 0..POINTS {
+                    let mut point = random_point(rng, &[previous]);
+                    point.vectors.retain(|l, _| !mode_model.zeroes(*l));
+                    assert_close(point.eval(previous), point.eval(form), "zeroes substituted");
+                }
+                assert!(letters.iter().all(|&l| mode_model.zeroes(l)));
+            }
+            Rule::Truncate {
+                dropped,
+                truncations,
+                ..
+            } => {
+                let mut sum = form.clone();
+                sum.add_scaled(dropped, &Q::from(1), &model.limits).unwrap();
+                assert_eq!(&sum, previous, "kept + dropped is the form before");
+                for t in dropped.terms.keys() {
+                    assert!(truncations.iter().any(|tr| degree(t, tr) >= tr.degree));
+                }
+            }
+            other => panic!("{equation} [{mode}]: {other:?} after the collected terms"),
+        }
+        previous = form;
+    }
+    assert_eq!(previous, derived.form());
+}
+
+#[test]
+fn every_step_keeps_the_value() {
+    let mut rng = StdRng::seed_from_u64(7);
+    let model = Model::paper();
+    for eq in EQUATIONS {
+        for mode in MODES {
+            check_values(&model, eq, mode, &mut rng);
+        }
+    }
+    let chain = Model::parse(&chain_model(3)).unwrap();
+    for mode in ["general", "limited"] {
+        check_values(&chain, "eq21", mode, &mut rng);
+    }
+}
+
+#[test]
+fn the_last_step_is_the_form_show_prints() {
+    let model = Model::paper();
+    for format in [Format::Unicode, Format::Latex, Format::Ascii] {
+        for eq in EQUATIONS {
+            for mode in MODES {
+                let shown = show(&model, eq, mode, format).unwrap();
+                let explained = explain(&model, eq, mode, format).unwrap();
+                let form = shown.lines().nth(1).unwrap();
+                let last = explained.lines().last().unwrap().trim_start();
+                assert_eq!(last, form, "{eq} [{mode}] {format:?}");
+                assert_eq!(shown.lines().next(), explained.lines().next());
+            }
+        }
+    }
+}
+
+#[test]
+fn explain_reports_unknown_names() {
+    let model = Model::paper();
+    let err = explain(&model, "eq8", "general", Format::Unicode).unwrap_err();
+    assert!(err.to_string().contains("unknown equation `eq8`"), "{err}");
+    let err = explain(&model, "eq7", "slow", Format::Unicode).unwrap_err();
+    assert!(err.to_string().contains("unknown mode `slow`"), "{err}");
+}
+
+#[test]
+fn eq7_step_by_step() {
+    let model = Model::paper();
+    for mode in MODES {
+        let text = explain(&model, "eq7", mode, Format::Unicode).unwrap();
+        insta::assert_snapshot!(format!("explain_eq7_{mode}_unicode"), text);
+    }
+}
