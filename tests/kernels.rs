@@ -45,8 +45,10 @@ fn scenario(k: &Kernel, rng: &mut StdRng) -> Scenario {
 #[test]
 fn every_paper_kernel_is_compiled() {
     let model = Model::paper();
-    let mut names: Vec<(String, String)> =
-        KERNELS.iter().map(|k| (k.equation.to_string(), k.mode.to_string())).collect();
+    let mut names: Vec<(String, String)> = KERNELS
+        .iter()
+        .map(|k| (k.equation.to_string(), k.mode.to_string()))
+        .collect();
     names.sort();
     let mut expected = Vec::new();
     for eq in &model.equations {
@@ -74,14 +76,26 @@ fn f64_kernels_equal_the_interpreter_and_the_truth() {
                 .iter()
                 .map(|n| (n.to_string(), Value::Vector(s.inputs()[*n].into())))
                 .collect();
-            let interp = Assignment::for_form(&model, d.form(), &named).unwrap().eval(d.form());
+            let interp = Assignment::for_form(&model, d.form(), &named)
+                .unwrap()
+                .eval(d.form());
             vs_interp = vs_interp.max(rel_err(&got, &interp));
             if k.mode != "limited" {
                 vs_truth = vs_truth.max(rel_err(&got, &truth_of(k.equation, &s)));
             }
         }
-        assert!(vs_interp <= 1e-12, "{} {}: vs interpreter {vs_interp:e}", k.equation, k.mode);
-        assert!(vs_truth <= 1e-12, "{} {}: vs truth {vs_truth:e}", k.equation, k.mode);
+        assert!(
+            vs_interp <= 1e-12,
+            "{} {}: vs interpreter {vs_interp:e}",
+            k.equation,
+            k.mode
+        );
+        assert!(
+            vs_truth <= 1e-12,
+            "{} {}: vs truth {vs_truth:e}",
+            k.equation,
+            k.mode
+        );
     }
 }
 
@@ -127,7 +141,8 @@ fn limited_kernels_are_the_first_order_part_of_the_general_kernels() {
             args.0, args.1, args.2, args.3, p.0, p.1, p.2, p.3,
         );
         assert!(rel_err(&(kept + neglected), &truth::truth_eq7(&s)) <= 1e-12);
-        let only = dtilde_generated::eq7_limited(args.0, args.1, args.2, args.3, p.0, p.1, p.2, p.3);
+        let only =
+            dtilde_generated::eq7_limited(args.0, args.1, args.2, args.3, p.0, p.1, p.2, p.3);
         assert_eq!(only, kept);
     }
 }
@@ -146,7 +161,12 @@ fn f32_kernels_equal_the_truth_within_single_precision() {
             let got = eval::<f32>(k.equation, k.mode, &inputs(k, &s, |x| x as f32), &[]).unwrap();
             worst = worst.max(rel_err(&got.map(f64::from), &truth_of(k.equation, &s)));
         }
-        assert!(worst <= 1e-4, "{} {}: f32 error {worst:e}", k.equation, k.mode);
+        assert!(
+            worst <= 1e-4,
+            "{} {}: f32 error {worst:e}",
+            k.equation,
+            k.mode
+        );
     }
 }
 

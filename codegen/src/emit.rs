@@ -13,7 +13,12 @@ fn ident(s: &str) -> Ident {
 }
 
 /// The expression of one scalar operation; leaves are written in place, others by name.
-fn operand(p: &SDag, id: SId, args: &HashMap<InputKind, Ident>, names: &HashMap<SId, usize>) -> TokenStream {
+fn operand(
+    p: &SDag,
+    id: SId,
+    args: &HashMap<InputKind, Ident>,
+    names: &HashMap<SId, usize>,
+) -> TokenStream {
     match &p.ops[id.0 as usize] {
         SOp::Component(l, i) => {
             let arg = &args[&InputKind::Vector(*l)];
@@ -106,7 +111,13 @@ fn params(inputs: &[Input]) -> Vec<TokenStream> {
 
 /// Doc attributes, one a line, so that formatted code shows them as `///` comments.
 fn doc_attrs(doc: &str) -> TokenStream {
-    let lines = doc.lines().map(|l| if l.is_empty() { String::new() } else { format!(" {l}") });
+    let lines = doc.lines().map(|l| {
+        if l.is_empty() {
+            String::new()
+        } else {
+            format!(" {l}")
+        }
+    });
     quote!(#(#[doc = #lines])*)
 }
 

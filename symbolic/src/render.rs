@@ -204,7 +204,8 @@ impl<'a> Renderer<'a> {
                 };
                 match (local, atom) {
                     (Some(name), _) => {
-                        let sub = subscript_digits(name).unwrap_or_else(|| format!("_{name}"));
+                        // A frame named by letters is set off by a space: d̃_B W, not d̃_BW.
+                        let sub = subscript_digits(name).unwrap_or_else(|| format!("_{name} "));
                         let operand = if atom {
                             operand.to_string()
                         } else {
