@@ -120,6 +120,7 @@ fn names_are_checked() {
         ("frame A;\nscalar w;\nframe B in A turns w;", "a scalar called `w`", 2, 8),
         ("frame A;\nvector p moves in A;\nlet p = 2 * p;", "a composite called `p`", 3, 5),
         ("frame A;\nmode m { }\nmode m { }", "duplicate mode `m`", 3, 6),
+        ("frame A;\nvector p moves in A;\nmode general { fixed p; }", "mode `general` is the mode without assumptions", 3, 6),
         ("frame A;\nvector p moves in A;\nderive e = p;\nderive e = 2 * p;", "duplicate equation `e`", 4, 8),
         ("frame A;\nderive e = q;", "unknown name `q`", 2, 12),
         // A composite is known only after its `let`.

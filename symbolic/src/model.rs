@@ -364,6 +364,12 @@ impl Lowering {
                     });
                 }
                 Item::Mode(m) => {
+                    if m.name.text == "general" && !m.rules.is_empty() {
+                        return Err(ModelError::new(
+                            m.name.span,
+                            "mode `general` is the mode without assumptions: give a mode with assumptions another name",
+                        ));
+                    }
                     if self.modes.iter().any(|d| d.name == m.name.text) {
                         return Err(ModelError::new(
                             m.name.span,
