@@ -532,6 +532,40 @@ mod tests {
         assert_eq!(sum.len(), 1);
     }
 
+    /// The alternative basis the design weighed: every cross of three or more letters expanded
+    /// into dot products (a × (b × c) = b (a · c) − c (a · b)), leaving only letters and crosses
+    /// of two. It keeps more terms on the paper's equations, and loses the paper's nested form.
+    fn dot_basis_len(p: &VPoly) -> usize {
+        let mut out: BTreeMap<(SMono, Vec<Letter>), Q> = BTreeMap::new();
+        for (t, q) in &p.terms {
+            for (c, s, f) in flatten(&t.word) {
+                let word = match f {
+                    Flat::One(x) => vec![x],
+                    Flat::Two(x, y) => vec![x, y],
+                };
+                let key = (mono_mul(&t.scalar, &s), word);
+                let e = out.entry(key).or_insert_with(Q::zero);
+                *e += *q * Q::from(c as i128);
+            }
+        }
+        out.values().filter(|q| !q.is_zero()).count()
+    }
+
+    #[test]
+    fn the_right_normed_basis_keeps_fewer_terms_than_the_dot_basis() {
+        let model = crate::Model::paper();
+        let mut counts = Vec::new();
+        for eq in ["eq7", "eq21", "eq31"] {
+            let d = model.derive(eq, "general").unwrap();
+            counts.push((eq, d.form().len(), dot_basis_len(d.form())));
+        }
+        assert_eq!(
+            counts,
+            [("eq7", 10, 14), ("eq21", 52, 87), ("eq31", 15, 20)],
+            "(equation, right-normed terms, dot-basis terms)"
+        );
+    }
+
     #[test]
     fn self_cross_vanishes() {
         let lim = Limits::default();
