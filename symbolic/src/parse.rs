@@ -143,15 +143,34 @@ fn mismatch(input: ParseStream, end: End, message: &str) -> Error {
 
 /// A token as an error message shows it; a group by its opening delimiter only.
 fn describe(token: &TokenTree) -> String {
-    match token {
+    let text = match token {
         TokenTree::Group(group) => match group.delimiter() {
-            Delimiter::Parenthesis => "`(`".to_owned(),
-            Delimiter::Bracket => "`[`".to_owned(),
-            Delimiter::Brace => "`{`".to_owned(),
-            Delimiter::None => format!("`{}`", group.stream()),
+            Delimiter::Parenthesis => "(".to_owned(),
+            Delimiter::Bracket => "[".to_owned(),
+            Delimiter::Brace => "{".to_owned(),
+            Delimiter::None => group.stream().to_string(),
         },
-        TokenTree::Punct(punct) => format!("`{}`", punct.as_char()),
-        other => format!("`{other}`"),
+        TokenTree::Punct(punct) => punct.as_char().to_string(),
+        other => other.to_string(),
+    };
+    format!("`{}`", one_line(&text))
+}
+
+/// A token's text fit for a one-line message: line breaks and tabs escaped, long text cut.
+fn one_line(text: &str) -> String {
+    const MAX: usize = 40;
+    let escaped: String = text
+        .chars()
+        .flat_map(|c| match c {
+            '\n' | '\r' | '\t' => c.escape_default().collect::<Vec<_>>(),
+            c => vec![c],
+        })
+        .collect();
+    if escaped.chars().count() > MAX {
+        let cut: String = escaped.chars().take(MAX).collect();
+        format!("{cut}…")
+    } else {
+        escaped
     }
 }
 
