@@ -1,0 +1,16 @@
+//! The proc macro's model errors, as a user of `dtilde_macros::kernels!` sees them.
+//!
+//! What it proves: each file of `tests/ui/` invokes the macro on a model with one mistake (an
+//! unknown or cyclic frame, a duplicate name, a kind mismatch, a derivative order above the limit,
+//! an unexpected token, a bad option or a missing model file, ...) and fails to compile with
+//! exactly one error, ours, whose span points at the offending token of the model; the expected
+//! output is the `.stderr` file next to it. Nothing else in those files can fail: they only
+//! invoke the macro and never use a kernel.
+//!
+//! Regenerate the expected output after a deliberate change of a message with
+//! `TRYBUILD=overwrite cargo test --test ui`, and read the diff.
+
+#[test]
+fn model_errors_are_reported_at_their_tokens() {
+    trybuild::TestCases::new().compile_fail("tests/ui/*.rs");
+}

@@ -1,0 +1,4 @@
+// An unknown option after the model file: the error points at the option.
+dtilde_macros::kernels!(file = "symbolic/models/paper.dtl", bogus);
+
+fn main() {}
