@@ -13,8 +13,8 @@
 //!   (`DeriveError`), never an unknown equation or mode.
 //!
 //! A failing case is reported with its input (caught with `catch_unwind`, then shrunk by
-//! proptest). Every run uses the same seed unless `PROPTEST_RNG_SEED` gives another. Two known
-//! bugs have ignored tests of their own: [`quoted_literals_keep_messages_on_one_line`] and
+//! proptest). Every run uses the same seed unless `PROPTEST_RNG_SEED` gives another. Two bugs it
+//! found have tests of their own: [`quoted_literals_keep_messages_on_one_line`] and
 //! [`a_derivation_stops_quickly_at_its_limits`].
 //!
 //! Runtime in a debug build: about 55 s on two cores (80 s of CPU), most of it the mutated paper
@@ -454,11 +454,8 @@ fn the_checks_judge_what_they_should() {
     assert!(error_problem("\"\n\"", &two_lines).is_some());
 }
 
-/// Known bug, reported: messages that quote a literal where a string or an integer should be
-/// keep the literal's line breaks (the parser's `string` and `int_literal`, unlike `describe`).
-/// Once fixed, add such literals (`"a\nb"`, `b"\n"`) to [`TOKENS`] and drop the `ignore`.
+/// Messages that quote a literal where a string or an integer should be stay on one line.
 #[test]
-#[ignore = "known bug: a quoted literal's line breaks reach the message"]
 fn quoted_literals_keep_messages_on_one_line() {
     for src in [
         "frame A;\nprinted \"(7)\n\"x of e in g = p;",
@@ -469,13 +466,11 @@ fn quoted_literals_keep_messages_on_one_line() {
     }
 }
 
-/// Known bug, reported: the term limit does not bound the time a derivation takes. This model,
-/// found by the grammar strategy (with derivatives nested deeper than it now builds), derived
-/// for 346 s in a debug build with a term limit of 10,000, and its `e0` runs for more than five
-/// minutes in a release build with the default limit. The grammar strategy keeps its derivative
-/// orders low so that the run stays short. Run with `--ignored` once the limits bound the work.
+/// The work limit bounds the time a derivation takes. This model, found by the grammar strategy
+/// (with derivatives nested deeper than it now builds), derived for 346 s in a debug build before
+/// the work limit; its long words expand exponentially under the Jacobi identity. It must now
+/// stop at a named limit within 60 s.
 #[test]
-#[ignore = "known bug: the term limit does not bound a derivation's time"]
 fn a_derivation_stops_quickly_at_its_limits() {
     let src = "frame A;\nframe 1 in A turns w1;\nframe 2 in 1 turns w2;\n\
                vector p fixed in 2;\nvector q moves in 2;\nscalar m;\n\

@@ -178,7 +178,7 @@ impl<'a> Expander<'a> {
     pub fn new(arena: &'a Arena, symbols: &'a Symbols, limits: Limits) -> Self {
         Expander {
             arena,
-            diff: Differentiator::new(symbols, limits),
+            diff: Differentiator::new(symbols, limits.clone()),
             limits,
             memo: HashMap::new(),
         }
@@ -189,7 +189,7 @@ impl<'a> Expander<'a> {
         if let Some(e) = self.memo.get(&id) {
             return Ok(e.clone());
         }
-        let limits = self.limits;
+        let limits = self.limits.clone();
         let lim = &limits;
         let out = match self.arena.node(id).clone() {
             Node::Letter(l) => Expanded::Vector(VPoly::letter(l)),

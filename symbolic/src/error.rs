@@ -67,6 +67,12 @@ pub enum DeriveError {
         /// The order requested.
         order: u32,
     },
+    /// The derivation's products took more work than the work limit allows.
+    #[error("work limit exceeded: the derivation took more than {limit} units of work, pairs of terms multiplied and words rewritten (raise it with `with_work_limit`)")]
+    WorkLimit {
+        /// The limit in force.
+        limit: u64,
+    },
     /// A coefficient outgrew exact 128-bit rational arithmetic.
     #[error("coefficient overflow: a rational coefficient outgrew 128 bits")]
     Overflow,

@@ -185,6 +185,12 @@ impl Model {
         self
     }
 
+    /// The same model with another work limit (pairs of terms multiplied by one derivation).
+    pub fn with_work_limit(mut self, limit: u64) -> Model {
+        self.limits.work_limit = limit;
+        self
+    }
+
     /// The equation called `name`.
     pub fn equation(&self, name: &str) -> Result<&Equation, Error> {
         self.equations
@@ -209,7 +215,7 @@ impl Model {
 
     /// An expander over this model, for expanding several expressions with shared work.
     pub fn expander(&self) -> Expander<'_> {
-        Expander::new(&self.arena, &self.symbols, self.limits)
+        Expander::new(&self.arena, &self.symbols, self.limits.fresh())
     }
 
     /// The canonical expansion of a vector expression of this model.

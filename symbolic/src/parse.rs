@@ -427,7 +427,10 @@ fn string(input: ParseStream, end: End, message: &str) -> syn::Result<Name> {
             text: s.value(),
             span,
         }),
-        _ => Err(Error::new(span, format!("{message}, found `{text}`"))),
+        _ => Err(Error::new(
+            span,
+            format!("{message}, found `{}`", one_line(&text)),
+        )),
     }
 }
 
@@ -552,7 +555,10 @@ fn int_literal(input: ParseStream, end: End, message: &str) -> syn::Result<(i64,
     match Lit::new(token) {
         Lit::Int(int) if !int.suffix().is_empty() => Err(Error::new(
             span,
-            format!("integer literal `{text}` must not have a suffix"),
+            format!(
+                "integer literal `{}` must not have a suffix",
+                one_line(&text)
+            ),
         )),
         Lit::Int(int) => int.base10_parse().map(|value| (value, span)).map_err(|_| {
             Error::new(
@@ -564,7 +570,10 @@ fn int_literal(input: ParseStream, end: End, message: &str) -> syn::Result<(i64,
             )
         }),
         Lit::Float(_) => Err(Error::new(span, FLOAT)),
-        _ => Err(Error::new(span, format!("{message}, found `{text}`"))),
+        _ => Err(Error::new(
+            span,
+            format!("{message}, found `{}`", one_line(&text)),
+        )),
     }
 }
 

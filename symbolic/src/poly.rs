@@ -17,6 +17,8 @@ use num_rational::Ratio;
 use num_traits::{One, Zero};
 use std::collections::BTreeMap;
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// Exact rational coefficient.
 pub type Q = Ratio<i128>;
@@ -94,12 +96,20 @@ impl fmt::Debug for SPoly {
 }
 
 /// The limits that stop a derivation before it blows up.
-#[derive(Debug, Clone, Copy)]
+///
+/// Clones share one work counter, so the expander and the differentiator of a derivation spend
+/// from one budget; [`Limits::fresh`] starts a new one.
+#[derive(Debug, Clone)]
 pub struct Limits {
     /// The most terms any intermediate polynomial may have.
     pub term_limit: usize,
     /// The highest total order of local derivative.
     pub order_limit: u32,
+    /// The most units of work one derivation may do: a unit is a pair of terms multiplied, or a
+    /// word produced while a cross product of two words is rewritten into the basis. Bounds the
+    /// time of a derivation whose forms stay small but whose products are many or long.
+    pub work_limit: u64,
+    work: Arc<AtomicU64>,
 }
 
 impl Default for Limits {
@@ -107,7 +117,47 @@ impl Default for Limits {
         Limits {
             term_limit: 1_000_000,
             order_limit: 8,
+            work_limit: 20_000_000,
+            work: Arc::default(),
         }
+    }
+}
+
+impl Limits {
+    /// The same limits with a new, unspent work budget.
+    pub fn fresh(&self) -> Limits {
+        Limits {
+            work: Arc::default(),
+            ..self.clone()
+        }
+    }
+
+    /// The pairs of terms multiplied so far.
+    pub fn work_done(&self) -> u64 {
+        self.work.load(Ordering::Relaxed)
+    }
+
+    /// The cross product of two words, its words spent from the work budget.
+    fn words(&self, u: &[Letter], v: &[Letter]) -> Result<Vec<(Word, i64)>, DeriveError> {
+        let left = self.work_limit.saturating_sub(self.work_done());
+        let mut budget = left;
+        let words = cross_words(u, v, &mut budget);
+        self.spend((left - budget) as usize)?;
+        words.ok_or(DeriveError::WorkLimit {
+            limit: self.work_limit,
+        })
+    }
+
+    /// Spends `pairs` products of terms, or stops at the work limit.
+    fn spend(&self, pairs: usize) -> Result<(), DeriveError> {
+        let done = self.work.fetch_add(pairs as u64, Ordering::Relaxed) + pairs as u64;
+        // Spending exactly the whole budget is allowed; only going past it stops.
+        if done > self.work_limit {
+            return Err(DeriveError::WorkLimit {
+                limit: self.work_limit,
+            });
+        }
+        Ok(())
     }
 }
 
@@ -156,14 +206,26 @@ pub fn mono_mul(a: &[SFactor], b: &[SFactor]) -> SMono {
     out
 }
 
-/// `x × w` for a letter and a basis word, as basis words with integer coefficients.
-fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
+/// Pushes a word unless the budget of words is spent.
+fn push(out: &mut Vec<(Word, i64)>, word: Word, c: i64, budget: &mut u64) {
+    if *budget > 0 {
+        *budget -= 1;
+        out.push((word, c));
+    }
+}
+
+/// `x × w` for a letter and a basis word, as basis words with integer coefficients. Every word
+/// produced, final or intermediate, spends one unit of `budget`; at zero the recursion stops.
+fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &mut u64) {
+    if *budget == 0 {
+        return;
+    }
     match w {
         [] => {}
         [y] => match x.cmp(y) {
-            std::cmp::Ordering::Less => out.push((vec![x, *y], sign)),
+            std::cmp::Ordering::Less => push(out, vec![x, *y], sign, budget),
             std::cmp::Ordering::Equal => {}
-            std::cmp::Ordering::Greater => out.push((vec![*y, x], -sign)),
+            std::cmp::Ordering::Greater => push(out, vec![*y, x], -sign, budget),
         },
         [v1, rest @ ..] => {
             let last = *w.last().expect("nonempty");
@@ -171,15 +233,15 @@ fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
                 let mut word = Vec::with_capacity(w.len() + 1);
                 word.push(x);
                 word.extend_from_slice(w);
-                out.push((word, sign));
+                push(out, word, sign, budget);
             } else {
                 // x is greater than every letter of w: move it inwards with the derivation rule
                 // x × (v1 × W) = (x × v1) × W + v1 × (x × W), where (x × v1) × W = W × (v1 × x).
-                lie(rest, &[*v1, x], out, sign);
+                lie(rest, &[*v1, x], out, sign, budget);
                 let mut inner = Vec::new();
-                ad(x, rest, &mut inner, 1);
+                ad(x, rest, &mut inner, 1, budget);
                 for (word, c) in inner {
-                    ad(*v1, &word, out, sign * c);
+                    ad(*v1, &word, out, sign * c, budget);
                 }
             }
         }
@@ -188,30 +250,34 @@ fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
 
 /// `u × v` for two basis words, as basis words with integer coefficients (Jacobi:
 /// (u1 × U) × V = u1 × (U × V) − U × (u1 × V)).
-fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64) {
+fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &mut u64) {
+    if *budget == 0 {
+        return;
+    }
     match u {
         [] => {}
-        [x] => ad(*x, v, out, sign),
+        [x] => ad(*x, v, out, sign, budget),
         [u1, rest @ ..] => {
             let mut uv = Vec::new();
-            lie(rest, v, &mut uv, 1);
+            lie(rest, v, &mut uv, 1, budget);
             for (word, c) in uv {
-                ad(*u1, &word, out, sign * c);
+                ad(*u1, &word, out, sign * c, budget);
             }
             let mut u1v = Vec::new();
-            ad(*u1, v, &mut u1v, 1);
+            ad(*u1, v, &mut u1v, 1, budget);
             for (word, c) in u1v {
-                lie(rest, &word, out, -sign * c);
+                lie(rest, &word, out, -sign * c, budget);
             }
         }
     }
 }
 
-/// The cross product of two basis words in the basis.
-pub fn cross_words(u: &[Letter], v: &[Letter]) -> Vec<(Word, i64)> {
+/// The cross product of two basis words in the basis, or `None` when it would take more than
+/// `budget` words to compute (long words expand exponentially under the Jacobi identity).
+pub fn cross_words(u: &[Letter], v: &[Letter], budget: &mut u64) -> Option<Vec<(Word, i64)>> {
     let mut out = Vec::new();
-    lie(u, v, &mut out, 1);
-    out
+    lie(u, v, &mut out, 1, budget);
+    (*budget > 0).then_some(out)
 }
 
 /// A word flattened into a scalar multiple of one letter or of one cross of two letters, using
@@ -327,12 +393,14 @@ impl VPoly {
 
     /// `self × other`.
     pub fn cross(&self, other: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
+        limits.spend(self.len().saturating_mul(other.len()))?;
         let mut out = VPoly::zero();
         for (ta, qa) in &self.terms {
             for (tb, qb) in &other.terms {
                 let q = mul_q(qa, qb)?;
                 let scalar = mono_mul(&ta.scalar, &tb.scalar);
-                for (word, c) in cross_words(&ta.word, &tb.word) {
+                let words = limits.words(&ta.word, &tb.word)?;
+                for (word, c) in words {
                     let term = Term {
                         scalar: scalar.clone(),
                         word,
@@ -351,6 +419,7 @@ impl VPoly {
 
     /// `self · other`.
     pub fn dot(&self, other: &VPoly, limits: &Limits) -> Result<SPoly, DeriveError> {
+        limits.spend(self.len().saturating_mul(other.len()))?;
         let mut out = SPoly::default();
         for (ta, qa) in &self.terms {
             let fa = flatten(&ta.word);
@@ -373,6 +442,7 @@ impl VPoly {
 
     /// `s · self` for a scalar polynomial `s`.
     pub fn scale(&self, s: &SPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
+        limits.spend(self.len().saturating_mul(s.terms.len()))?;
         let mut out = VPoly::zero();
         for (m, qs) in &s.terms {
             for (t, qt) in &self.terms {
@@ -455,6 +525,7 @@ impl SPoly {
 
     /// `self · other`.
     pub fn mul(&self, other: &SPoly, limits: &Limits) -> Result<SPoly, DeriveError> {
+        limits.spend(self.terms.len().saturating_mul(other.terms.len()))?;
         let mut out = SPoly::default();
         for (ma, qa) in &self.terms {
             for (mb, qb) in &other.terms {
@@ -487,7 +558,7 @@ mod tests {
             let mut next = Vec::new();
             for a in &letters {
                 for w in &words {
-                    for (word, _) in cross_words(&[*a], w) {
+                    for (word, _) in cross_words(&[*a], w, &mut { u64::MAX }).unwrap() {
                         assert!(is_basis(&word), "{word:?}");
                         next.push(word);
                     }
@@ -499,7 +570,7 @@ mod tests {
         }
         for u in words.iter().take(12) {
             for v in words.iter().take(12) {
-                for (word, _) in cross_words(u, v) {
+                for (word, _) in cross_words(u, v, &mut { u64::MAX }).unwrap() {
                     assert!(is_basis(&word), "{u:?} x {v:?} -> {word:?}");
                 }
             }
@@ -577,7 +648,7 @@ mod tests {
     fn term_limit_is_reported() {
         let lim = Limits {
             term_limit: 3,
-            order_limit: 8,
+            ..Limits::default()
         };
         let mut sum = VPoly::zero();
         let err = (0..5)

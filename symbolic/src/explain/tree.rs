@@ -167,8 +167,9 @@ impl Tree {
 
     /// The canonical expansion of the tree by the engine (derivatives by its transport theorem).
     pub fn expand(&self, model: &Model) -> Result<Expanded, DeriveError> {
-        let diff = Differentiator::new(&model.symbols, model.limits);
-        expand(self, &diff, &model.limits)
+        let limits = model.limits.fresh();
+        let diff = Differentiator::new(&model.symbols, limits.clone());
+        expand(self, &diff, &limits)
     }
 
     /// The tree rendered; `nested` brackets a sum or a product, as an operand needs.
