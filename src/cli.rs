@@ -215,18 +215,18 @@ pub fn list(model: &Model) -> String {
     out
 }
 
+/// The first line of `show` and `explain`: the equation, its mode and its title.
+fn heading(model: &Model, equation: &str, mode: &str) -> Result<String, CliError> {
+    let eq = model.equation(equation).map_err(CliError::new)?;
+    let title = eq.doc.first().map(String::as_str).unwrap_or_default();
+    Ok(format!("{} [{mode}] {title}\n", eq.name))
+}
+
 /// `dtilde show`: the expanded, simplified form, grouped, then every canonical term a line.
 pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result<String, CliError> {
     let d = model.derive(equation, mode).map_err(CliError::new)?;
     let r = Renderer::new(model, format);
-    let title = model
-        .equation(equation)
-        .map_err(CliError::new)?
-        .doc
-        .first()
-        .cloned()
-        .unwrap_or_default();
-    let mut out = format!("{} [{}] {title}\n", d.equation, d.mode);
+    let mut out = heading(model, &d.equation, &d.mode)?;
     out.push_str(&format!("= {}\n", r.display(d.form())));
     out.push_str(&format!("terms: {}", d.form().len()));
     if !d.applied.neglected.is_empty() {

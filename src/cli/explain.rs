@@ -14,14 +14,7 @@ pub fn explain(
 ) -> Result<String, CliError> {
     let explanation = derive_steps(model, equation, mode).map_err(CliError::new)?;
     let r = Renderer::new(model, format);
-    let title = model
-        .equation(equation)
-        .map_err(CliError::new)?
-        .doc
-        .first()
-        .cloned()
-        .unwrap_or_default();
-    let mut out = format!("{} [{}] {title}\n", explanation.equation, explanation.mode);
+    let mut out = super::heading(model, &explanation.equation, &explanation.mode)?;
     for (i, step) in explanation.steps.iter().enumerate() {
         let equals = if i == 0 { "" } else { "= " };
         out.push_str(&format!("({}) {}\n", i + 1, step.describe(&r)));
