@@ -439,41 +439,11 @@ impl Written<'_> {
     }
 
     fn derivative(&self, frame: FrameId, order: u32, operand: ExprId) -> String {
-        let f = self.model.symbols.frame(frame);
         let atom = self.composite(operand).is_some()
             || matches!(self.model.arena.node(operand), Node::Letter(l) if l.order() == 0);
         let inner = self.expr(operand, false);
-        let pow = if order > 1 {
-            superscript(order)
-        } else {
-            String::new()
-        };
-        match (f.parent.is_some(), atom) {
-            (true, _) => {
-                let sub: Option<String> = f
-                    .name
-                    .chars()
-                    .map(|c| c.to_digit(10).and_then(|d| char::from_u32(0x2080 + d)))
-                    .collect();
-                let sub = sub.unwrap_or_else(|| format!("_{}", f.name));
-                if atom {
-                    format!("d̃{sub}{pow}{inner}")
-                } else {
-                    format!("d̃{sub}{pow}({inner})")
-                }
-            }
-            (false, true) => format!("d{pow}{inner}/dt{pow}"),
-            (false, false) => format!("d{pow}/dt{pow} ({inner})"),
-        }
+        Renderer::new(self.model, Format::Unicode).derivative(frame, order, &inner, atom)
     }
-}
-
-fn superscript(n: u32) -> String {
-    const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-    n.to_string()
-        .chars()
-        .map(|c| SUP[c.to_digit(10).unwrap_or(0) as usize])
-        .collect()
 }
 
 #[cfg(test)]
