@@ -300,11 +300,30 @@ pub fn eval_interpreted(
     mode: &str,
     text: &str,
 ) -> Result<[f64; 3], CliError> {
+    let (d, _, assignment) = checked_inputs(model, equation, mode, text)?;
+    let v = assignment.eval(d.form());
+    Ok([v.x, v.y, v.z])
+}
+
+/// The derivation `eval` runs, its named inputs, and their assignment to the form's letters.
+type Checked = (
+    dtilde_symbolic::Derivation,
+    BTreeMap<String, Value>,
+    Assignment<f64>,
+);
+
+/// The derivation `eval` runs and its inputs, parsed and checked against the form: a missing,
+/// unknown or misshapen input is named the same way by both engines.
+fn checked_inputs(
+    model: &Model,
+    equation: &str,
+    mode: &str,
+    text: &str,
+) -> Result<Checked, CliError> {
     let d = model.derive(equation, mode).map_err(CliError::new)?;
     let named = parse_inputs(text)?;
     let assignment = Assignment::for_form(model, d.form(), &named).map_err(CliError::new)?;
-    let v = assignment.eval(d.form());
-    Ok([v.x, v.y, v.z])
+    Ok((d, named, assignment))
 }
 
 /// A vector as a JSON array with full precision (shortest round trip).
@@ -330,10 +349,7 @@ pub fn eval_compiled(
     mode: &str,
     text: &str,
 ) -> Result<[f64; 3], CliError> {
-    let d = model.derive(equation, mode).map_err(CliError::new)?;
-    let named = parse_inputs(text)?;
-    // The interpreter's checks name a missing, unknown or misshapen input the same way.
-    Assignment::for_form(model, d.form(), &named).map_err(CliError::new)?;
+    let (d, named, _) = checked_inputs(model, equation, mode, text)?;
     let kernel = dtilde_generated::KERNELS
         .iter()
         .find(|k| k.equation == d.equation && k.mode == d.mode)
