@@ -273,6 +273,9 @@ pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
     let mut out = BTreeMap::new();
     for (name, v) in &map {
         let value = match v {
+            serde_json::Value::Array(items) if items.first().is_some_and(|r| r.is_array()) => {
+                Value::Tensor(tensor(name, items, &number)?)
+            }
             serde_json::Value::Array(items) => {
                 if items.len() != 3 {
                     return Err(CliError(format!(
@@ -291,6 +294,44 @@ pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
         out.insert(name.clone(), value);
     }
     Ok(out)
+}
+
+/// A tensor input: 3 rows of 3 numbers, symmetric to within 1e-9 of its largest entry.
+fn tensor(
+    name: &str,
+    rows: &[serde_json::Value],
+    number: &dyn Fn(&str, &serde_json::Value) -> Result<f64, CliError>,
+) -> Result<[[f64; 3]; 3], CliError> {
+    let shape = || {
+        CliError(format!(
+            "input `{name}`: a tensor needs 3 rows of 3 numbers, [[x, y, z], [..], [..]]"
+        ))
+    };
+    if rows.len() != 3 {
+        return Err(shape());
+    }
+    let mut m = [[0.0; 3]; 3];
+    for (row, value) in m.iter_mut().zip(rows) {
+        let items = value
+            .as_array()
+            .filter(|r| r.len() == 3)
+            .ok_or_else(shape)?;
+        for (slot, item) in row.iter_mut().zip(items) {
+            *slot = number(name, item)?;
+        }
+    }
+    let largest = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    for i in 0..3 {
+        for j in i + 1..3 {
+            if (m[i][j] - m[j][i]).abs() > 1e-9 * largest {
+                return Err(CliError(format!(
+                    "input `{name}`: a tensor must be symmetric, but entries ({i}, {j}) and ({j}, {i}) are {} and {}",
+                    m[i][j], m[j][i]
+                )));
+            }
+        }
+    }
+    Ok(m)
 }
 
 /// `dtilde eval --interpret`: the symbolic form evaluated on the given inputs.
@@ -322,6 +363,16 @@ fn checked_inputs(
 ) -> Result<Checked, CliError> {
     let d = model.derive(equation, mode).map_err(CliError::new)?;
     let named = parse_inputs(text)?;
+    for m in model.masses() {
+        let name = &model.symbols.scalars[m.0 as usize].name;
+        if let Some(Value::Scalar(x)) = named.get(name) {
+            if *x <= 0.0 {
+                return Err(CliError(format!(
+                    "input `{name}`: a mass must be positive, found {x}"
+                )));
+            }
+        }
+    }
     let assignment = Assignment::for_form(model, d.form(), &named).map_err(CliError::new)?;
     Ok((d, named, assignment))
 }
@@ -370,7 +421,17 @@ pub fn eval_compiled(
             _ => Err(CliError(format!("input `{n}` must be a number"))),
         })
         .collect::<Result<_, _>>()?;
-    let v = (kernel.eval)(&vectors, &scalars).ok_or_else(|| {
+    let tensors: Vec<nalgebra::Matrix3<f64>> = kernel
+        .tensor_inputs
+        .iter()
+        .map(|n| match named.get(*n) {
+            Some(Value::Tensor(rows)) => Ok(nalgebra::Matrix3::from_fn(|i, j| rows[i][j])),
+            _ => Err(CliError(format!(
+                "input `{n}` must be a tensor [[x, y, z], ...]"
+            ))),
+        })
+        .collect::<Result<_, _>>()?;
+    let v = (kernel.eval)(&vectors, &scalars, &tensors).ok_or_else(|| {
         CliError(format!(
             "the kernel of {equation} [{mode}] rejected its inputs"
         ))

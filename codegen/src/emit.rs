@@ -29,6 +29,11 @@ fn operand(
             let arg = &args[&InputKind::Scalar(*s)];
             quote!(#arg)
         }
+        SOp::TensorComponent(t, i, j) => {
+            let arg = &args[&InputKind::Tensor(*t)];
+            let (i, j) = (*i as usize, *j as usize);
+            quote!(#arg[(#i, #j)])
+        }
         SOp::Const(q) => {
             let v = q.numer().to_f64().unwrap_or(f64::NAN) / q.denom().to_f64().unwrap_or(f64::NAN);
             quote!(::nalgebra::convert::<f64, T>(#v))
@@ -70,6 +75,10 @@ fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input]) -> TokenStream {
                 let a = o(a);
                 quote!(-#a)
             }
+            SOp::Div(a, b) => {
+                let (a, b) = (o(a), o(b));
+                quote!(#a / #b)
+            }
             _ => continue,
         };
         let n = names.len();
@@ -104,6 +113,7 @@ fn params(inputs: &[Input]) -> Vec<TokenStream> {
             match i.kind {
                 InputKind::Vector(_) => quote!(#a: ::nalgebra::Vector3<T>),
                 InputKind::Scalar(_) => quote!(#a: T),
+                InputKind::Tensor(_) => quote!(#a: ::nalgebra::Matrix3<T>),
             }
         })
         .collect()
@@ -171,7 +181,7 @@ pub fn companion(k: &Kernel<'_>) -> TokenStream {
 /// The call of a kernel on slices of inputs in its order, for the generic dispatcher.
 fn dispatch_arm(k: &Kernel<'_>) -> TokenStream {
     let name = ident(&k.name);
-    let (mut v, mut s) = (0usize, 0usize);
+    let (mut v, mut s, mut t) = (0usize, 0usize, 0usize);
     let args: Vec<TokenStream> = k
         .inputs
         .iter()
@@ -186,11 +196,18 @@ fn dispatch_arm(k: &Kernel<'_>) -> TokenStream {
                 let n = s - 1;
                 quote!(scalars[#n])
             }
+            InputKind::Tensor(_) => {
+                t += 1;
+                let n = t - 1;
+                quote!(tensors[#n])
+            }
         })
         .collect();
     let (e, m) = (&k.equation, &k.mode);
     quote! {
-        (#e, #m) if vectors.len() == #v && scalars.len() == #s => Some(#name::<T>(#(#args),*)),
+        (#e, #m) if vectors.len() == #v && scalars.len() == #s && tensors.len() == #t => {
+            Some(#name::<T>(#(#args),*))
+        }
     }
 }
 
@@ -231,6 +248,12 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
                 .filter(|i| matches!(i.kind, InputKind::Scalar(_)))
                 .map(|i| i.name.as_str())
                 .collect();
+            let tensor_inputs: Vec<&str> = k
+                .inputs
+                .iter()
+                .filter(|i| matches!(i.kind, InputKind::Tensor(_)))
+                .map(|i| i.name.as_str())
+                .collect();
             let c = k.count(Options::OPTIMISED);
             let n = k.count(Options::NAIVE);
             let (cm, ca, cn, nm, na, nn) = (c.mul, c.add, c.neg, n.mul, n.add, n.neg);
@@ -241,7 +264,8 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
                     mode: #m,
                     vector_inputs: &[#(#vector_inputs),*],
                     scalar_inputs: &[#(#scalar_inputs),*],
-                    eval: |vectors, scalars| eval::<f64>(#e, #m, vectors, scalars),
+                    tensor_inputs: &[#(#tensor_inputs),*],
+                    eval: |vectors, scalars, tensors| eval::<f64>(#e, #m, vectors, scalars, tensors),
                     ops: OpCount { mul: #cm, add: #ca, neg: #cn },
                     naive_ops: OpCount { mul: #nm, add: #na, neg: #nn },
                 }
@@ -273,8 +297,14 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
             pub vector_inputs: &'static [&'static str],
             /// The scalar inputs, in the order `eval` takes them.
             pub scalar_inputs: &'static [&'static str],
+            /// The tensor inputs (symmetric, in the common basis), in the order `eval` takes them.
+            pub tensor_inputs: &'static [&'static str],
             /// The kernel in f64, inputs in the order above (`None` for slices of other lengths).
-            pub eval: fn(&[::nalgebra::Vector3<f64>], &[f64]) -> Option<::nalgebra::Vector3<f64>>,
+            pub eval: fn(
+                &[::nalgebra::Vector3<f64>],
+                &[f64],
+                &[::nalgebra::Matrix3<f64>],
+            ) -> Option<::nalgebra::Vector3<f64>>,
             /// The optimised kernel's operation count.
             pub ops: OpCount,
             /// The naive term-by-term form's operation count.
@@ -291,8 +321,9 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
             mode: &str,
             vectors: &[::nalgebra::Vector3<T>],
             scalars: &[T],
+            tensors: &[::nalgebra::Matrix3<T>],
         ) -> Option<::nalgebra::Vector3<T>> {
-            let _ = scalars;
+            let _ = (scalars, tensors);
             match (equation, mode) {
                 #(#arms)*
                 _ => None,

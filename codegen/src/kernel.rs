@@ -3,7 +3,7 @@
 use crate::scalar::{program, OpCount, SDag, SId};
 use crate::vector::VDag;
 use dtilde_symbolic::poly::VPoly;
-use dtilde_symbolic::symbols::{Letter, ScalarId};
+use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter};
 use dtilde_symbolic::{Model, Renderer};
 
 /// Which optimisation passes run.
@@ -84,6 +84,8 @@ pub enum InputKind {
     Vector(Letter),
     /// A `T` argument.
     Scalar(ScalarId),
+    /// A `Matrix3<T>` argument (symmetric).
+    Tensor(TensorLetter),
 }
 
 /// One equation under one mode, ready to emit.
@@ -131,10 +133,12 @@ pub fn rust_name(name: &str) -> Result<String, KernelError> {
 
 fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError> {
     let mut letters = std::collections::BTreeSet::new();
+    let mut tensors = std::collections::BTreeSet::new();
     let mut scalars = std::collections::BTreeSet::new();
     for f in forms {
-        letters.extend(f.letters());
-        scalars.extend(f.scalar_symbols());
+        letters.extend(model.input_letters(f));
+        tensors.extend(f.tensor_letters());
+        scalars.extend(model.input_scalars(f));
     }
     let mut out = Vec::new();
     for l in letters {
@@ -143,6 +147,14 @@ fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError>
             rust: rust_name(&name)?,
             name,
             kind: InputKind::Vector(l),
+        });
+    }
+    for t in tensors {
+        let name = model.symbols.tensor_letter_name(t);
+        out.push(Input {
+            rust: rust_name(&name)?,
+            name,
+            kind: InputKind::Tensor(t),
         });
     }
     for s in scalars {
@@ -197,7 +209,13 @@ impl<'m> Kernel<'m> {
     pub fn program(&self, forms: &[&VPoly], options: Options) -> (SDag, Vec<[SId; 3]>) {
         let mut dag = VDag::new(options.vector_cse);
         let roots: Vec<_> = forms.iter().map(|f| dag.build(f, options.factor)).collect();
-        program(&dag, &roots, options.component_cse, options.fold)
+        program(
+            &dag,
+            &roots,
+            options.component_cse,
+            options.fold,
+            recip_masses(self.model),
+        )
     }
 
     /// The operation count of the kernel under `options`.
@@ -256,6 +274,16 @@ impl<'m> Kernel<'m> {
 pub fn written_count(model: &Model, expr: dtilde_symbolic::ExprId) -> Result<OpCount, KernelError> {
     let mut dag = VDag::new(true);
     let root = crate::vector::from_arena(&mut dag, &model.arena, expr)?;
-    let (p, outs) = program(&dag, &[root], true, true);
+    let (p, outs) = program(&dag, &[root], true, true, recip_masses(model));
     Ok(p.count(&outs.concat()))
+}
+
+/// The masses each reciprocal of a model sums, by index.
+fn recip_masses(model: &Model) -> Vec<Vec<dtilde_symbolic::symbols::ScalarId>> {
+    model
+        .recips
+        .recips
+        .iter()
+        .map(|r| r.masses.clone())
+        .collect()
 }

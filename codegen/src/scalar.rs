@@ -3,7 +3,7 @@
 
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
-use dtilde_symbolic::symbols::{Letter, ScalarId};
+use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter};
 use num_traits::{One, Signed, Zero};
 use std::collections::HashMap;
 
@@ -18,6 +18,8 @@ pub enum SOp {
     Component(Letter, u8),
     /// A scalar input.
     Scalar(ScalarId),
+    /// The component (i, j), i <= j, of a symmetric tensor input.
+    TensorComponent(TensorLetter, u8, u8),
     /// A rational constant.
     Const(Q),
     /// `a + b`
@@ -28,6 +30,8 @@ pub enum SOp {
     Mul(SId, SId),
     /// `-a`
     Neg(SId),
+    /// `a / b` (the reciprocal of a sum of masses; counted as a multiplication)
+    Div(SId, SId),
 }
 
 /// Operation counts, each kind apart (a subtraction counts as an add).
@@ -56,6 +60,8 @@ pub struct SDag {
     memo: HashMap<SOp, SId>,
     intern: bool,
     fold: bool,
+    /// The masses each reciprocal of the model sums.
+    recips: Vec<Vec<ScalarId>>,
 }
 
 impl SDag {
@@ -68,9 +74,18 @@ impl SDag {
         }
     }
 
+    /// The same program, with the masses each reciprocal of the model sums.
+    pub fn with_recips(mut self, recips: Vec<Vec<ScalarId>>) -> Self {
+        self.recips = recips;
+        self
+    }
+
     fn push(&mut self, op: SOp) -> SId {
         // Leaves are always shared: reading an input or naming a constant costs nothing.
-        let leaf = matches!(op, SOp::Component(..) | SOp::Scalar(_) | SOp::Const(_));
+        let leaf = matches!(
+            op,
+            SOp::Component(..) | SOp::Scalar(_) | SOp::Const(_) | SOp::TensorComponent(..)
+        );
         if self.intern || leaf {
             if let Some(&id) = self.memo.get(&op) {
                 return id;
@@ -164,7 +179,18 @@ impl SDag {
     }
 
     fn input(&mut self, l: Letter) -> [SId; 3] {
+        if let Some((t, v)) = l.application() {
+            let v = self.input(v);
+            return [0u8, 1, 2].map(|i| {
+                let row = [0u8, 1, 2].map(|j| self.tensor(t, i, j));
+                self.dot(row, v)
+            });
+        }
         [0, 1, 2].map(|i| self.push(SOp::Component(l, i)))
+    }
+
+    fn tensor(&mut self, t: TensorLetter, i: u8, j: u8) -> SId {
+        self.push(SOp::TensorComponent(t, i.min(j), i.max(j)))
     }
 
     fn factor(&mut self, f: &SFactor) -> SId {
@@ -178,6 +204,20 @@ impl SDag {
                 let (a, b, c) = (self.input(a), self.input(b), self.input(c));
                 let bc = self.cross(b, c);
                 self.dot(a, bc)
+            }
+            SFactor::Trace(t) => {
+                let d: Vec<(Q, SId)> = (0..3).map(|i| (Q::one(), self.tensor(t, i, i))).collect();
+                self.linear(&d)
+            }
+            SFactor::Recip(r) => {
+                let masses: Vec<(Q, SId)> = self.recips[r as usize]
+                    .clone()
+                    .into_iter()
+                    .map(|m| (Q::one(), self.push(SOp::Scalar(m))))
+                    .collect();
+                let sum = self.linear(&masses);
+                let one = self.push(SOp::Const(Q::one()));
+                self.push(SOp::Div(one, sum))
             }
         }
     }
@@ -220,7 +260,9 @@ impl SDag {
                 continue;
             }
             match self.ops[id.0 as usize] {
-                SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) => stack.extend([a, b]),
+                SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => {
+                    stack.extend([a, b])
+                }
                 SOp::Neg(a) => stack.push(a),
                 _ => {}
             }
@@ -237,7 +279,7 @@ impl SDag {
             }
             match op {
                 SOp::Add(..) | SOp::Sub(..) => c.add += 1,
-                SOp::Mul(..) => c.mul += 1,
+                SOp::Mul(..) | SOp::Div(..) => c.mul += 1,
                 SOp::Neg(_) => c.neg += 1,
                 _ => {}
             }
@@ -247,8 +289,14 @@ impl SDag {
 }
 
 /// Lowers `roots` of a fresh vector DAG; returns the program and each root's components.
-pub fn program(dag: &VDag, roots: &[VId], intern: bool, fold: bool) -> (SDag, Vec<[SId; 3]>) {
-    let mut s = SDag::new(intern, fold);
+pub fn program(
+    dag: &VDag,
+    roots: &[VId],
+    intern: bool,
+    fold: bool,
+    recips: Vec<Vec<ScalarId>>,
+) -> (SDag, Vec<[SId; 3]>) {
+    let mut s = SDag::new(intern, fold).with_recips(recips);
     let comps = s.lower(dag);
     let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
     (s, outs)

@@ -220,6 +220,8 @@ pub fn from_arena(
             dag.cross(a, b)
         }
         Node::Deriv { .. } => return Err(err("a derivative")),
+        Node::MassSum { .. } => return Err(err("a sum over bodies")),
+        Node::Recip(_) => return Err(err("a scalar")),
         Node::Dot(..) | Node::Scalar(_) | Node::Const(_) => return Err(err("a scalar")),
     })
 }

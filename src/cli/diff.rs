@@ -220,9 +220,13 @@ impl<'a> Merged<'a> {
         let lim = &self.old.limits;
         let mut out = VPoly::zero();
         for (t, q) in &p.terms {
+            if t.word.iter().any(|l| l.is_applied()) {
+                return Err(UNSUPPORTED);
+            }
             let mut s = SPoly::constant(Q::from(1));
             for f in &t.scalar {
                 let factor = match *f {
+                    SFactor::Trace(_) | SFactor::Recip(_) => return Err(UNSUPPORTED),
                     SFactor::Sym(x) => SPoly::factor(SFactor::Sym(self.scalars[x.0 as usize])),
                     SFactor::Dot(a, b) => self.letter(a).dot(&self.letter(b), lim)?,
                     SFactor::Triple(a, b, c) => self
@@ -242,6 +246,10 @@ impl<'a> Merged<'a> {
         Ok(out)
     }
 }
+
+const UNSUPPORTED: dtilde_symbolic::DeriveError = dtilde_symbolic::DeriveError::Unsupported(
+    "diff does not compare forms with tensors or masses of bodies yet",
+);
 
 /// Adds an old vector symbol to the merged model, with its home frame (by name, or a copy).
 fn add_vector(model: &mut Model, old: &Model, v: &VectorSym) -> VectorId {

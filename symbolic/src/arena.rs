@@ -3,6 +3,7 @@
 //! Nodes are interned once (`nodes` and `memo`), children refer to earlier entries, so equal
 //! subexpressions share one [`ExprId`] and their expansion is computed once.
 
+use crate::bodies::Body;
 use crate::derive::Differentiator;
 use crate::error::DeriveError;
 use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
@@ -40,6 +41,16 @@ pub enum Node {
     Cross(ExprId, ExprId),
     /// The dot product of two vectors.
     Dot(ExprId, ExprId),
+    /// The reciprocal of a sum of masses, by its index in the model's table.
+    Recip(u32),
+    /// The sum over the elements of one body of a summand in which the element is the body's
+    /// element letter and its mass the model's element-mass symbol.
+    MassSum {
+        /// The body, by its index in the model.
+        body: u32,
+        /// The summand.
+        summand: ExprId,
+    },
     /// The `order`-th local derivative in `frame`.
     Deriv {
         /// The frame the derivative is seen from.
@@ -158,6 +169,19 @@ impl Arena {
         Ok(self.intern(Node::Dot(a, b), Kind::Scalar))
     }
 
+    /// The reciprocal of the sum of masses with index `r`.
+    pub fn recip(&mut self, r: u32) -> ExprId {
+        self.intern(Node::Recip(r), Kind::Scalar)
+    }
+
+    /// The sum over the elements of body `body` of the vector `summand`.
+    pub fn mass_sum(&mut self, body: u32, summand: ExprId) -> Result<ExprId, KindError> {
+        if self.kind(summand) != Kind::Vector {
+            return Err(KindError("the summand of `sum` must be a vector"));
+        }
+        Ok(self.intern(Node::MassSum { body, summand }, Kind::Vector))
+    }
+
     /// The `order`-th local derivative of `expr` in `frame`.
     pub fn deriv(&mut self, frame: FrameId, order: u32, expr: ExprId) -> ExprId {
         let kind = self.kind(expr);
@@ -168,6 +192,8 @@ impl Arena {
 /// Expands arena expressions into canonical polynomials, remembering every expansion.
 pub struct Expander<'a> {
     arena: &'a Arena,
+    symbols: &'a Symbols,
+    bodies: &'a [Body],
     diff: Differentiator<'a>,
     limits: Limits,
     memo: HashMap<ExprId, Expanded>,
@@ -175,9 +201,11 @@ pub struct Expander<'a> {
 
 impl<'a> Expander<'a> {
     /// An expander over one model's arena and symbols.
-    pub fn new(arena: &'a Arena, symbols: &'a Symbols, limits: Limits) -> Self {
+    pub fn new(arena: &'a Arena, symbols: &'a Symbols, bodies: &'a [Body], limits: Limits) -> Self {
         Expander {
             arena,
+            symbols,
+            bodies,
             diff: Differentiator::new(symbols, limits.clone()),
             limits,
             memo: HashMap::new(),
@@ -195,6 +223,12 @@ impl<'a> Expander<'a> {
             Node::Letter(l) => Expanded::Vector(VPoly::letter(l)),
             Node::Scalar(s) => Expanded::Scalar(SPoly::factor(SFactor::Sym(s))),
             Node::Const(q) => Expanded::Scalar(SPoly::constant(q)),
+            Node::Recip(r) => Expanded::Scalar(SPoly::factor(SFactor::Recip(r))),
+            Node::MassSum { body, summand } => {
+                let summand = vector(self.expand(summand)?);
+                let body = &self.bodies[body as usize];
+                Expanded::Vector(crate::bodies::reduce(body, &summand, self.symbols, lim)?)
+            }
             Node::Sum(items) => {
                 let mut parts = Vec::with_capacity(items.len());
                 for i in items {

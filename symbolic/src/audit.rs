@@ -298,6 +298,19 @@ fn common_differences(model: &Model, findings: &mut [Finding]) -> Result<(), Err
     Ok(())
 }
 
+/// Whether an expression sums over the elements of a body anywhere.
+pub fn has_mass_sum(model: &Model, id: ExprId) -> bool {
+    match model.arena.node(id) {
+        Node::MassSum { .. } | Node::Recip(_) => true,
+        Node::Sum(items) => items.iter().any(|&i| has_mass_sum(model, i)),
+        Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
+            has_mass_sum(model, *a) || has_mass_sum(model, *b)
+        }
+        Node::Deriv { expr, .. } => has_mass_sum(model, *expr),
+        Node::Letter(_) | Node::Scalar(_) | Node::Const(_) => false,
+    }
+}
+
 /// The atoms an expression writes, sorted, each once.
 fn letters(model: &Model, id: ExprId, out: &mut Vec<Letter>) {
     match model.arena.node(id) {
@@ -312,7 +325,8 @@ fn letters(model: &Model, id: ExprId, out: &mut Vec<Letter>) {
             letters(model, *b, out);
         }
         Node::Deriv { expr, .. } => letters(model, *expr, out),
-        Node::Scalar(_) | Node::Const(_) => {}
+        Node::MassSum { summand, .. } => letters(model, *summand, out),
+        Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
     }
 }
 
@@ -335,7 +349,8 @@ pub fn unexpanded(model: &Model, id: ExprId) -> Vec<ExprId> {
                 walk(model, *a, out);
                 walk(model, *b, out);
             }
-            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) => {}
+            Node::MassSum { summand, .. } => walk(model, *summand, out),
+            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
         }
     }
     fn has_product(model: &Model, id: ExprId) -> bool {
@@ -347,7 +362,8 @@ pub fn unexpanded(model: &Model, id: ExprId) -> Vec<ExprId> {
             }
             Node::Sum(items) => items.iter().any(|&i| has_product(model, i)),
             Node::Deriv { expr, .. } => has_product(model, *expr),
-            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) => false,
+            Node::MassSum { .. } => true,
+            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => false,
         }
     }
     let mut out = Vec::new();
@@ -417,6 +433,16 @@ impl Written<'_> {
             Node::Cross(a, b) => wrap(format!("{} × {}", self.expr(*a, true), self.expr(*b, true))),
             Node::Dot(a, b) => format!("({} · {})", self.expr(*a, true), self.expr(*b, true)),
             Node::Deriv { frame, order, expr } => self.derivative(*frame, *order, *expr),
+            Node::Recip(r) => {
+                let masses = &self.model.recips.recips[*r as usize].masses;
+                let names: Vec<String> = masses.iter().map(|&m| self.r.scalar(m)).collect();
+                format!("1/({})", names.join(" + "))
+            }
+            Node::MassSum { body, summand } => format!(
+                "Σ_{} ({})",
+                self.model.bodies[*body as usize].name,
+                self.expr(*summand, false)
+            ),
         }
     }
 

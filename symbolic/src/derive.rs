@@ -7,8 +7,9 @@
 
 use crate::error::DeriveError;
 use crate::poly::{Limits, SFactor, SPoly, Term, VPoly, Q};
-use crate::symbols::{FrameId, Letter, Symbols};
+use crate::symbols::{FrameId, Letter, Symbols, TensorLetter};
 use crate::syntax::Motion;
+use crate::tensor;
 use num_traits::One;
 
 /// Differentiates canonical polynomials in the frames of one model.
@@ -25,6 +26,9 @@ impl<'a> Differentiator<'a> {
 
     /// d̃F/dt of one letter: the next local derivative in its home frame plus the transport term.
     pub fn letter(&self, l: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
+        if let Some((t, v)) = l.application() {
+            return self.applied(t, v, frame);
+        }
         let mut out = VPoly::zero();
         if self.symbols.vector(l.vector()).motion == Motion::Moves {
             let order = u32::from(l.order()) + 1;
@@ -43,6 +47,43 @@ impl<'a> Differentiator<'a> {
             out.add_scaled(&transport, &Q::from(sign as i128), &self.limits)?;
         }
         Ok(out)
+    }
+
+    /// d̃F/dt of `(t v)`, a tensor atom applied to a vector atom: with ω = ω(H/F) for the
+    /// tensor's home frame H, d/dt T = d̃H T + [ω×] T − T [ω×], so
+    /// d/dt (T v) = (d̃H T) v + ω × (T v) − T (ω × v) + T (d/dt v).
+    fn applied(&self, t: TensorLetter, v: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
+        let lim = &self.limits;
+        let sym = self.symbols.tensor(t.tensor());
+        let mut out = tensor::apply(t, &self.letter(v, frame)?, lim)?;
+        if sym.motion == Motion::Moves {
+            let next = self.raised_tensor(t)?;
+            out.add_scaled(
+                &tensor::apply(next, &VPoly::letter(v), lim)?,
+                &Q::one(),
+                lim,
+            )?;
+        }
+        let tv = VPoly::letter(Letter::applied(t, v).ok_or(DeriveError::NestedTensor)?);
+        for (omega, sign) in self.symbols.relative_omega(sym.home, frame) {
+            let omega = VPoly::letter(omega);
+            let mut transport = omega.cross(&tv, lim)?;
+            let inner = tensor::apply(t, &omega.cross(&VPoly::letter(v), lim)?, lim)?;
+            transport.add_scaled(&inner, &-Q::one(), lim)?;
+            out.add_scaled(&transport, &Q::from(sign as i128), lim)?;
+        }
+        Ok(out)
+    }
+
+    /// The next local derivative of a tensor atom in its home frame, within the order limit.
+    fn raised_tensor(&self, t: TensorLetter) -> Result<TensorLetter, DeriveError> {
+        let order = u32::from(t.order()) + 1;
+        t.raised()
+            .filter(|_| order <= self.limits.order_limit)
+            .ok_or(DeriveError::OrderLimit {
+                limit: self.limits.order_limit,
+                order,
+            })
     }
 
     /// d̃F/dt of a vector polynomial.
@@ -104,7 +145,15 @@ impl<'a> Differentiator<'a> {
         let lim = &self.limits;
         let v = |l: Letter| VPoly::letter(l);
         Ok(match *f {
-            SFactor::Sym(_) => SPoly::default(),
+            SFactor::Sym(_) | SFactor::Recip(_) => SPoly::default(),
+            // The commutator terms of a tensor's derivative are traceless.
+            SFactor::Trace(t) => {
+                if self.symbols.tensor(t.tensor()).motion == Motion::Moves {
+                    SPoly::factor(SFactor::Trace(self.raised_tensor(t)?))
+                } else {
+                    SPoly::default()
+                }
+            }
             SFactor::Dot(a, b) => {
                 let mut s = self.letter(a, root)?.dot(&v(b), lim)?;
                 s.add_scaled(&v(a).dot(&self.letter(b, root)?, lim)?, &Q::one(), lim)?;

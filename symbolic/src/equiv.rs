@@ -8,7 +8,7 @@ use crate::arena::{ExprId, Node};
 use crate::error::DeriveError;
 use crate::model::Model;
 use crate::poly::{SFactor, VPoly, Q};
-use crate::symbols::{Letter, ScalarId};
+use crate::symbols::{Letter, ScalarId, TensorLetter};
 use num_traits::{One, Zero};
 use std::collections::BTreeMap;
 
@@ -19,12 +19,32 @@ pub struct CPoly(BTreeMap<Vec<u64>, Q>);
 /// A vector of component polynomials.
 pub type CVec = [CPoly; 3];
 
+// Variables: a vector atom's component is its key (whose two top bits are 00 or 01) with the
+// component's index in bits 56..58; the other variables have both top bits set.
+const OTHER: u64 = 3 << 62;
+
 fn component(l: Letter, i: usize) -> CPoly {
-    CPoly::var((u64::from(l.key()) << 2) | i as u64)
+    CPoly::var(l.key() | ((i as u64) << 56))
 }
 
 fn scalar_var(s: ScalarId) -> CPoly {
-    CPoly::var((1 << 63) | u64::from(s.0))
+    CPoly::var(OTHER | u64::from(s.0))
+}
+
+fn recip_var(r: u32) -> u64 {
+    OTHER | (1 << 32) | u64::from(r)
+}
+
+/// The component (i, j) of a symmetric tensor atom: one variable for (i, j) and (j, i).
+fn tensor_component(t: TensorLetter, i: usize, j: usize) -> CPoly {
+    let pair = (i.min(j) * 3 + i.max(j)) as u64;
+    CPoly::var(OTHER | (2 << 32) | (u64::from(t.key()) << 4) | pair)
+}
+
+fn trace(t: TensorLetter) -> CPoly {
+    (0..3).fold(CPoly::default(), |acc, i| {
+        acc.add(&tensor_component(t, i, i), Q::one())
+    })
 }
 
 impl CPoly {
@@ -67,6 +87,15 @@ impl CPoly {
 }
 
 fn letter(l: Letter) -> CVec {
+    if let Some((t, v)) = l.application() {
+        let v = letter(v);
+        let row = |i: usize| {
+            (0..3).fold(CPoly::default(), |acc, j| {
+                acc.add(&tensor_component(t, i, j).mul(&v[j]), Q::one())
+            })
+        };
+        return [row(0), row(1), row(2)];
+    }
     [component(l, 0), component(l, 1), component(l, 2)]
 }
 
@@ -117,9 +146,44 @@ enum Comp {
 /// The component polynomials of an arena expression, multiplied out as written; only its
 /// derivatives go through the engine (there is no other way to remove them).
 pub fn expr_components(model: &Model, id: ExprId) -> Result<CVec, DeriveError> {
+    let rules = recip_rules(model);
     match comp(model, id)? {
-        Comp::Vector(v) => Ok(v),
+        Comp::Vector(v) => Ok(v.map(|c| c.reduced(&rules))),
         Comp::Scalar(_) => Ok(CVec::default()),
+    }
+}
+
+/// The rules of [`crate::recip`] over component variables.
+fn recip_rules(model: &Model) -> Vec<crate::recip::Rule<u64>> {
+    let var = |s: ScalarId| OTHER | u64::from(s.0);
+    model
+        .recips
+        .recips
+        .iter()
+        .enumerate()
+        .map(|(i, r)| crate::recip::Rule {
+            recip: recip_var(i as u32),
+            lead: var(r.lead()),
+            others: r.masses[1..].iter().map(|&m| var(m)).collect(),
+        })
+        .collect()
+}
+
+impl CPoly {
+    /// The polynomial with every monomial reduced by the reciprocals' relations.
+    fn reduced(&self, rules: &[crate::recip::Rule<u64>]) -> CPoly {
+        if rules.is_empty() {
+            return self.clone();
+        }
+        let mut out = CPoly::default();
+        for (m, q) in &self.0 {
+            let mut parts = Vec::new();
+            crate::recip::reduce(m.clone(), *q, rules, &mut parts);
+            for (m, q) in parts {
+                out = out.add(&CPoly([(m, q)].into_iter().collect()), Q::one());
+            }
+        }
+        out
     }
 }
 
@@ -153,6 +217,9 @@ fn comp(model: &Model, id: ExprId) -> Result<Comp, DeriveError> {
             (Comp::Vector(a), Comp::Vector(b)) => Comp::Scalar(dot(&a, &b)),
             _ => unreachable!("kind-checked dot products"),
         },
+        Node::Recip(r) => Comp::Scalar(CPoly::var(recip_var(*r))),
+        // A sum over elements has no other value than its reduction by the engine.
+        Node::MassSum { .. } => Comp::Vector(components(&model.expand(id)?)),
         Node::Deriv { .. } => match model.expander().expand(id)? {
             crate::arena::Expanded::Vector(v) => Comp::Vector(components(&v)),
             crate::arena::Expanded::Scalar(s) => Comp::Scalar(scalar_components(&s)),
@@ -167,6 +234,8 @@ fn monomial(q: Q, factors: &[SFactor]) -> CPoly {
             SFactor::Sym(x) => scalar_var(x),
             SFactor::Dot(a, b) => dot(&letter(a), &letter(b)),
             SFactor::Triple(a, b, c) => dot(&letter(a), &cross(&letter(b), &letter(c))),
+            SFactor::Trace(t) => trace(t),
+            SFactor::Recip(r) => CPoly::var(recip_var(r)),
         })
     })
 }

@@ -76,4 +76,20 @@ pub enum DeriveError {
     /// A coefficient outgrew exact 128-bit rational arithmetic.
     #[error("coefficient overflow: a rational coefficient outgrew 128 bits")]
     Overflow,
+    /// A tensor applied to a vector that already holds a tensor (`I (J a)`), which the canonical
+    /// form does not carry.
+    #[error("a tensor applied to a product with a tensor in it (`T (S a)`) is not supported")]
+    NestedTensor,
+    /// An operation this engine does not carry out on such forms yet, named.
+    #[error("{0}")]
+    Unsupported(&'static str),
+    /// A sum over a body's elements that its mass, centre, inertia tensor and relative angular
+    /// momentum do not determine.
+    #[error("the sum over the elements of body `{body}` {problem}")]
+    MassSum {
+        /// The body.
+        body: String,
+        /// What the summand needs that the body does not give.
+        problem: String,
+    },
 }

@@ -2,17 +2,19 @@
 
 use crate::model::Model;
 use crate::poly::{SFactor, VPoly, Q};
-use crate::symbols::{Letter, ScalarId};
-use nalgebra::{RealField, Vector3};
+use crate::symbols::{Letter, ScalarId, TensorLetter};
+use nalgebra::{Matrix3, RealField, Vector3};
 use std::collections::BTreeMap;
 
-/// A value of one input: a vector or a scalar.
+/// A value of one input: a vector, a scalar or a tensor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value {
     /// A 3-vector in the common basis.
     Vector([f64; 3]),
     /// A scalar.
     Scalar(f64),
+    /// A symmetric 3×3 tensor in the common basis, as rows.
+    Tensor([[f64; 3]; 3]),
 }
 
 /// An input that could not be used, named.
@@ -46,6 +48,10 @@ pub struct Assignment<T> {
     pub vectors: BTreeMap<Letter, Vector3<T>>,
     /// Scalar inputs.
     pub scalars: BTreeMap<ScalarId, T>,
+    /// Tensor inputs (symmetric, in the common basis).
+    pub tensors: BTreeMap<TensorLetter, Matrix3<T>>,
+    /// The reciprocals of sums of masses, computed from the scalar inputs.
+    pub recips: BTreeMap<u32, T>,
 }
 
 impl Assignment<f64> {
@@ -63,35 +69,41 @@ impl Assignment<f64> {
             });
         }
         let mut out = Assignment::default();
-        for l in form.letters() {
+        let shape = |name: String, expected| InputError::WrongShape { name, expected };
+        for l in model.input_letters(form) {
             let name = model.symbols.letter_name(l);
             match named.get(&name) {
                 Some(Value::Vector(v)) => {
                     out.vectors.insert(l, Vector3::from(*v));
                 }
-                Some(Value::Scalar(_)) => {
-                    return Err(InputError::WrongShape {
-                        name,
-                        expected: "a vector [x, y, z]",
-                    })
-                }
+                Some(_) => return Err(shape(name, "a vector [x, y, z]")),
                 None => return Err(InputError::Missing(name)),
             }
         }
-        for s in form.scalar_symbols() {
+        for t in form.tensor_letters() {
+            let name = model.symbols.tensor_letter_name(t);
+            match named.get(&name) {
+                Some(Value::Tensor(rows)) => {
+                    out.tensors.insert(t, Matrix3::from_fn(|i, j| rows[i][j]));
+                }
+                Some(_) => return Err(shape(name, "a tensor, 3 rows [[x, y, z], ...]")),
+                None => return Err(InputError::Missing(name)),
+            }
+        }
+        for s in model.input_scalars(form) {
             let name = model.symbols.scalars[s.0 as usize].name.clone();
             match named.get(&name) {
                 Some(Value::Scalar(x)) => {
                     out.scalars.insert(s, *x);
                 }
-                Some(Value::Vector(_)) => {
-                    return Err(InputError::WrongShape {
-                        name,
-                        expected: "a number",
-                    })
-                }
+                Some(_) => return Err(shape(name, "a number")),
                 None => return Err(InputError::Missing(name)),
             }
+        }
+        for r in form.recips() {
+            let recip = &model.recips.recips[r as usize];
+            let sum: f64 = recip.masses.iter().map(|m| out.scalars[m]).sum();
+            out.recips.insert(r, 1.0 / sum);
         }
         Ok(out)
     }
@@ -103,7 +115,14 @@ fn coefficient<T: RealField + Copy>(q: &Q) -> T {
 
 impl<T: RealField + Copy> Assignment<T> {
     fn vector(&self, l: Letter) -> Vector3<T> {
+        if let Some((t, v)) = l.application() {
+            return self.tensor(t) * self.vector(v);
+        }
         self.vectors.get(&l).copied().unwrap_or_else(Vector3::zeros)
+    }
+
+    fn tensor(&self, t: TensorLetter) -> Matrix3<T> {
+        self.tensors.get(&t).copied().unwrap_or_else(Matrix3::zeros)
     }
 
     fn factor(&self, f: &SFactor) -> T {
@@ -111,6 +130,8 @@ impl<T: RealField + Copy> Assignment<T> {
             SFactor::Sym(s) => self.scalars.get(&s).copied().unwrap_or_else(T::zero),
             SFactor::Dot(a, b) => self.vector(a).dot(&self.vector(b)),
             SFactor::Triple(a, b, c) => self.vector(a).dot(&self.vector(b).cross(&self.vector(c))),
+            SFactor::Trace(t) => self.tensor(t).trace(),
+            SFactor::Recip(r) => self.recips.get(&r).copied().unwrap_or_else(T::zero),
         }
     }
 

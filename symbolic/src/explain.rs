@@ -126,6 +126,11 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
     // First, so that a derivation past the engine's limits is reported before any rewriting.
     let derived = model.derive(equation, mode)?;
     let eq = model.equation(equation)?;
+    if crate::audit::has_mass_sum(model, eq.expr) {
+        return Err(Error::Unsupported(format!(
+            "`{equation}` sums over the elements of bodies, which `explain` does not show step by step yet: `show` gives its reduced form"
+        )));
+    }
     let m = model.mode(mode)?;
     let mut steps = Vec::new();
     let mut t = Tree::from_arena(model, eq.expr);

@@ -18,6 +18,7 @@
 
 pub mod arena;
 pub mod audit;
+pub mod bodies;
 mod chain;
 pub mod derive;
 pub mod equiv;
@@ -28,9 +29,11 @@ pub mod mode;
 pub mod model;
 pub mod parse;
 pub mod poly;
+pub mod recip;
 pub mod render;
 pub mod symbols;
 pub mod syntax;
+pub mod tensor;
 
 pub use arena::{Arena, Expanded, ExprId};
 pub use chain::chain_model;

@@ -53,7 +53,8 @@ impl Mode {
         }
     }
 
-    /// Whether the mode makes a letter identically zero.
+    /// Whether the mode makes a letter identically zero (an applied tensor, when its vector atom
+    /// is).
     pub fn zeroes(&self, l: Letter) -> bool {
         self.zero_from
             .get(&l.vector())
@@ -98,14 +99,18 @@ impl Mode {
 
 /// The degree of a term in a truncation's small letters and scalars, with multiplicity.
 pub fn degree(t: &Term, tr: &Truncation) -> u32 {
-    let mut d = t.word.iter().filter(|l| tr.letters.contains(l)).count() as u32;
+    // An applied tensor (T a) has the degree of its vector atom: tensors are of degree 0.
+    let small = |l: &&Letter| {
+        let atom = l.application().map_or(**l, |(_, v)| v);
+        tr.letters.contains(&atom)
+    };
+    let mut d = t.word.iter().filter(small).count() as u32;
     for f in &t.scalar {
         d += match *f {
             SFactor::Sym(s) => u32::from(tr.scalars.contains(&s)),
-            SFactor::Dot(a, b) => [a, b].iter().filter(|l| tr.letters.contains(l)).count() as u32,
-            SFactor::Triple(a, b, c) => {
-                [a, b, c].iter().filter(|l| tr.letters.contains(l)).count() as u32
-            }
+            SFactor::Dot(a, b) => [a, b].iter().filter(small).count() as u32,
+            SFactor::Triple(a, b, c) => [a, b, c].iter().filter(small).count() as u32,
+            SFactor::Trace(_) | SFactor::Recip(_) => 0,
         };
     }
     d

@@ -2,10 +2,14 @@
 //! the syntax tree with every semantic check (names, frames, kinds, orders) done once, here.
 
 use crate::arena::{Arena, Expander, ExprId, Kind};
+use crate::bodies::Body;
 use crate::error::{DeriveError, ModelError};
 use crate::mode::{Applied, Mode, Truncation};
 use crate::poly::{Limits, VPoly, Q};
-use crate::symbols::{Frame, FrameId, Letter, ScalarSym, Symbols, VectorId, VectorSym};
+use crate::recip;
+use crate::symbols::{
+    Frame, FrameId, Letter, ScalarId, ScalarSym, Symbols, TensorSym, VectorId, VectorSym,
+};
 use crate::syntax::{self, ExprKind, Item, ModelAst, Motion, Name, PrintedBody, Rule};
 use proc_macro2::Span;
 use std::collections::HashMap;
@@ -81,6 +85,10 @@ pub struct Model {
     pub equations: Vec<Equation>,
     /// Printed forms in declaration order.
     pub printed: Vec<Printed>,
+    /// Bodies in declaration order.
+    pub bodies: Vec<Body>,
+    /// The reciprocals of sums of masses that centres of mass divide by.
+    pub recips: recip::Table,
     /// The limits every derivation of this model stops at.
     pub limits: Limits,
 }
@@ -107,6 +115,9 @@ pub enum Error {
     /// The derivation stopped at a limit.
     #[error(transparent)]
     Derive(#[from] DeriveError),
+    /// What was asked is not done for this equation.
+    #[error("{0}")]
+    Unsupported(String),
 }
 
 /// One equation derived under one mode.
@@ -215,12 +226,20 @@ impl Model {
 
     /// An expander over this model, for expanding several expressions with shared work.
     pub fn expander(&self) -> Expander<'_> {
-        Expander::new(&self.arena, &self.symbols, self.limits.fresh())
+        Expander::new(
+            &self.arena,
+            &self.symbols,
+            &self.bodies,
+            self.limits.fresh(),
+        )
     }
 
-    /// The canonical expansion of a vector expression of this model.
+    /// The canonical expansion of a vector expression of this model, its reciprocals of masses
+    /// reduced ([`crate::recip`]).
     pub fn expand(&self, id: ExprId) -> Result<VPoly, DeriveError> {
-        self.expander().expand_vector(id)
+        let mut expander = self.expander();
+        let v = expander.expand_vector(id)?;
+        recip::normalize(&v, &self.recips.recips, &self.limits)
     }
 
     /// Derives equation `equation` under mode `mode`.
@@ -236,19 +255,49 @@ impl Model {
         })
     }
 
-    /// The input names a form takes: its letters and scalar symbols, in structural order.
+    /// The input names a form takes, in structural order: its vector atoms (those that tensors
+    /// are applied to among them), its tensor atoms, and its scalar symbols (the masses its
+    /// reciprocals sum among them).
     pub fn inputs(&self, form: &VPoly) -> Vec<String> {
-        let mut names: Vec<String> = form
-            .letters()
+        let mut names: Vec<String> = self
+            .input_letters(form)
             .into_iter()
             .map(|l| self.symbols.letter_name(l))
             .collect();
         names.extend(
-            form.scalar_symbols()
+            form.tensor_letters()
+                .into_iter()
+                .map(|t| self.symbols.tensor_letter_name(t)),
+        );
+        names.extend(
+            self.input_scalars(form)
                 .into_iter()
                 .map(|s| self.symbols.scalars[s.0 as usize].name.clone()),
         );
         names
+    }
+
+    /// The vector atoms a form takes: its letters, with each applied tensor's vector atom in
+    /// place of the application.
+    pub fn input_letters(&self, form: &VPoly) -> std::collections::BTreeSet<Letter> {
+        form.letters()
+            .into_iter()
+            .map(|l| l.application().map_or(l, |(_, v)| v))
+            .collect()
+    }
+
+    /// The scalar symbols a form takes: its own and those its reciprocals sum.
+    pub fn input_scalars(&self, form: &VPoly) -> std::collections::BTreeSet<ScalarId> {
+        let mut out = form.scalar_symbols();
+        for r in form.recips() {
+            out.extend(self.recips.recips[r as usize].masses.iter().copied());
+        }
+        out
+    }
+
+    /// The scalar symbols that are the masses of bodies (which must be positive).
+    pub fn masses(&self) -> std::collections::BTreeSet<ScalarId> {
+        self.bodies.iter().map(|b| b.mass).collect()
     }
 
     /// The composites whose expansion is a plain sum of letters, for folding in display.
@@ -282,6 +331,7 @@ fn join<'a>(names: impl Iterator<Item = &'a str>) -> String {
 enum Binding {
     Composite(ExprId),
     Scalar(u32),
+    Tensor(u32),
 }
 
 #[derive(Default)]
@@ -294,6 +344,10 @@ struct Lowering {
     printed: Vec<Printed>,
     /// The equation and mode names of each printed form, checked once every item is read.
     printed_refs: Vec<(Name, Name)>,
+    bodies: Vec<Body>,
+    recips: recip::Table,
+    /// The element-mass symbol of the sums over bodies, declared with the first body.
+    element_mass: Option<ScalarId>,
     limits: Limits,
     /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
     /// share one namespace; frames, modes and equations each have their own.
@@ -346,6 +400,27 @@ impl Lowering {
                             angular: false,
                         });
                     }
+                }
+                Item::Tensor(t) => {
+                    let home = self.frame(&t.frame)?;
+                    for n in &t.names {
+                        self.declare(n, "tensor")?;
+                        let id = self.symbols.tensors.len() as u32;
+                        if id as usize >= crate::symbols::MAX_TENSORS {
+                            return Err(ModelError::new(n.span, "too many tensors"));
+                        }
+                        self.symbols.tensors.push(TensorSym {
+                            name: n.text.clone(),
+                            doc: t.doc.clone(),
+                            home,
+                            motion: t.motion,
+                        });
+                        self.bindings.insert(n.text.clone(), Binding::Tensor(id));
+                    }
+                }
+                Item::Body(b) => {
+                    let body = self.body(b)?;
+                    self.bodies.push(body);
                 }
                 Item::Scalar(s) => {
                     for n in &s.names {
@@ -424,8 +499,235 @@ impl Lowering {
             modes: self.modes,
             equations: self.equations,
             printed: self.printed,
+            bodies: self.bodies,
+            recips: self.recips,
             limits: self.limits,
         })
+    }
+
+    /// Lowers a body: its mass a scalar, its inertia a tensor at home in its frame, its spin a
+    /// vector that moves there, given exactly when the inertia tensor moves.
+    fn body(&mut self, b: &syntax::BodyDecl) -> Result<Body, ModelError> {
+        if self.bodies.iter().any(|x| x.name == b.name.text) {
+            return Err(ModelError::new(
+                b.name.span,
+                format!("duplicate body `{}`", b.name.text),
+            ));
+        }
+        let frame = self.frame(&b.frame)?;
+        let frame_name = &self.symbols.frame(frame).name;
+        let Some(&Binding::Scalar(mass)) = self.bindings.get(&b.mass.text) else {
+            return Err(ModelError::new(
+                b.mass.span,
+                format!(
+                    "the mass of body `{}` must be a scalar symbol, `{}` is not one",
+                    b.name.text, b.mass.text
+                ),
+            ));
+        };
+        let inertia = match &b.inertia {
+            None => None,
+            Some(n) => {
+                let Some(&Binding::Tensor(t)) = self.bindings.get(&n.text) else {
+                    return Err(ModelError::new(
+                        n.span,
+                        format!(
+                            "the inertia of body `{}` must be a tensor symbol, `{}` is not one",
+                            b.name.text, n.text
+                        ),
+                    ));
+                };
+                if self.symbols.tensors[t as usize].home != frame {
+                    return Err(ModelError::new(
+                        n.span,
+                        format!("the inertia tensor `{}` of body `{}` must be at home in its frame {frame_name}", n.text, b.name.text),
+                    ));
+                }
+                Some(crate::symbols::TensorId(t))
+            }
+        };
+        let moving = inertia.is_some_and(|t| self.symbols.tensor(t).motion == Motion::Moves);
+        let spin = match &b.spin {
+            None if moving => {
+                return Err(ModelError::new(
+                    b.name.span,
+                    format!("the elements of body `{}` move in frame {frame_name} (its inertia tensor moves there): name their angular momentum relative to the frame with `spin h;`", b.name.text),
+                ))
+            }
+            None => None,
+            Some(n) if !moving => {
+                return Err(ModelError::new(
+                    n.span,
+                    format!("body `{}` is rigid (its inertia tensor is fixed in its frame, or it has none), so it has no `spin`", b.name.text),
+                ))
+            }
+            Some(n) => {
+                let v = self.symbols.vector_by_name(&n.text).filter(|&v| {
+                    let sym = self.symbols.vector(v);
+                    !sym.angular && sym.home == frame && sym.motion == Motion::Moves
+                });
+                let Some(v) = v else {
+                    return Err(ModelError::new(
+                        n.span,
+                        format!("the spin of body `{}` must be a vector that moves in its frame {frame_name}, `{}` is not one", b.name.text, n.text),
+                    ));
+                };
+                Some(v)
+            }
+        };
+        let at = match &b.at {
+            None => None,
+            Some(e) => {
+                let id = self.expr(e, 0)?;
+                if self.arena.kind(id) != Kind::Vector {
+                    return Err(ModelError::new(
+                        e.span,
+                        format!("the centre of body `{}` must be a vector", b.name.text),
+                    ));
+                }
+                Some(id)
+            }
+        };
+        let element = VectorId(self.symbols.vectors.len() as u32);
+        self.symbols.vectors.push(VectorSym {
+            name: format!("r[{}]", b.name.text),
+            doc: vec![format!(
+                "an element of body {}, from its centre",
+                b.name.text
+            )],
+            home: frame,
+            motion: if moving { Motion::Moves } else { Motion::Fixed },
+            angular: false,
+        });
+        let element_mass = *self.element_mass.get_or_insert_with(|| {
+            let id = ScalarId(self.symbols.scalars.len() as u32);
+            self.symbols.scalars.push(ScalarSym {
+                name: "m[j]".into(),
+                doc: vec!["the mass of an element of a body".into()],
+            });
+            id
+        });
+        Ok(Body {
+            name: b.name.text.clone(),
+            doc: b.doc.clone(),
+            frame,
+            mass: ScalarId(mass),
+            at,
+            inertia,
+            spin,
+            element,
+            element_mass,
+        })
+    }
+
+    /// The bodies a list of names refers to, by index.
+    fn body_ids(&self, names: &[Name]) -> Result<Vec<usize>, ModelError> {
+        let mut out: Vec<usize> = Vec::new();
+        for n in names {
+            let Some(i) = self.bodies.iter().position(|b| b.name == n.text) else {
+                return Err(ModelError::new(
+                    n.span,
+                    format!(
+                        "unknown body `{}` (declared bodies: {})",
+                        n.text,
+                        join(self.bodies.iter().map(|b| b.name.as_str()))
+                    ),
+                ));
+            };
+            if out.contains(&i) {
+                return Err(ModelError::new(
+                    n.span,
+                    format!("body `{}` is listed twice", n.text),
+                ));
+            }
+            out.push(i);
+        }
+        Ok(out)
+    }
+
+    /// `sum j in (B…) { e }`: the summand lowered once per body, with `j` its element's position
+    /// from the reference point and `m_j` the element's mass.
+    fn mass_sum(
+        &mut self,
+        e: &syntax::Expr,
+        element: &Name,
+        bodies: &[Name],
+        summand: &syntax::Expr,
+        order: u32,
+    ) -> Result<ExprId, ModelError> {
+        let ids = self.body_ids(bodies)?;
+        let mass_name = format!("m_{}", element.text);
+        for name in [&element.text, &mass_name] {
+            if self.names.contains_key(name) {
+                return Err(ModelError::new(
+                    element.span,
+                    format!("the element's `{name}` is already a name of the model: name the element otherwise"),
+                ));
+            }
+        }
+        let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
+        let mut parts = Vec::new();
+        for i in ids {
+            let body = self.bodies[i].clone();
+            let r = self.arena.letter(self.symbols.letter(body.element, 0));
+            let position = match body.at {
+                Some(at) => self.arena.sum(vec![at, r]).map_err(kind_err)?,
+                None => r,
+            };
+            self.bindings
+                .insert(element.text.clone(), Binding::Composite(position));
+            self.bindings
+                .insert(mass_name.clone(), Binding::Scalar(body.element_mass.0));
+            let lowered = self.expr(summand, order);
+            self.bindings.remove(&element.text);
+            self.bindings.remove(&mass_name);
+            let lowered = lowered?;
+            parts.push(self.arena.mass_sum(i as u32, lowered).map_err(kind_err)?);
+        }
+        self.arena.sum(parts).map_err(kind_err)
+    }
+
+    /// `mass(B…)` and `centre(B…)`.
+    fn bodies_expr(
+        &mut self,
+        e: &syntax::Expr,
+        names: &[Name],
+        centre: bool,
+    ) -> Result<ExprId, ModelError> {
+        let ids = self.body_ids(names)?;
+        let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
+        let masses: Vec<ExprId> = ids
+            .iter()
+            .map(|&i| self.bodies[i].mass)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|m| self.arena.scalar(m))
+            .collect();
+        if !centre {
+            return self.arena.sum(masses).map_err(kind_err);
+        }
+        let mut moments = Vec::new();
+        for (&i, &m) in ids.iter().zip(&masses) {
+            if let Some(at) = self.bodies[i].at {
+                moments.push(self.arena.mul(m, at).map_err(kind_err)?);
+            }
+        }
+        if moments.is_empty() {
+            return Err(ModelError::new(
+                e.span,
+                "every one of these bodies is at the reference point: their centre is the reference point itself",
+            ));
+        }
+        let mut set: Vec<ScalarId> = ids.iter().map(|&i| self.bodies[i].mass).collect();
+        set.sort();
+        set.dedup();
+        let r = self
+            .recips
+            .intern(set)
+            .map_err(|message| ModelError::new(e.span, message))?;
+        let recip = self.arena.recip(r);
+        let sum = self.arena.sum(moments).map_err(kind_err)?;
+        self.arena.mul(recip, sum).map_err(kind_err)
     }
 
     /// Lowers a printed form: a label, and vector expressions.
@@ -787,6 +1089,13 @@ impl Lowering {
                 let inner = self.expr(expr, total)?;
                 self.arena.deriv(f, *n, inner)
             }
+            ExprKind::Sum {
+                element,
+                bodies,
+                body,
+            } => self.mass_sum(e, element, bodies, body, order)?,
+            ExprKind::Mass(bodies) => self.bodies_expr(e, bodies, false)?,
+            ExprKind::Centre(bodies) => self.bodies_expr(e, bodies, true)?,
         })
     }
 
@@ -797,6 +1106,13 @@ impl Lowering {
             return Ok(match *b {
                 Binding::Composite(id) => id,
                 Binding::Scalar(s) => self.arena.scalar(crate::symbols::ScalarId(s)),
+                Binding::Tensor(_) => return Err(ModelError::new(
+                    n.span,
+                    format!(
+                        "`{}` is a tensor: tensors enter equations through the sums over bodies",
+                        n.text
+                    ),
+                )),
             });
         }
         match self.symbols.letter_by_name(&n.text) {

@@ -12,8 +12,8 @@
 
 use crate::error::ModelError;
 use crate::syntax::{
-    DeriveDecl, Expr, ExprKind, FrameDecl, Item, LetDecl, ModeDecl, ModelAst, Motion, Name,
-    PrintedBody, PrintedDecl, Rule, ScalarDecl, VectorDecl,
+    BodyDecl, DeriveDecl, Expr, ExprKind, FrameDecl, Item, LetDecl, ModeDecl, ModelAst, Motion,
+    Name, PrintedBody, PrintedDecl, Rule, ScalarDecl, VectorDecl,
 };
 use proc_macro2::{Delimiter, Literal, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
@@ -31,8 +31,8 @@ const MAX_OPERATORS: usize = 1000;
 const TOO_DEEP: &str = "expression nested too deeply (limit 64)";
 const TOO_LONG: &str = "expression too long (limit 1000 operators): split it with `let`";
 // The items of the mechanism first, then the one that states a paper's printed form.
-const ITEM_EXPECTED: &str =
-    "expected `frame`, `vector`, `scalar`, `let`, `mode` or `derive`, or a `printed` form";
+const ITEM_EXPECTED: &str = "expected `frame`, `vector`, `scalar`, `tensor`, `body`, `let`, \
+     `mode` or `derive`, or a `printed` form";
 const BAD_ATTRIBUTE: &str = "unexpected attribute, only `///` doc comments are allowed";
 const FRAME_EXPECTED: &str = "expected a frame name (an identifier or an integer)";
 const FLOAT: &str = "only integer literals are allowed (write 1/2, not 0.5)";
@@ -205,6 +205,8 @@ fn item(input: ParseStream, end: End) -> syn::Result<Item> {
         "frame" => Item::Frame(frame(input, end, doc)?),
         "vector" => Item::Vector(vector(input, end, doc)?),
         "scalar" => Item::Scalar(scalar(input, end, doc)?),
+        "tensor" => Item::Tensor(vector(input, end, doc)?),
+        "body" => Item::Body(body(input, end, doc)?),
         "let" => {
             let (name, value) = definition(input, end, "let")?;
             Item::Let(LetDecl { doc, name, value })
@@ -337,6 +339,80 @@ fn vector(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<VectorD
         motion,
         motion_span: motion_keyword.span(),
         frame,
+    })
+}
+
+/// `body IDENT "in" NAME "{" ("mass" IDENT ";" | "at" expr ";" | "inertia" IDENT ";" |
+/// "spin" IDENT ";")* "}"`, after the keyword; `mass` once, the others at most once.
+fn body(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<BodyDecl> {
+    let name = ident_name(input, end, "expected a body name")?;
+    let message = format!("expected `in` after `body {}`", name.text);
+    keyword(input, end, "in", &message)?;
+    let frame = frame_name(input, end)?;
+    if !input.peek(token::Brace) {
+        let message = format!("expected `{{` after `body {} in {}`", name.text, frame.text);
+        return Err(mismatch(input, end, &message));
+    }
+    let content;
+    let braces = syn::braced!(content in input);
+    let inner = End::of_group(&braces.span, "`}`");
+    let (mut mass, mut at, mut inertia, mut spin) = (None, None, None, None);
+    let expected = format!(
+        "expected `mass`, `at`, `inertia` or `spin` in body `{}`",
+        name.text
+    );
+    while !content.is_empty() {
+        if content.cursor().ident().is_none() {
+            return Err(mismatch(&content, inner, &expected));
+        }
+        let key = content.call(Ident::parse_any)?;
+        let twice = || {
+            Error::new(
+                key.span(),
+                format!("`{key}` given twice in body `{}`", name.text),
+            )
+        };
+        match key.to_string().as_str() {
+            "at" => {
+                if at.is_some() {
+                    return Err(twice());
+                }
+                at = Some(expr(&content, inner, 0, &mut Operators(0))?);
+            }
+            "mass" | "inertia" | "spin" => {
+                let slot = match key.to_string().as_str() {
+                    "mass" => &mut mass,
+                    "inertia" => &mut inertia,
+                    _ => &mut spin,
+                };
+                if slot.is_some() {
+                    return Err(twice());
+                }
+                *slot = Some(ident_name(
+                    &content,
+                    inner,
+                    &format!("expected a symbol name after `{key}`"),
+                )?);
+            }
+            _ => return Err(Error::new(key.span(), format!("{expected}, found `{key}`"))),
+        }
+        let message = format!("expected `;` after `{key} ...` in body `{}`", name.text);
+        punct::<Token![;]>(&content, inner, &message)?;
+    }
+    let mass = mass.ok_or_else(|| {
+        Error::new(
+            braces.span.close(),
+            format!("body `{}` needs a mass: write `mass m;`", name.text),
+        )
+    })?;
+    Ok(BodyDecl {
+        doc,
+        name,
+        frame,
+        mass,
+        at,
+        inertia,
+        spin,
     })
 }
 
@@ -754,6 +830,11 @@ fn atom(input: ParseStream, end: End, depth: usize, ops: &mut Operators) -> syn:
     // `dot` and `d`/`dd` are operators only when their brackets follow, and names otherwise.
     if ident == "dot" && rest.group(Delimiter::Parenthesis).is_some() {
         dot(input, depth, ops)
+    } else if (ident == "mass" || ident == "centre") && rest.group(Delimiter::Parenthesis).is_some()
+    {
+        bodies_call(input)
+    } else if ident == "sum" && rest.ident().is_some() {
+        sum(input, end, depth, ops)
     } else if (ident == "d" || ident == "dd") && rest.group(Delimiter::Bracket).is_some() {
         derivative(input, end, depth, ops)
     } else {
@@ -763,6 +844,65 @@ fn atom(input: ParseStream, end: End, depth: usize, ops: &mut Operators) -> syn:
             kind: ExprKind::Name(name),
         })
     }
+}
+
+/// `("mass" | "centre") "(" IDENT ("," IDENT)* ")"`, known to start with `mass (` or
+/// `centre (`.
+fn bodies_call(input: ParseStream) -> syn::Result<Expr> {
+    let name = input.call(Ident::parse_any)?;
+    let content;
+    let parens = syn::parenthesized!(content in input);
+    let inner = End::of_group(&parens.span, "`)`");
+    let bodies = name_list(&content, inner, "expected a body name")?;
+    finish(&content, inner, "expected `,` or `)` after a body name")?;
+    Ok(Expr {
+        kind: if name == "mass" {
+            ExprKind::Mass(bodies)
+        } else {
+            ExprKind::Centre(bodies)
+        },
+        span: join(name.span(), parens.span.close()),
+    })
+}
+
+/// `"sum" IDENT "in" "(" IDENT ("," IDENT)* ")" "{" expr "}"`, known to start with `sum IDENT`.
+fn sum(input: ParseStream, end: End, depth: usize, ops: &mut Operators) -> syn::Result<Expr> {
+    let sum_keyword = input.call(Ident::parse_any)?;
+    let element = ident_name(input, end, "expected the element's name after `sum`")?;
+    let message = format!("expected `in` after `sum {}`", element.text);
+    keyword(input, end, "in", &message)?;
+    if !input.peek(token::Paren) {
+        let message = format!(
+            "expected `(` and the bodies after `sum {} in`",
+            element.text
+        );
+        return Err(mismatch(input, end, &message));
+    }
+    let content;
+    let parens = syn::parenthesized!(content in input);
+    let inner = End::of_group(&parens.span, "`)`");
+    let bodies = name_list(&content, inner, "expected a body name")?;
+    finish(&content, inner, "expected `,` or `)` after a body name")?;
+    if !input.peek(token::Brace) {
+        let message = format!(
+            "expected `{{` and the summand after `sum {} in (...)`",
+            element.text
+        );
+        return Err(mismatch(input, end, &message));
+    }
+    let content;
+    let braces = syn::braced!(content in input);
+    let inner = End::of_group(&braces.span, "`}`");
+    let body = expr(&content, inner, nested(depth, braces.span.open())?, ops)?;
+    finish(&content, inner, "expected an operator or `}`")?;
+    Ok(Expr {
+        kind: ExprKind::Sum {
+            element,
+            bodies,
+            body: Box::new(body),
+        },
+        span: join(sum_keyword.span(), braces.span.close()),
+    })
 }
 
 /// `"dot" "(" expr "," expr ")"`, known to start with `dot (`.
@@ -876,6 +1016,18 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ExprKind::Deriv { frame, order, expr } => {
                 format!("(d[{}; {order}] {})", frame.text, show(expr))
             }
+            ExprKind::Sum {
+                element,
+                bodies,
+                body,
+            } => format!(
+                "(sum {} in {} {})",
+                element.text,
+                names(bodies).join(","),
+                show(body)
+            ),
+            ExprKind::Mass(bodies) => format!("(mass {})", names(bodies).join(",")),
+            ExprKind::Centre(bodies) => format!("(centre {})", names(bodies).join(",")),
         }
     }
 

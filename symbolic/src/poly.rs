@@ -12,7 +12,7 @@
 //! up to degree three; beyond that, exact equality is decided by [`crate::equiv`].
 
 use crate::error::DeriveError;
-use crate::symbols::{Letter, ScalarId};
+use crate::symbols::{Letter, ScalarId, TensorLetter};
 use num_rational::Ratio;
 use num_traits::{One, Zero};
 use std::collections::BTreeMap;
@@ -35,6 +35,11 @@ pub enum SFactor {
     Dot(Letter, Letter),
     /// `a · (b × c)`, with `a < b < c`.
     Triple(Letter, Letter, Letter),
+    /// The trace of a tensor atom.
+    Trace(TensorLetter),
+    /// The reciprocal of a sum of masses (`1 / (m_C + m_1 + …)`), by its index in the model's
+    /// table of reciprocals (see [`crate::recip`]).
+    Recip(u32),
 }
 
 /// A product of scalar factors, sorted; the empty product is 1.
@@ -283,7 +288,7 @@ pub fn cross_words(u: &[Letter], v: &[Letter], budget: &mut u64) -> Option<Vec<(
 /// A word flattened into a scalar multiple of one letter or of one cross of two letters, using
 /// a × (b × c) = b (a · c) − c (a · b); this is how dot products of words are reduced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Flat {
+pub(crate) enum Flat {
     One(Letter),
     Two(Letter, Letter),
 }
@@ -292,7 +297,7 @@ fn dot_factor(a: Letter, b: Letter) -> SFactor {
     SFactor::Dot(a.min(b), a.max(b))
 }
 
-fn flatten(word: &[Letter]) -> Vec<(i64, SMono, Flat)> {
+pub(crate) fn flatten(word: &[Letter]) -> Vec<(i64, SMono, Flat)> {
     match word {
         [] => Vec::new(),
         [x] => vec![(1, Vec::new(), Flat::One(*x))],
@@ -468,6 +473,40 @@ impl VPoly {
         out
     }
 
+    /// Every tensor atom that occurs, applied in a letter or under a trace.
+    pub fn tensor_letters(&self) -> std::collections::BTreeSet<TensorLetter> {
+        let mut letters = self.letters();
+        let mut out = std::collections::BTreeSet::new();
+        for t in self.terms.keys() {
+            for f in &t.scalar {
+                if let SFactor::Trace(x) = f {
+                    out.insert(*x);
+                }
+            }
+        }
+        letters.retain(|l| l.is_applied());
+        out.extend(
+            letters
+                .iter()
+                .filter_map(|l| l.application())
+                .map(|(t, _)| t),
+        );
+        out
+    }
+
+    /// Every reciprocal of a sum of masses that occurs.
+    pub fn recips(&self) -> std::collections::BTreeSet<u32> {
+        let mut out = std::collections::BTreeSet::new();
+        for t in self.terms.keys() {
+            for f in &t.scalar {
+                if let SFactor::Recip(r) = f {
+                    out.insert(*r);
+                }
+            }
+        }
+        out
+    }
+
     /// Every scalar symbol that occurs.
     pub fn scalar_symbols(&self) -> std::collections::BTreeSet<ScalarId> {
         let mut out = std::collections::BTreeSet::new();
@@ -485,7 +524,7 @@ impl VPoly {
 /// The letters in one scalar factor.
 pub fn factor_letters(f: &SFactor, out: &mut std::collections::BTreeSet<Letter>) {
     match *f {
-        SFactor::Sym(_) => {}
+        SFactor::Sym(_) | SFactor::Trace(_) | SFactor::Recip(_) => {}
         SFactor::Dot(a, b) => {
             out.insert(a);
             out.insert(b);

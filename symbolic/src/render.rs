@@ -10,7 +10,7 @@ mod mathml;
 
 use crate::model::Model;
 use crate::poly::{SFactor, Term, VPoly, Q};
-use crate::symbols::{FrameId, Letter, ScalarId, Symbols};
+use crate::symbols::{FrameId, Letter, ScalarId, Symbols, TensorLetter};
 use num_traits::{One, Signed, Zero};
 use std::collections::BTreeMap;
 
@@ -117,6 +117,7 @@ enum Disp {
 /// Renders the forms of one model.
 pub struct Renderer<'a> {
     symbols: &'a Symbols,
+    recips: &'a [crate::recip::Recip],
     format: Format,
     composites: Vec<(String, Vec<(Letter, Q)>)>,
 }
@@ -126,6 +127,7 @@ impl<'a> Renderer<'a> {
     pub fn new(model: &'a Model, format: Format) -> Self {
         Renderer {
             symbols: &model.symbols,
+            recips: &model.recips.recips,
             format,
             composites: model.linear_composites(),
         }
@@ -175,6 +177,19 @@ impl<'a> Renderer<'a> {
 
     /// One letter: d̃H^n v in this notation.
     pub fn letter(&self, l: Letter) -> String {
+        if let Some((t, v)) = l.application() {
+            let space = match self.format {
+                Format::Ascii => " * ",
+                Format::Latex => "\\,",
+                Format::MathMl => "<mo>&#x2062;</mo>",
+                Format::Unicode => " ",
+            };
+            return self.paren(format!(
+                "{}{space}{}",
+                self.tensor_letter(t),
+                self.letter(v)
+            ));
+        }
         if self.format == Format::Ascii {
             return self.symbols.letter_name(l);
         }
@@ -183,6 +198,19 @@ impl<'a> Renderer<'a> {
         match u32::from(l.order()) {
             0 => sym,
             n => self.derivative(v.home, n, &sym, true),
+        }
+    }
+
+    /// One tensor atom: d̃H^n T in this notation.
+    pub fn tensor_letter(&self, t: TensorLetter) -> String {
+        if self.format == Format::Ascii {
+            return self.symbols.tensor_letter_name(t);
+        }
+        let sym = self.symbols.tensor(t.tensor());
+        let name = self.symbol(&sym.name, false);
+        match u32::from(t.order()) {
+            0 => name,
+            n => self.derivative(sym.home, n, &name, true),
         }
     }
 
@@ -296,6 +324,32 @@ impl<'a> Renderer<'a> {
                     self.letter(c)
                 ))
             )),
+            SFactor::Trace(t) => {
+                let tr = match self.format {
+                    Format::Latex => "\\operatorname{tr}".to_string(),
+                    Format::MathMl => "<mi>tr</mi>".to_string(),
+                    _ => "tr".to_string(),
+                };
+                format!("{tr}{}", self.paren(self.tensor_letter(t)))
+            }
+            SFactor::Recip(r) => {
+                let plus = match self.format {
+                    Format::MathMl => mathml::op("+"),
+                    _ => " + ".to_string(),
+                };
+                let sum = self.recips[r as usize]
+                    .masses
+                    .iter()
+                    .map(|&m| self.scalar(m))
+                    .collect::<Vec<_>>()
+                    .join(&plus);
+                match self.format {
+                    Format::Latex => format!("\\frac{{1}}{{{sum}}}"),
+                    Format::MathMl => format!("<mfrac><mn>1</mn><mrow>{sum}</mrow></mfrac>"),
+                    Format::Unicode => format!("({sum})⁻¹"),
+                    Format::Ascii => format!("1/({sum})"),
+                }
+            }
         }
     }
 

@@ -18,50 +18,140 @@ pub struct VectorId(pub u32);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ScalarId(pub u32);
 
-/// An input atom: the `order`-th local derivative of a vector symbol in its home frame.
-///
-/// Packed into one integer whose order is the structural order: the class bit (angular velocities
-/// before other vectors), then the declaration index, then the derivative order.
+/// Index of a tensor symbol in its model (its declaration order).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Letter(u32);
+pub struct TensorId(pub u32);
+
+/// A tensor atom: the `order`-th local derivative d̃H^n T of a symmetric tensor symbol in its home
+/// frame. Packed as `tensor << 8 | order`, whose order is the structural order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct TensorLetter(u32);
+
+/// The most tensor symbols a model may declare.
+pub const MAX_TENSORS: usize = 1 << 16;
+
+impl TensorLetter {
+    /// The atom d̃H^order T.
+    pub fn new(tensor: TensorId, order: u8) -> TensorLetter {
+        debug_assert!((tensor.0 as usize) < MAX_TENSORS);
+        TensorLetter((tensor.0 << 8) | order as u32)
+    }
+
+    /// The tensor symbol differentiated.
+    pub fn tensor(self) -> TensorId {
+        TensorId(self.0 >> 8)
+    }
+
+    /// The order of the local derivative.
+    pub fn order(self) -> u8 {
+        (self.0 & 0xff) as u8
+    }
+
+    /// The packed structural key.
+    pub fn key(self) -> u32 {
+        self.0
+    }
+
+    /// The next local derivative, `None` past the highest order an atom can hold.
+    pub fn raised(self) -> Option<TensorLetter> {
+        self.order()
+            .checked_add(1)
+            .map(|_| TensorLetter(self.0 + 1))
+    }
+}
+
+/// A letter of a word: an input atom d̃H^n v, or a tensor atom applied to one, `(d̃H^n T) v`.
+///
+/// Packed into one integer whose order is the structural order: the class (angular velocities,
+/// then other vectors, then applied tensors), then the declaration index, then the derivative
+/// order. An applied tensor orders by its tensor atom, then by the vector atom it is applied to.
+/// Tensor atoms are applied to vector atoms only: a tensor applied to a cross product is
+/// rewritten by `T (a × b) = tr(T) a × b − (T a) × b − a × (T b)` (for a symmetric `T`), so no
+/// application nests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Letter(u64);
 
 /// The most vector symbols a model may declare (the width of the index in a [`Letter`]).
 pub const MAX_VECTORS: usize = 1 << 22;
+
+const CLASS: u32 = 62;
+const ANGULAR: u64 = 0;
+const VECTOR: u64 = 1;
+const APPLIED: u64 = 2;
 
 impl Letter {
     /// The letter d̃H^order v, for a vector symbol `v` that is (or is not) an angular velocity.
     pub fn new(vector: VectorId, angular: bool, order: u8) -> Letter {
         debug_assert!((vector.0 as usize) < MAX_VECTORS);
-        let class = if angular { 0 } else { 1u32 << 31 };
-        Letter(class | (vector.0 << 8) | order as u32)
+        let class = if angular { ANGULAR } else { VECTOR };
+        Letter((class << CLASS) | (u64::from(vector.0) << 8) | u64::from(order))
     }
 
-    /// The vector symbol differentiated.
+    /// The tensor atom `t` applied to the vector atom `v`; `None` if `v` is itself an
+    /// application.
+    pub fn applied(t: TensorLetter, v: Letter) -> Option<Letter> {
+        if v.is_applied() {
+            return None;
+        }
+        let arg = ((v.0 >> CLASS) << 31) | (v.0 & 0x7fff_ffff);
+        Some(Letter(
+            (APPLIED << CLASS) | (u64::from(t.key()) << 32) | arg,
+        ))
+    }
+
+    fn class(self) -> u64 {
+        self.0 >> CLASS
+    }
+
+    /// Whether this is a tensor atom applied to a vector atom.
+    pub fn is_applied(self) -> bool {
+        self.class() == APPLIED
+    }
+
+    /// The tensor atom and the vector atom of an application.
+    pub fn application(self) -> Option<(TensorLetter, Letter)> {
+        self.is_applied().then(|| {
+            let t = TensorLetter(((self.0 >> 32) & 0x3fff_ffff) as u32);
+            let low = self.0 & 0xffff_ffff;
+            let v = Letter(((low >> 31) << CLASS) | (low & 0x7fff_ffff));
+            (t, v)
+        })
+    }
+
+    /// The vector symbol differentiated (for an application, that of its vector atom).
     pub fn vector(self) -> VectorId {
-        VectorId((self.0 & !(1u32 << 31)) >> 8)
+        match self.application() {
+            Some((_, v)) => v.vector(),
+            None => VectorId(((self.0 >> 8) & 0x3fff_ffff) as u32),
+        }
     }
 
-    /// The order of the local derivative (0 for the symbol itself).
+    /// The order of the local derivative (0 for the symbol itself; for an application, that of
+    /// its vector atom).
     pub fn order(self) -> u8 {
         (self.0 & 0xff) as u8
     }
 
     /// Whether the symbol is an angular velocity.
     pub fn is_angular(self) -> bool {
-        self.0 >> 31 == 0
+        self.class() == ANGULAR
     }
 
     /// The packed structural key (its order is the letter's order).
-    pub fn key(self) -> u32 {
+    pub fn key(self) -> u64 {
         self.0
     }
 
     /// The same symbol, `extra` orders of derivative higher; `None` past the highest order a
-    /// letter can hold (255), so the order never carries into the symbol's index.
+    /// letter can hold (255), so the order never carries into the symbol's index, and for an
+    /// application.
     pub fn raised(self, extra: u8) -> Option<Letter> {
+        if self.is_applied() {
+            return None;
+        }
         self.order()
             .checked_add(extra)
-            .map(|_| Letter(self.0 + extra as u32))
+            .map(|_| Letter(self.0 + u64::from(extra)))
     }
 }
 
@@ -104,6 +194,19 @@ pub struct ScalarSym {
     pub doc: Vec<String>,
 }
 
+/// A symmetric tensor symbol (an inertia tensor): its home frame and whether it moves there.
+#[derive(Debug, Clone)]
+pub struct TensorSym {
+    /// The name as written (`I_C`).
+    pub name: String,
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The frame its local derivatives are taken in.
+    pub home: FrameId,
+    /// Fixed or moving in the home frame.
+    pub motion: Motion,
+}
+
 /// The frames and symbols of a model: everything a letter needs to be named or differentiated.
 #[derive(Debug, Clone, Default)]
 pub struct Symbols {
@@ -113,6 +216,8 @@ pub struct Symbols {
     pub vectors: Vec<VectorSym>,
     /// The scalar symbols in declaration order.
     pub scalars: Vec<ScalarSym>,
+    /// The tensor symbols in declaration order.
+    pub tensors: Vec<TensorSym>,
 }
 
 impl Symbols {
@@ -124,6 +229,70 @@ impl Symbols {
     /// The vector symbol with id `v`.
     pub fn vector(&self, v: VectorId) -> &VectorSym {
         &self.vectors[v.0 as usize]
+    }
+
+    /// The tensor symbol with id `t`.
+    pub fn tensor(&self, t: TensorId) -> &TensorSym {
+        &self.tensors[t.0 as usize]
+    }
+
+    /// The input name of a tensor atom: `I_C`, `d0_I_C`.
+    pub fn tensor_letter_name(&self, t: TensorLetter) -> String {
+        let sym = self.tensor(t.tensor());
+        derivative_name(&self.frame(sym.home).name, t.order(), &sym.name)
+    }
+
+    /// Whether a tensor atom can be nonzero: a tensor fixed in its home frame has no local
+    /// derivative there.
+    pub fn tensor_exists(&self, t: TensorLetter) -> bool {
+        t.order() == 0 || self.tensor(t.tensor()).motion == Motion::Moves
+    }
+
+    /// The tensor symbol a name refers to.
+    pub fn tensor_by_name(&self, name: &str) -> Option<TensorId> {
+        self.tensors
+            .iter()
+            .position(|t| t.name == name)
+            .map(|i| TensorId(i as u32))
+    }
+
+    /// The tensor atom an input name such as `d0_I_C` names, if it is one; `Err` with the
+    /// tensor's id for a derivative of a fixed tensor.
+    pub fn tensor_letter_by_name(&self, name: &str) -> Option<Result<TensorLetter, TensorId>> {
+        if let Some(t) = self.tensor_by_name(name) {
+            return Some(Ok(TensorLetter::new(t, 0)));
+        }
+        let (order, t) = self.split_derivative(name, |sym| {
+            self.tensor_by_name(sym)
+                .map(|t| (self.frame(self.tensor(t).home).name.clone(), t))
+        })?;
+        let l = TensorLetter::new(t, order);
+        Some(if self.tensor_exists(l) { Ok(l) } else { Err(t) })
+    }
+
+    /// Splits `dHdH_name` into its order and the symbol `lookup` finds for `name` (with its home
+    /// frame's name).
+    fn split_derivative<T: Copy>(
+        &self,
+        name: &str,
+        lookup: impl Fn(&str) -> Option<(String, T)>,
+    ) -> Option<(u8, T)> {
+        for (i, _) in name.match_indices('_') {
+            let (prefix, sym) = (&name[..i], &name[i + 1..]);
+            let Some((home, id)) = lookup(sym) else {
+                continue;
+            };
+            let unit = format!("d{home}");
+            if prefix.is_empty() || prefix.len() % unit.len() != 0 {
+                continue;
+            }
+            let order = prefix.len() / unit.len();
+            if prefix != unit.repeat(order) || order > u8::MAX as usize {
+                continue;
+            }
+            return Some((order as u8, id));
+        }
+        None
     }
 
     /// The letter of symbol `v` differentiated `order` times in its home frame.
@@ -139,6 +308,9 @@ impl Symbols {
     /// Whether the letter can be nonzero at all: a vector fixed in its home frame has no local
     /// derivative there.
     pub fn exists(&self, l: Letter) -> bool {
+        if let Some((t, v)) = l.application() {
+            return self.tensor_exists(t) && self.exists(v);
+        }
         l.order() == 0 || self.vector(l.vector()).motion == Motion::Moves
     }
 
@@ -183,20 +355,14 @@ impl Symbols {
         (self.letter(omega, 0), sign)
     }
 
-    /// The input name of a letter: `p_O1M`, `d1_p_O1M`, `d1d1_p_O1M`, `dA_v0`.
+    /// The input name of a letter: `p_O1M`, `d1_p_O1M`, `d1d1_p_O1M`, `dA_v0`; an application
+    /// is named by its two atoms, `I_C*Omega`.
     pub fn letter_name(&self, l: Letter) -> String {
+        if let Some((t, v)) = l.application() {
+            return format!("{}*{}", self.tensor_letter_name(t), self.letter_name(v));
+        }
         let v = self.vector(l.vector());
-        let home = &self.frame(v.home).name;
-        let mut s = String::new();
-        for _ in 0..l.order() {
-            s.push('d');
-            s.push_str(home);
-        }
-        if l.order() > 0 {
-            s.push('_');
-        }
-        s.push_str(&v.name);
-        s
+        derivative_name(&self.frame(v.home).name, l.order(), &v.name)
     }
 
     /// The frame a name refers to.
@@ -229,22 +395,25 @@ impl Symbols {
         if let Some(v) = self.vector_by_name(name) {
             return Some(Ok(self.letter(v, 0)));
         }
-        for (i, _) in name.match_indices('_') {
-            let (prefix, sym) = (&name[..i], &name[i + 1..]);
-            let Some(v) = self.vector_by_name(sym) else {
-                continue;
-            };
-            let unit = format!("d{}", self.frame(self.vector(v).home).name);
-            if prefix.is_empty() || prefix.len() % unit.len() != 0 {
-                continue;
-            }
-            let order = prefix.len() / unit.len();
-            if prefix != unit.repeat(order) || order > u8::MAX as usize {
-                continue;
-            }
-            let l = self.letter(v, order as u8);
-            return Some(if self.exists(l) { Ok(l) } else { Err(v) });
-        }
-        None
+        let (order, v) = self.split_derivative(name, |sym| {
+            self.vector_by_name(sym)
+                .map(|v| (self.frame(self.vector(v).home).name.clone(), v))
+        })?;
+        let l = self.letter(v, order);
+        Some(if self.exists(l) { Ok(l) } else { Err(v) })
     }
+}
+
+/// `dHdH_name`: the input name of the `order`-th local derivative in frame `home`.
+fn derivative_name(home: &str, order: u8, name: &str) -> String {
+    let mut s = String::new();
+    for _ in 0..order {
+        s.push('d');
+        s.push_str(home);
+    }
+    if order > 0 {
+        s.push('_');
+    }
+    s.push_str(name);
+    s
 }

@@ -30,6 +30,10 @@ pub enum Item {
     Vector(VectorDecl),
     /// `scalar m, m_M;`
     Scalar(ScalarDecl),
+    /// `tensor I_C moves in 0;` or `tensor I_1 fixed in 1;`: symmetric 3×3 tensors.
+    Tensor(VectorDecl),
+    /// `body L1 in 1 { mass m_1; at p_CO1 + p_O1G1; inertia I_1; }`
+    Body(BodyDecl),
     /// `let p_CM = p_CO1 + p_O1M;`
     Let(LetDecl),
     /// `mode fixed { zero w1; fixed p_O1M; }`
@@ -73,6 +77,29 @@ pub struct VectorDecl {
     pub motion_span: Span,
     /// The home frame.
     pub frame: Name,
+}
+
+/// `body NAME in FRAME { mass M; (at EXPR;)? (inertia T;)? (spin H;)? }`: a rigid body attached
+/// to a frame, or one whose elements move in it (its inertia tensor moves there and `spin`
+/// names its angular momentum relative to the frame).
+#[derive(Debug, Clone)]
+pub struct BodyDecl {
+    /// Doc comment lines.
+    pub doc: Vec<String>,
+    /// The body's name.
+    pub name: Name,
+    /// The frame it is attached to.
+    pub frame: Name,
+    /// Its mass, a scalar symbol.
+    pub mass: Name,
+    /// Its centre of mass, from the model's reference point (the reference point if absent).
+    pub at: Option<Expr>,
+    /// Its inertia tensor about its centre, a tensor symbol at home in its frame (a point mass if
+    /// absent).
+    pub inertia: Option<Name>,
+    /// The angular momentum of its elements relative to its frame, about its centre: a vector
+    /// symbol that moves in its frame (only for a body whose elements move).
+    pub spin: Option<Name>,
 }
 
 /// `scalar NAME, NAME...;` constant scalar symbols (masses).
@@ -201,6 +228,20 @@ pub enum ExprKind {
     Cross(Box<Expr>, Box<Expr>),
     /// `dot(a, b)`
     Dot(Box<Expr>, Box<Expr>),
+    /// `sum j in (B1, B2) { e }`: the sum over the elements of the bodies, in which `j` is the
+    /// element's position from the reference point and `m_j` its mass.
+    Sum {
+        /// The element's name (`j`).
+        element: Name,
+        /// The bodies summed over.
+        bodies: Vec<Name>,
+        /// The summand.
+        body: Box<Expr>,
+    },
+    /// `mass(B1, B2)`: the bodies' total mass.
+    Mass(Vec<Name>),
+    /// `centre(B1, B2)`: the bodies' centre of mass, from the reference point.
+    Centre(Vec<Name>),
     /// `d[F](e)`, `dd[F](e)` or `d[F; n](e)`: the n-th local derivative in frame F
     Deriv {
         /// The frame the derivative is seen from.
