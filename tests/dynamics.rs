@@ -1,0 +1,191 @@
+//! The paper's equations of motion (eq16, eq24, eq32), reduced by the engine to masses, centres and
+//! inertia tensors, against the independent truth of `support/clouds.rs`: bodies made as clouds of
+//! point masses on explicit trajectories, their literal sums over the points, and the derivatives
+//! of their momenta.
+//!
+//! What it proves: for 1000 random clouds per equation × mode, the interpreter of the derived form
+//! and the compiled kernel of `dtilde-generated` equal the literal sums over the points (relative
+//! error <= 1e-12); `fixed` on clouds whose manipulator is fixed, and not on others; `limited` by
+//! scaling every angular velocity by λ (the general form is c0 + c1 λ + c2 λ², the limited form
+//! c0 + c1 λ and its neglected part c2 λ²); and the momentum route (dP/dt, dH_O/dt,
+//! dH_O1/dt + v_O1 × P_M) equals the same forms.
+
+#[path = "support/clouds.rs"]
+mod clouds;
+#[path = "support/truth.rs"]
+mod truth;
+
+use clouds::{DynScenario, Input, Options};
+use dtilde::symbolic::{Assignment, Model, VPoly, Value};
+use nalgebra::{Matrix3, Vector3};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use std::collections::BTreeMap;
+
+const STATES: usize = 1000;
+const TOLERANCE: f64 = 1e-12;
+const EQUATIONS: [&str; 3] = ["eq16", "eq24", "eq32"];
+
+fn rel_err(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    (a - b).norm() / b.norm().max(1.0)
+}
+
+/// A cloud's values by input name, angular velocities scaled by `lambda`.
+fn named(model: &Model, form: &VPoly, s: &DynScenario, lambda: f64) -> BTreeMap<String, Value> {
+    let mut out = BTreeMap::new();
+    for name in model.inputs(form) {
+        let angular = model
+            .symbols
+            .vector_by_name(&name)
+            .is_some_and(|v| model.symbols.vector(v).angular);
+        let value = match s.input(&name) {
+            Input::Scalar(x) => Value::Scalar(x),
+            Input::Vector(v) => {
+                Value::Vector((v * if angular { lambda } else { 1.0 }).into())
+            }
+            Input::Tensor(t) => Value::Tensor(std::array::from_fn(|i| {
+                std::array::from_fn(|j| t[(i, j)])
+            })),
+        };
+        out.insert(name, value);
+    }
+    out
+}
+
+fn interpret(model: &Model, form: &VPoly, s: &DynScenario, lambda: f64) -> Vector3<f64> {
+    let named = named(model, form, s, lambda);
+    Assignment::for_form(model, form, &named)
+        .expect("the cloud provides every input")
+        .eval(form)
+}
+
+/// The compiled kernel of `dtilde-generated`, called through its dispatch table.
+fn compiled(equation: &str, mode: &str, s: &DynScenario) -> Vector3<f64> {
+    let k = dtilde_generated::KERNELS
+        .iter()
+        .find(|k| k.equation == equation && k.mode == mode)
+        .expect("every equation × mode has a kernel");
+    let vectors: Vec<Vector3<f64>> = k.vector_inputs.iter().map(|n| s.input(n).vector()).collect();
+    let scalars: Vec<f64> = k.scalar_inputs.iter().map(|n| s.input(n).scalar()).collect();
+    let tensors: Vec<Matrix3<f64>> = k.tensor_inputs.iter().map(|n| s.input(n).tensor()).collect();
+    (k.eval)(&vectors, &scalars, &tensors).expect("the inputs fit the kernel")
+}
+
+fn truth_of(equation: &str, s: &DynScenario) -> Vector3<f64> {
+    match equation {
+        "eq16" => s.eq16,
+        "eq24" => s.eq24,
+        _ => s.eq32,
+    }
+}
+
+fn options(fixed_manipulator: bool) -> Options {
+    Options {
+        fixed_manipulator,
+        moving_platform: true,
+        points: 10..=1000,
+        manipulator_fraction: None,
+    }
+}
+
+/// The clouds every test reads, drawn once: the cost is in the points.
+fn clouds(seed: u64, fixed_manipulator: bool) -> Vec<DynScenario> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let o = options(fixed_manipulator);
+    (0..STATES)
+        .map(|i| {
+            // Every tenth cloud has up to 1000 points a body; the others up to 50, to keep the
+            // run short: the sums are exact either way.
+            let o = if i % 10 == 0 {
+                o.clone()
+            } else {
+                Options {
+                    points: 10..=50,
+                    ..o.clone()
+                }
+            };
+            DynScenario::random(4, &o, &mut rng)
+        })
+        .collect()
+}
+
+#[test]
+fn every_equation_equals_the_sums_over_the_points() {
+    let model = Model::paper();
+    let free = clouds(16, false);
+    let fixed = clouds(17, true);
+    for eq in EQUATIONS {
+        for (mode, clouds) in [("general", &free), ("fixed", &fixed)] {
+            let d = model.derive(eq, mode).unwrap();
+            let (mut interpreted, mut kernel) = (0.0f64, 0.0f64);
+            for s in clouds {
+                let truth = truth_of(eq, s);
+                interpreted = interpreted.max(rel_err(&interpret(&model, d.form(), s, 1.0), &truth));
+                kernel = kernel.max(rel_err(&compiled(eq, mode, s), &truth));
+            }
+            assert!(
+                interpreted <= TOLERANCE && kernel <= TOLERANCE,
+                "{eq} {mode}: worst relative error {interpreted:e} (interpreter), {kernel:e} (kernel)"
+            );
+        }
+        // The fixed form must be able to fail: with the manipulator moving it is wrong.
+        let fixed_form = model.derive(eq, "fixed").unwrap();
+        let s = &free[1];
+        assert!(
+            rel_err(&interpret(&model, fixed_form.form(), s, 1.0), &truth_of(eq, s)) > 1e-3,
+            "{eq}: the fixed form matched a moving manipulator"
+        );
+    }
+}
+
+#[test]
+fn the_momentum_route_agrees() {
+    let model = Model::paper();
+    let forms: Vec<VPoly> = EQUATIONS
+        .iter()
+        .map(|eq| model.derive(eq, "general").unwrap().applied.kept)
+        .collect();
+    let mut rng = StdRng::seed_from_u64(18);
+    for _ in 0..200 {
+        let s = DynScenario::random(4, &options(false), &mut rng);
+        let m = s.momentum;
+        for (form, by_momentum) in forms.iter().zip([m.d_p, m.d_h_o, m.eq32_by_momentum]) {
+            let err = rel_err(&interpret(&model, form, &s, 1.0), &by_momentum);
+            assert!(err <= 1e-11, "momentum route: relative error {err:e}");
+        }
+        // O1 moves and is no centre of mass: dH_O1/dt alone is not the moment.
+        let err = rel_err(&interpret(&model, &forms[2], &s, 1.0), &m.d_h_o1);
+        assert!(err > 1e-6, "dH_O1/dt alone matched eq32");
+    }
+}
+
+/// f(λ) = c0 + c1 λ + c2 λ² for the general form with every angular velocity scaled by λ; the
+/// limited form is c0 + c1 λ, its neglected part c2 λ², and the kernel equals the interpreter.
+#[test]
+fn limited_mode_is_the_first_order_part_in_the_angular_velocities() {
+    let model = Model::paper();
+    let clouds = clouds(19, false);
+    for eq in EQUATIONS {
+        let general = model.derive(eq, "general").unwrap();
+        let limited = model.derive(eq, "limited").unwrap();
+        let neglected = &limited.applied.neglected;
+        assert!(!neglected.is_empty(), "{eq}: limited neglects nothing");
+        let mut worst: f64 = 0.0;
+        for s in &clouds {
+            let f = |l: f64| interpret(&model, general.form(), s, l);
+            let (f0, f1, fm1, f2) = (f(0.0), f(1.0), f(-1.0), f(2.0));
+            let (c0, c1, c2) = (f0, (f1 - fm1) / 2.0, (f1 + fm1) / 2.0 - f0);
+            let scale = f1.norm().max(1.0);
+            worst = worst.max((f2 - (c0 + c1 * 2.0 + c2 * 4.0)).norm() / scale);
+            for lambda in [0.5, 1.0, 3.0] {
+                let kept = interpret(&model, limited.form(), s, lambda);
+                worst = worst.max((kept - (c0 + c1 * lambda)).norm() / scale);
+                let rest = interpret(&model, neglected, s, lambda);
+                worst = worst.max((rest - c2 * lambda * lambda).norm() / scale);
+            }
+            let kernel = compiled(eq, "limited", s);
+            worst = worst.max(rel_err(&kernel, &interpret(&model, limited.form(), s, 1.0)));
+        }
+        assert!(worst <= TOLERANCE, "{eq} limited: worst relative error {worst:e}");
+    }
+}
