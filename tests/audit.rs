@@ -261,7 +261,7 @@ fn diff_sees_physics_not_declaration_order() {
     ));
     let new = scratch("swapped.dtl", &swapped);
     let text = cli(&["diff", "symbolic/models/paper.dtl", new.to_str().unwrap()]).unwrap();
-    assert!(text.ends_with("0 of 9 forms changed\n"), "{text}");
+    assert!(text.ends_with("0 of 18 forms changed\n"), "{text}");
     // p_O1M moved to the platform frame: its derivatives are other atoms now.
     let new = scratch(
         "o1m_in_0.dtl",
@@ -320,7 +320,7 @@ fn bad_input_ends_with_status_2_and_one_line() {
         ),
         (
             vec!["diff", paper, paper, "eq9"],
-            "unknown equation `eq9` (the models have: eq7, eq21, eq31)",
+            "unknown equation `eq9` (the models have: eq7, eq21, eq31, eq16, eq24, eq32)",
         ),
         (
             vec!["diff", paper, paper, "--mode", "slow"],

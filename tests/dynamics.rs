@@ -40,12 +40,10 @@ fn named(model: &Model, form: &VPoly, s: &DynScenario, lambda: f64) -> BTreeMap<
             .is_some_and(|v| model.symbols.vector(v).angular);
         let value = match s.input(&name) {
             Input::Scalar(x) => Value::Scalar(x),
-            Input::Vector(v) => {
-                Value::Vector((v * if angular { lambda } else { 1.0 }).into())
+            Input::Vector(v) => Value::Vector((v * if angular { lambda } else { 1.0 }).into()),
+            Input::Tensor(t) => {
+                Value::Tensor(std::array::from_fn(|i| std::array::from_fn(|j| t[(i, j)])))
             }
-            Input::Tensor(t) => Value::Tensor(std::array::from_fn(|i| {
-                std::array::from_fn(|j| t[(i, j)])
-            })),
         };
         out.insert(name, value);
     }
@@ -65,9 +63,21 @@ fn compiled(equation: &str, mode: &str, s: &DynScenario) -> Vector3<f64> {
         .iter()
         .find(|k| k.equation == equation && k.mode == mode)
         .expect("every equation × mode has a kernel");
-    let vectors: Vec<Vector3<f64>> = k.vector_inputs.iter().map(|n| s.input(n).vector()).collect();
-    let scalars: Vec<f64> = k.scalar_inputs.iter().map(|n| s.input(n).scalar()).collect();
-    let tensors: Vec<Matrix3<f64>> = k.tensor_inputs.iter().map(|n| s.input(n).tensor()).collect();
+    let vectors: Vec<Vector3<f64>> = k
+        .vector_inputs
+        .iter()
+        .map(|n| s.input(n).vector())
+        .collect();
+    let scalars: Vec<f64> = k
+        .scalar_inputs
+        .iter()
+        .map(|n| s.input(n).scalar())
+        .collect();
+    let tensors: Vec<Matrix3<f64>> = k
+        .tensor_inputs
+        .iter()
+        .map(|n| s.input(n).tensor())
+        .collect();
     (k.eval)(&vectors, &scalars, &tensors).expect("the inputs fit the kernel")
 }
 
@@ -120,7 +130,8 @@ fn every_equation_equals_the_sums_over_the_points() {
             let (mut interpreted, mut kernel) = (0.0f64, 0.0f64);
             for s in clouds {
                 let truth = truth_of(eq, s);
-                interpreted = interpreted.max(rel_err(&interpret(&model, d.form(), s, 1.0), &truth));
+                interpreted =
+                    interpreted.max(rel_err(&interpret(&model, d.form(), s, 1.0), &truth));
                 kernel = kernel.max(rel_err(&compiled(eq, mode, s), &truth));
             }
             assert!(
@@ -132,7 +143,10 @@ fn every_equation_equals_the_sums_over_the_points() {
         let fixed_form = model.derive(eq, "fixed").unwrap();
         let s = &free[1];
         assert!(
-            rel_err(&interpret(&model, fixed_form.form(), s, 1.0), &truth_of(eq, s)) > 1e-3,
+            rel_err(
+                &interpret(&model, fixed_form.form(), s, 1.0),
+                &truth_of(eq, s)
+            ) > 1e-3,
             "{eq}: the fixed form matched a moving manipulator"
         );
     }
@@ -186,6 +200,126 @@ fn limited_mode_is_the_first_order_part_in_the_angular_velocities() {
             let kernel = compiled(eq, "limited", s);
             worst = worst.max(rel_err(&kernel, &interpret(&model, limited.form(), s, 1.0)));
         }
-        assert!(worst <= TOLERANCE, "{eq} limited: worst relative error {worst:e}");
+        assert!(
+            worst <= TOLERANCE,
+            "{eq} limited: worst relative error {worst:e}"
+        );
+    }
+}
+
+/// A cloud's inputs of `equation` as eval's JSON: vectors `[x, y, z]`, tensors as rows, masses.
+fn json_state(model: &Model, equation: &str, s: &DynScenario) -> serde_json::Value {
+    let d = model.derive(equation, "general").unwrap();
+    let mut map = serde_json::Map::new();
+    for name in model.inputs(d.form()) {
+        let value = match s.input(&name) {
+            Input::Scalar(x) => serde_json::json!(x),
+            Input::Vector(v) => serde_json::json!([v.x, v.y, v.z]),
+            Input::Tensor(t) => {
+                // Symmetric to rounding (R D Rᵀ): eval asks for symmetry to 1e-9.
+                let t = (t + t.transpose()) / 2.0;
+                serde_json::json!([
+                    [t[(0, 0)], t[(0, 1)], t[(0, 2)]],
+                    [t[(1, 0)], t[(1, 1)], t[(1, 2)]],
+                    [t[(2, 0)], t[(2, 1)], t[(2, 2)]]
+                ])
+            }
+        };
+        map.insert(name, value);
+    }
+    serde_json::Value::Object(map)
+}
+
+fn dtilde(args: &[&str], stdin: &str) -> (Option<i32>, String, String) {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_dtilde"))
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(stdin.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = |b: Vec<u8>| String::from_utf8(b).unwrap();
+    (out.status.code(), text(out.stdout), text(out.stderr))
+}
+
+#[test]
+fn eval_of_a_point_cloud_equals_the_literal_sum_over_its_points() {
+    let model = Model::paper();
+    let mut rng = StdRng::seed_from_u64(20);
+    let s = DynScenario::random(4, &options(false), &mut rng);
+    for eq in EQUATIONS {
+        let state = json_state(&model, eq, &s).to_string();
+        for extra in [&[][..], &["--interpret"][..]] {
+            let args = [&["eval", eq][..], extra].concat();
+            let (code, out, err) = dtilde(&args, &state);
+            assert_eq!(code, Some(0), "{args:?}: {err}");
+            let v: Vec<f64> = serde_json::from_str(&out).unwrap();
+            let got = Vector3::new(v[0], v[1], v[2]);
+            let err = rel_err(&got, &truth_of(eq, &s));
+            assert!(err <= 1e-11, "{args:?}: relative error {err:e}");
+        }
+    }
+}
+
+#[test]
+fn bad_bodies_input_ends_with_status_2_and_names_the_input() {
+    let model = Model::paper();
+    let mut rng = StdRng::seed_from_u64(21);
+    let s = DynScenario::random(4, &options(false), &mut rng);
+    let state = json_state(&model, "eq24", &s);
+    let with = |name: &str, value: serde_json::Value| {
+        let mut v = state.clone();
+        v[name] = value;
+        v.to_string()
+    };
+    let cases = [
+        (
+            with("I_1", serde_json::json!([[1, 2, 0], [0, 1, 0], [0, 0, 1]])),
+            "input `I_1`: a tensor must be symmetric",
+        ),
+        (
+            with("I_2", serde_json::json!([[1, 0], [0, 1]])),
+            "input `I_2`: a tensor needs 3 rows of 3 numbers",
+        ),
+        (
+            with("I_3", serde_json::json!([[1, 0, 0], [0, 1, 0]])),
+            "input `I_3`: a tensor needs 3 rows of 3 numbers",
+        ),
+        (
+            with("I_C", serde_json::json!([1, 0, 0])),
+            "input `I_C` must be a tensor",
+        ),
+        (
+            with(
+                "Omega",
+                serde_json::json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+            ),
+            "input `Omega` must be a vector",
+        ),
+        (
+            with("m_2", serde_json::json!(0)),
+            "input `m_2`: a mass must be positive",
+        ),
+        (
+            with("m_C", serde_json::json!(-3.5)),
+            "input `m_C`: a mass must be positive",
+        ),
+    ];
+    for (input, fragment) in cases {
+        for extra in [&[][..], &["--interpret"][..]] {
+            let args = [&["eval", "eq24"][..], extra].concat();
+            let (code, _, err) = dtilde(&args, &input);
+            assert_eq!(code, Some(2), "{fragment}: {err}");
+            assert!(err.contains(fragment), "{fragment}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        }
     }
 }

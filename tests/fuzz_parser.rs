@@ -21,6 +21,17 @@
 //! models, a third of which are valid and derive nine times each.
 
 use dtilde::symbolic::{DeriveError, Error, Model, ModelError, PAPER_MODEL};
+
+/// The kinematic part of the paper's model, a model by itself, which the mutations start from:
+/// a valid mutant derives every equation in every mode, and the dynamics' mass sums take too
+/// long in a debug build for thousands of cases. Their items are parsed by the other strategies
+/// and their errors tested one by one in tests/model_errors.rs.
+fn kinematics() -> &'static str {
+    PAPER_MODEL
+        .split("// The dynamics")
+        .next()
+        .expect("split yields a first part")
+}
 use proptest::prelude::*;
 use proptest::sample::{select, Index};
 use proptest::test_runner::RngSeed;
@@ -153,7 +164,8 @@ fn arbitrary_text() -> impl Strategy<Value = String> {
 const TOKENS: &[&str] = &[
     // Items and their keywords.
     "frame", "vector", "scalar", "let", "mode", "derive", "printed", "in", "turns", "fixed",
-    "moves", "zero", "small", "degree", "of", "ill_formed", "reading", "general",
+    "moves", "zero", "small", "degree", "of", "ill_formed", "reading", "general", "tensor", "body",
+    "mass", "at", "inertia", "spin", "sum", "centre",
     // Operators that are names without their brackets.
     "d", "dd", "dot",
     // Names: frames, vectors, angular velocities, scalars, derivative atoms.
@@ -399,7 +411,7 @@ proptest! {
     fn the_mutated_paper_model_parses_or_is_rejected_clearly(
         mutations in prop::collection::vec(mutation(), 1..5)
     ) {
-        let paper = segments(PAPER_MODEL);
+        let paper = segments(kinematics());
         check(&mutate(&paper, &mutations))?;
     }
 }
@@ -417,8 +429,10 @@ proptest! {
 #[test]
 fn the_strategies_start_from_valid_models() {
     assert_eq!(segments(PAPER_MODEL).concat(), PAPER_MODEL);
-    assert_eq!(mutate(&segments(PAPER_MODEL), &[]), PAPER_MODEL);
+    assert_eq!(mutate(&segments(kinematics()), &[]), kinematics());
+    assert_eq!(problem(kinematics()), None);
     assert_eq!(problem(PAPER_MODEL), None);
+    assert!(kinematics().contains("derive eq31") && !kinematics().contains("body"));
     let model = "frame A;\nframe 1 in A turns w1;\nframe 2 in 1 turns w2;\n\
                  vector p fixed in 2;\nvector q moves in A;\nscalar m;\nlet r = p + q;\n\
                  mode m1 { zero w2; small w1, w2 degree 2; }\nderive e0 = dd[A](r);\n";

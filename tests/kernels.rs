@@ -24,6 +24,14 @@ fn truth_of(equation: &str, s: &Scenario) -> Vector3<f64> {
     }
 }
 
+/// The kinematic kernels, whose inputs are vectors of the truth's scenarios; the dynamics
+/// kernels are checked in tests/dynamics.rs against point clouds.
+fn kinematic() -> impl Iterator<Item = &'static Kernel> {
+    KERNELS
+        .iter()
+        .filter(|k| ["eq7", "eq21", "eq31"].contains(&k.equation))
+}
+
 fn inputs<T: nalgebra::RealField + Copy>(
     k: &Kernel,
     s: &Scenario,
@@ -64,13 +72,13 @@ fn every_paper_kernel_is_compiled() {
 fn f64_kernels_equal_the_interpreter_and_the_truth() {
     let model = Model::paper();
     let mut rng = StdRng::seed_from_u64(21);
-    for k in KERNELS {
+    for k in kinematic() {
         let d = model.derive(k.equation, k.mode).unwrap();
         assert_eq!(k.vector_inputs.to_vec(), model.inputs(d.form()));
         let (mut vs_interp, mut vs_truth) = (0.0f64, 0.0f64);
         for _ in 0..STATES {
             let s = scenario(k, &mut rng);
-            let got = eval::<f64>(k.equation, k.mode, &inputs(k, &s, |x| x), &[]).unwrap();
+            let got = eval::<f64>(k.equation, k.mode, &inputs(k, &s, |x| x), &[], &[]).unwrap();
             let named: BTreeMap<String, Value> = k
                 .vector_inputs
                 .iter()
@@ -107,7 +115,7 @@ fn f64_kernels_equal_the_interpreter_and_the_truth() {
 fn limited_kernels_are_the_first_order_part_of_the_general_kernels() {
     let angular = ["Omega", "w1", "w2", "w3", "w4"];
     let mut rng = StdRng::seed_from_u64(22);
-    for k in KERNELS.iter().filter(|k| k.mode == "limited") {
+    for k in kinematic().filter(|k| k.mode == "limited") {
         let general = KERNELS
             .iter()
             .find(|g| g.equation == k.equation && g.mode == "general")
@@ -121,7 +129,7 @@ fn limited_kernels_are_the_first_order_part_of_the_general_kernels() {
                     .iter()
                     .map(|n| s.inputs()[*n] * if angular.contains(n) { lambda } else { 1.0 })
                     .collect();
-                eval::<f64>(kernel.equation, kernel.mode, &x, &[]).unwrap()
+                eval::<f64>(kernel.equation, kernel.mode, &x, &[], &[]).unwrap()
             };
             assert!(rel_err(&run(general, 1.0), &truth_of(k.equation, &s)) <= 1e-12);
             let (f0, f1, fm1) = (run(general, 0.0), run(general, 1.0), run(general, -1.0));
@@ -154,11 +162,12 @@ fn limited_kernels_are_the_first_order_part_of_the_general_kernels() {
 #[test]
 fn f32_kernels_equal_the_truth_within_single_precision() {
     let mut rng = StdRng::seed_from_u64(23);
-    for k in KERNELS.iter().filter(|k| k.mode != "limited") {
+    for k in kinematic().filter(|k| k.mode != "limited") {
         let mut worst = 0.0f64;
         for _ in 0..STATES {
             let s = scenario(k, &mut rng);
-            let got = eval::<f32>(k.equation, k.mode, &inputs(k, &s, |x| x as f32), &[]).unwrap();
+            let got =
+                eval::<f32>(k.equation, k.mode, &inputs(k, &s, |x| x as f32), &[], &[]).unwrap();
             worst = worst.max(rel_err(&got.map(f64::from), &truth_of(k.equation, &s)));
         }
         assert!(
@@ -176,7 +185,7 @@ fn f32_kernels_equal_the_truth_within_single_precision() {
 fn dual_number_derivatives_equal_finite_differences() {
     let mut rng = StdRng::seed_from_u64(24);
     let h = 1e-6;
-    for k in KERNELS {
+    for k in kinematic() {
         for _ in 0..50 {
             let s = scenario(k, &mut rng);
             let x = inputs(k, &s, |x| x);
@@ -189,15 +198,18 @@ fn dual_number_derivatives_equal_finite_differences() {
                 .zip(&dir)
                 .map(|(v, d)| Vector3::from_fn(|i, _| Dual64::new(v[i], d[i])))
                 .collect();
-            let got = eval::<Dual64>(k.equation, k.mode, &dual, &[]).unwrap();
+            let got = eval::<Dual64>(k.equation, k.mode, &dual, &[], &[]).unwrap();
             let shifted = |t: f64| {
                 let y: Vec<Vector3<f64>> = x.iter().zip(&dir).map(|(v, d)| v + d * t).collect();
-                eval::<f64>(k.equation, k.mode, &y, &[]).unwrap()
+                eval::<f64>(k.equation, k.mode, &y, &[], &[]).unwrap()
             };
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
             let value = got.map(|c| c.re);
-            assert_eq!(value, eval::<f64>(k.equation, k.mode, &x, &[]).unwrap());
+            assert_eq!(
+                value,
+                eval::<f64>(k.equation, k.mode, &x, &[], &[]).unwrap()
+            );
             assert!(
                 rel_err(&derivative, &fd) <= 1e-6,
                 "{} {}: dual {derivative:?} vs finite difference {fd:?}",

@@ -207,13 +207,91 @@ fn printed_forms_are_checked() {
 #[rustfmt::skip]
 fn parse_errors_go_the_same_way() {
     assert_rejections(&[
-        ("fram A;", "expected `frame`, `vector`, `scalar`, `let`, `mode` or `derive`", 1, 1),
+        ("fram A;", "expected `frame`, `vector`, `scalar`, `tensor`, `body`, `let`, `mode` or `derive`", 1, 1),
         ("frame A;\nframe B in A turns w\nvector p fixed in B;", "expected `;` after `frame B in A turns w`", 3, 1),
         ("frame A;\nlet x = (a + b;", "unclosed `(`", 2, 9),
         (with_p_and_k!("derive e = 0.5 * p;"), "only integer literals", 4, 12),
         (with_p_and_k!("derive e = p ^ p ^ p;"), "ambiguous chain of cross products", 4, 18),
         ("frame A;\nmode m { zero; }", "expected a symbol name after `zero`, found `;`", 2, 14),
     ]);
+}
+
+/// A prelude for the body cases: a turning frame, masses, a fixed and a moving tensor, a fixed,
+/// a moving and an inertial vector, so that the case's own line is line 9.
+macro_rules! with_bodies {
+    ($case:expr) => {
+        concat!(
+            "frame A;\nframe B in A turns W;\nscalar m, k;\ntensor I fixed in B;\n",
+            "tensor J moves in B;\nvector p fixed in B;\nvector h moves in B;\n",
+            "vector q moves in A;\n",
+            $case
+        )
+    };
+}
+
+#[test]
+#[rustfmt::skip]
+fn bodies_and_sums_are_checked() {
+    let body = "body P in B { mass m; at p; inertia I; }\n";
+    assert_rejections(&[
+        (with_bodies!("body P in B { inertia I; }"), "body `P` needs a mass", 9, 26),
+        (with_bodies!("body P in B { mass m; mass k; }"), "`mass` given twice in body `P`", 9, 23),
+        (with_bodies!("body P in B { mass m; colour red; }"), "expected `mass`, `at`, `inertia` or `spin` in body `P`, found `colour`", 9, 23),
+        (with_bodies!("body P in B { mass m }"), "expected `;` after `mass ...` in body `P`", 9, 22),
+        (with_bodies!("body P in C { mass m; }"), "unknown frame `C`", 9, 11),
+        (with_bodies!("body P in B { mass p; }"), "the mass of body `P` must be a scalar symbol", 9, 20),
+        (with_bodies!("body P in B { mass m; inertia p; }"), "the inertia of body `P` must be a tensor symbol", 9, 31),
+        (with_bodies!("tensor K fixed in A;\nbody P in B { mass m; inertia K; }"), "must be at home in its frame B", 10, 31),
+        (with_bodies!("body P in B { mass m; inertia J; }"), "name their angular momentum relative to the frame with `spin h;`", 9, 6),
+        (with_bodies!("body P in B { mass m; inertia I; spin h; }"), "body `P` is rigid", 9, 39),
+        (with_bodies!("body P in B { mass m; inertia J; spin q; }"), "must be a vector that moves in its frame B", 9, 39),
+        (with_bodies!("body P in B { mass m; at k; }"), "the centre of body `P` must be a vector", 9, 26),
+        (with_bodies!("body P in B { mass m; }\nbody P in B { mass k; }"), "duplicate body `P`", 10, 6),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (Q) { m_j * q };"), "unknown body `Q`", 10, 22),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (P, P) { m_j * q };"), "body `P` is listed twice", 10, 25),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum p in (P) { m_p * q };"), "the element's `p` is already a name of the model", 10, 16),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (P) { m_j };"), "the summand of `sum` must be a vector", 10, 12),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in P { j };"), "expected `(` and the bodies after `sum j in`", 10, 21),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j (P) { j };"), "expected `in` after `sum j`", 10, 18),
+        (with_bodies!("body P in B { mass m; }\nderive e = centre(P);"), "every one of these bodies is at the reference point", 10, 12),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = I;"), "`I` is a tensor", 10, 12),
+        (&format!("{}{body}body R in B {{ mass k; at p; }}\nlet a = centre(P, R);\nlet b = centre(P);\nderive e = a + b;", with_bodies!("")), "begin with the same body", 12, 9),
+    ]);
+}
+
+/// A summand a body's tensors cannot reduce stops with an error that names the body.
+#[test]
+fn sums_that_no_tensor_reduces_are_named_errors() {
+    let cases = [
+        (
+            "derive e = sum j in (P) { j };",
+            "must be proportional to the element's mass",
+        ),
+        (
+            "derive e = sum j in (P) { m_j * m_j * j };",
+            "not its square",
+        ),
+        (
+            "derive e = sum j in (P) { m_j * dot(j, j) * (j ^ q) };",
+            "moments above the second",
+        ),
+        (
+            "derive e = sum j in (P) { m_j * (d[B](j) ^ (q ^ d[B](j))) };",
+            "needs the moment Σ m dB_r[P] dB_r[P]ᵀ",
+        ),
+    ];
+    for (case, fragment) in cases {
+        let text = format!(
+            "{}body P in B {{ mass m; at p; inertia J; spin h; }}\n{case}",
+            with_bodies!("")
+        );
+        let model = parse(&text).unwrap_or_else(|e| panic!("{case}: {e}"));
+        let err = model.derive("e", "general").unwrap_err().to_string();
+        assert!(
+            err.contains("body `P`") && err.contains(fragment),
+            "{case}: {err}"
+        );
+    }
 }
 
 /// The parser only lets an integer literal other than 0 follow `/`; lowering checks it again

@@ -144,7 +144,7 @@ fn dispatched(equation: &str, mode: &str, inputs: &Inputs) -> Vector3<f64> {
         .iter()
         .map(|name| inputs.get(name))
         .collect();
-    eval::<f64>(equation, mode, &vectors, &[]).expect("the table's inputs fit its kernel")
+    eval::<f64>(equation, mode, &vectors, &[], &[]).expect("the table's inputs fit its kernel")
 }
 
 /// One kernel called directly.

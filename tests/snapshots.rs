@@ -1,4 +1,4 @@
-//! The expanded form of every equation × mode of the paper's model, in Unicode and LaTeX, one
+//! The expanded form of every equation × mode of the paper's model (kinematics and dynamics), in Unicode and LaTeX, one
 //! canonical term a line, so that a change to one derived term is a one-line diff in review.
 
 use dtilde::cli::show;
@@ -6,7 +6,7 @@ use dtilde::symbolic::{Format, Model};
 
 fn check(format: Format, suffix: &str) {
     let model = Model::paper();
-    for eq in ["eq7", "eq21", "eq31"] {
+    for eq in ["eq7", "eq21", "eq31", "eq16", "eq24", "eq32"] {
         for mode in ["general", "fixed", "limited"] {
             let text = show(&model, eq, mode, format).unwrap();
             insta::assert_snapshot!(format!("{eq}_{mode}_{suffix}"), text);

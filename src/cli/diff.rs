@@ -10,8 +10,10 @@
 
 use super::CliError;
 use dtilde_symbolic::poly::{SFactor, SPoly, Term};
-use dtilde_symbolic::symbols::{Frame, FrameId, Letter, ScalarId, VectorId, VectorSym};
-use dtilde_symbolic::{equiv, Format, Model, Renderer, VPoly, Q};
+use dtilde_symbolic::symbols::{
+    Frame, FrameId, Letter, ScalarId, TensorId, TensorLetter, TensorSym, VectorId, VectorSym,
+};
+use dtilde_symbolic::{equiv, tensor, Format, Model, Renderer, VPoly, Q};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -164,6 +166,10 @@ struct Merged<'a> {
     /// For each old vector: its id for order 0, and for its derivatives.
     vectors: Vec<(VectorId, VectorId)>,
     scalars: Vec<ScalarId>,
+    /// For each old tensor: its id for order 0, and for its derivatives.
+    tensors: Vec<(TensorId, TensorId)>,
+    /// For each old reciprocal of a sum of masses, its index in the merged table.
+    recips: Vec<Result<u32, String>>,
 }
 
 impl<'a> Merged<'a> {
@@ -190,7 +196,7 @@ impl<'a> Merged<'a> {
             };
             vectors.push(ids);
         }
-        let scalars = old
+        let scalars: Vec<ScalarId> = old
             .symbols
             .scalars
             .iter()
@@ -201,18 +207,57 @@ impl<'a> Merged<'a> {
                 })
             })
             .collect();
+        let mut tensors = Vec::new();
+        for t in &old.symbols.tensors {
+            let home_name = &old.symbols.frame(t.home).name;
+            let same = model.symbols.tensor_by_name(&t.name);
+            let same_home = same.filter(|&id| {
+                let sym = model.symbols.tensor(id);
+                model.symbols.frame(sym.home).name == *home_name && sym.motion == t.motion
+            });
+            let ids = match (same, same_home) {
+                (_, Some(id)) => (id, id),
+                (Some(id), None) => (id, add_tensor(&mut model, old, t)),
+                (None, _) => {
+                    let id = add_tensor(&mut model, old, t);
+                    (id, id)
+                }
+            };
+            tensors.push(ids);
+        }
+        let recips = old
+            .recips
+            .recips
+            .iter()
+            .map(|r| {
+                let mut masses: Vec<ScalarId> =
+                    r.masses.iter().map(|m| scalars[m.0 as usize]).collect();
+                masses.sort();
+                model.recips.intern(masses)
+            })
+            .collect();
         Merged {
             old,
             model,
             vectors,
             scalars,
+            tensors,
+            recips,
         }
     }
 
-    fn letter(&self, l: Letter) -> VPoly {
+    fn tensor(&self, t: TensorLetter) -> TensorLetter {
+        let (zero, higher) = self.tensors[t.tensor().0 as usize];
+        TensorLetter::new(if t.order() == 0 { zero } else { higher }, t.order())
+    }
+
+    fn letter(&self, l: Letter) -> Result<VPoly, dtilde_symbolic::DeriveError> {
+        if let Some((t, v)) = l.application() {
+            return tensor::apply(self.tensor(t), &self.letter(v)?, &self.old.limits);
+        }
         let (zero, higher) = self.vectors[l.vector().0 as usize];
         let id = if l.order() == 0 { zero } else { higher };
-        VPoly::letter(self.model.symbols.letter(id, l.order()))
+        Ok(VPoly::letter(self.model.symbols.letter(id, l.order())))
     }
 
     /// An old form, re-canonicalised over the merged letters.
@@ -220,26 +265,27 @@ impl<'a> Merged<'a> {
         let lim = &self.old.limits;
         let mut out = VPoly::zero();
         for (t, q) in &p.terms {
-            if t.word.iter().any(|l| l.is_applied()) {
-                return Err(UNSUPPORTED);
-            }
             let mut s = SPoly::constant(Q::from(1));
             for f in &t.scalar {
                 let factor = match *f {
-                    SFactor::Trace(_) | SFactor::Recip(_) => return Err(UNSUPPORTED),
+                    SFactor::Trace(x) => SPoly::factor(SFactor::Trace(self.tensor(x))),
+                    SFactor::Recip(r) => match &self.recips[r as usize] {
+                        Ok(r) => SPoly::factor(SFactor::Recip(*r)),
+                        Err(_) => return Err(UNSUPPORTED),
+                    },
                     SFactor::Sym(x) => SPoly::factor(SFactor::Sym(self.scalars[x.0 as usize])),
-                    SFactor::Dot(a, b) => self.letter(a).dot(&self.letter(b), lim)?,
+                    SFactor::Dot(a, b) => self.letter(a)?.dot(&self.letter(b)?, lim)?,
                     SFactor::Triple(a, b, c) => self
-                        .letter(a)
-                        .dot(&self.letter(b).cross(&self.letter(c), lim)?, lim)?,
+                        .letter(a)?
+                        .dot(&self.letter(b)?.cross(&self.letter(c)?, lim)?, lim)?,
                 };
                 s = s.mul(&factor, lim)?;
             }
             let mut word = t.word.iter().rev();
             let last = word.next().expect("a term's word has a letter");
-            let mut v = self.letter(*last);
+            let mut v = self.letter(*last)?;
             for &l in word {
-                v = self.letter(l).cross(&v, lim)?;
+                v = self.letter(l)?.cross(&v, lim)?;
             }
             out.add_scaled(&v.scale(&s, lim)?, q, lim)?;
         }
@@ -248,8 +294,16 @@ impl<'a> Merged<'a> {
 }
 
 const UNSUPPORTED: dtilde_symbolic::DeriveError = dtilde_symbolic::DeriveError::Unsupported(
-    "diff does not compare forms with tensors or masses of bodies yet",
+    "diff cannot carry a centre of mass over to the new model: its bodies' first masses clash",
 );
+
+/// Adds an old tensor symbol to the merged model, with its home frame by name (or the root).
+fn add_tensor(model: &mut Model, old: &Model, t: &TensorSym) -> TensorId {
+    let frame = &old.symbols.frame(t.home).name;
+    let home = model.symbols.frame_by_name(frame).unwrap_or(FrameId(0));
+    model.symbols.tensors.push(TensorSym { home, ..t.clone() });
+    TensorId(model.symbols.tensors.len() as u32 - 1)
+}
 
 /// Adds an old vector symbol to the merged model, with its home frame (by name, or a copy).
 fn add_vector(model: &mut Model, old: &Model, v: &VectorSym) -> VectorId {

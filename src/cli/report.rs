@@ -83,7 +83,12 @@ pub fn page(model: &Model) -> Result<String, CliError> {
     let mut nav = String::new();
     for eq in &model.equations {
         let title = eq.doc.first().map(String::as_str).unwrap_or("");
-        let quantity = Tree::from_arena(model, eq.expr).render(&r, false);
+        // A sum over bodies has no tree of the step-by-step derivation: it is written as text.
+        let quantity = if audit::has_mass_sum(model, eq.expr) {
+            format!("<mtext>{}</mtext>", escape(&audit::written(model, eq.expr)))
+        } else {
+            Tree::from_arena(model, eq.expr).render(&r, false)
+        };
         let _ = writeln!(
             body,
             "<section id=\"{0}\">\n<h2>{0}: {1}</h2>",

@@ -62,14 +62,31 @@ impl CPoly {
 
     fn add(&self, other: &CPoly, k: Q) -> CPoly {
         let mut out = self.clone();
+        out.add_assign(other, k);
+        out
+    }
+
+    fn add_assign(&mut self, other: &CPoly, k: Q) {
         for (m, q) in &other.0 {
-            let e = out.0.entry(m.clone()).or_insert_with(Q::zero);
-            *e += *q * k;
-            if e.is_zero() {
-                out.0.remove(m);
+            self.add_monomial(m.clone(), *q * k);
+        }
+    }
+
+    fn add_monomial(&mut self, m: Vec<u64>, q: Q) {
+        use std::collections::btree_map::Entry;
+        match self.0.entry(m) {
+            Entry::Vacant(e) => {
+                if !q.is_zero() {
+                    e.insert(q);
+                }
+            }
+            Entry::Occupied(mut e) => {
+                *e.get_mut() += q;
+                if e.get().is_zero() {
+                    e.remove();
+                }
             }
         }
-        out
     }
 
     fn mul(&self, other: &CPoly) -> CPoly {
@@ -79,7 +96,7 @@ impl CPoly {
                 let mut m = ma.clone();
                 m.extend_from_slice(mb);
                 m.sort_unstable();
-                out = out.add(&CPoly([(m, *qa * *qb)].into_iter().collect()), Q::one());
+                out.add_monomial(m, *qa * *qb);
             }
         }
         out
@@ -132,7 +149,9 @@ pub fn components(p: &VPoly) -> CVec {
             v = cross(&letter(l), &v);
         }
         let s = monomial(*q, &t.scalar);
-        sum = add(&sum, &scale(&s, &v));
+        for (acc, c) in sum.iter_mut().zip(scale(&s, &v)) {
+            acc.add_assign(&c, Q::one());
+        }
     }
     sum
 }
@@ -180,7 +199,7 @@ impl CPoly {
             let mut parts = Vec::new();
             crate::recip::reduce(m.clone(), *q, rules, &mut parts);
             for (m, q) in parts {
-                out = out.add(&CPoly([(m, q)].into_iter().collect()), Q::one());
+                out.add_monomial(m, q);
             }
         }
         out

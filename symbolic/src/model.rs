@@ -1106,13 +1106,15 @@ impl Lowering {
             return Ok(match *b {
                 Binding::Composite(id) => id,
                 Binding::Scalar(s) => self.arena.scalar(crate::symbols::ScalarId(s)),
-                Binding::Tensor(_) => return Err(ModelError::new(
-                    n.span,
-                    format!(
+                Binding::Tensor(_) => {
+                    return Err(ModelError::new(
+                        n.span,
+                        format!(
                         "`{}` is a tensor: tensors enter equations through the sums over bodies",
                         n.text
                     ),
-                )),
+                    ))
+                }
             });
         }
         match self.symbols.letter_by_name(&n.text) {
