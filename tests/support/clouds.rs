@@ -571,9 +571,9 @@ impl DynScenario {
         };
         put("Omega".into(), Input::Vector(omegas[0].value()));
         put("d0_Omega".into(), Input::Vector(local(&omegas[0], 0)));
-        for k in 1..=n {
-            put(format!("w{k}"), Input::Vector(omegas[k].value()));
-            put(format!("d{k}_w{k}"), Input::Vector(local(&omegas[k], k)));
+        for (k, w) in omegas.iter().enumerate().skip(1) {
+            put(format!("w{k}"), Input::Vector(w.value()));
+            put(format!("d{k}_w{k}"), Input::Vector(local(w, k)));
         }
         put(
             "dA_vC".into(),
