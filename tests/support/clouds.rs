@@ -23,6 +23,19 @@
 //!
 //! A test binary includes this file next to `truth.rs`, both at its root:
 //! `#[path = "support/truth.rs"] mod truth;` and `#[path = "support/clouds.rs"] mod clouds;`.
+//! Then, for example:
+//!
+//! ```ignore
+//! let options = clouds::Options { points: 10..=100, ..Default::default() };
+//! let s = clouds::DynScenario::random(4, &options, &mut StdRng::seed_from_u64(1));
+//! let m_c = s.input("m_C").scalar();
+//! let i_c = s.input("I_C").tensor();
+//! let expected = s.eq24; // compare with the kernel evaluated on `s.inputs`
+//! ```
+//!
+//! The cost grows linearly with the number of points (every point carries series through
+//! rotations and cross products); narrow [`Options::points`] when drawing thousands of states.
+//! tests/clouds.rs holds the self-checks.
 
 #![allow(dead_code)]
 
