@@ -322,13 +322,11 @@ fn tensor(
     }
     let largest = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-        {
-            if (m[i][j] - m[j][i]).abs() > 1e-9 * largest {
-                return Err(CliError(format!(
-                    "input `{name}`: a tensor must be symmetric, but entries ({i}, {j}) and ({j}, {i}) are {} and {}",
-                    m[i][j], m[j][i]
-                )));
-            }
+        if (m[i][j] - m[j][i]).abs() > 1e-9 * largest {
+            return Err(CliError(format!(
+                "input `{name}`: a tensor must be symmetric, but entries ({i}, {j}) and ({j}, {i}) are {} and {}",
+                m[i][j], m[j][i]
+            )));
         }
     }
     Ok(m)
