@@ -131,3 +131,40 @@ impl Table {
         Ok(i)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::poly::SFactor;
+    use std::collections::BTreeSet;
+
+    /// The alternative the design weighed: coefficients that are rational functions of the masses.
+    /// Its terms are this form's terms grouped by everything but the masses and reciprocals.
+    #[test]
+    fn reciprocal_letters_against_rational_function_coefficients_on_eq24() {
+        let model = crate::Model::paper();
+        let mut counts = Vec::new();
+        for mode in ["general", "fixed", "limited"] {
+            let d = model.derive("eq24", mode).unwrap();
+            let grouped: BTreeSet<_> = d
+                .form()
+                .terms
+                .keys()
+                .map(|t| {
+                    let rest: Vec<SFactor> = t
+                        .scalar
+                        .iter()
+                        .filter(|f| !matches!(f, SFactor::Sym(_) | SFactor::Recip(_)))
+                        .copied()
+                        .collect();
+                    (t.word.clone(), rest)
+                })
+                .collect();
+            counts.push((mode, d.form().len(), grouped.len()));
+        }
+        assert_eq!(
+            counts,
+            [("general", 2210, 889), ("fixed", 473, 141), ("limited", 605, 214)],
+            "(mode, terms with reciprocal letters, terms with rational-function coefficients)"
+        );
+    }
+}
