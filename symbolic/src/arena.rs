@@ -189,6 +189,23 @@ impl<'a> Expander<'a> {
         if let Some(e) = self.memo.get(&id) {
             return Ok(e.clone());
         }
+        let out = self.expand_node(id)?;
+        self.memo.insert(id, out.clone());
+        Ok(out)
+    }
+
+    /// The canonical expansion of a vector expression, for an expander used once (as
+    /// `Model::expand` uses it): the result is not remembered, which saves copying the largest
+    /// form of the derivation.
+    pub fn into_vector(mut self, id: ExprId) -> Result<VPoly, DeriveError> {
+        Ok(vector(match self.memo.remove(&id) {
+            Some(e) => e,
+            None => self.expand_node(id)?,
+        }))
+    }
+
+    /// The expansion of `id` from its children's, which are remembered.
+    fn expand_node(&mut self, id: ExprId) -> Result<Expanded, DeriveError> {
         let limits = self.limits.clone();
         let lim = &limits;
         let out = match self.arena.node(id).clone() {
@@ -249,7 +266,6 @@ impl<'a> Expander<'a> {
                 e
             }
         };
-        self.memo.insert(id, out.clone());
         Ok(out)
     }
 

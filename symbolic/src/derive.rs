@@ -6,25 +6,49 @@
 //! rule; scalars (masses, dot and triple products) have the same derivative in every frame.
 
 use crate::error::DeriveError;
-use crate::poly::{Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mul_q, Collector, Group, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols};
 use crate::syntax::Motion;
 use num_traits::One;
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
 
 /// Differentiates canonical polynomials in the frames of one model.
 pub struct Differentiator<'a> {
     symbols: &'a Symbols,
     limits: Limits,
+    /// Each letter's derivative in each frame, computed once: every term of a polynomial that
+    /// holds the letter needs it.
+    letters: RefCell<HashMap<(Letter, FrameId), Rc<VPoly>>>,
 }
 
 impl<'a> Differentiator<'a> {
     /// A differentiator over `symbols`, stopping at `limits`.
     pub fn new(symbols: &'a Symbols, limits: Limits) -> Self {
-        Differentiator { symbols, limits }
+        Differentiator {
+            symbols,
+            limits,
+            letters: RefCell::default(),
+        }
     }
 
     /// d̃F/dt of one letter: the next local derivative in its home frame plus the transport term.
     pub fn letter(&self, l: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
+        Ok(VPoly::clone(&*self.cached_letter(l, frame)?))
+    }
+
+    /// [`Self::letter`], computed once per letter and frame.
+    fn cached_letter(&self, l: Letter, frame: FrameId) -> Result<Rc<VPoly>, DeriveError> {
+        if let Some(d) = self.letters.borrow().get(&(l, frame)) {
+            return Ok(Rc::clone(d));
+        }
+        let d = Rc::new(self.transport(l, frame)?);
+        self.letters.borrow_mut().insert((l, frame), Rc::clone(&d));
+        Ok(d)
+    }
+
+    fn transport(&self, l: Letter, frame: FrameId) -> Result<VPoly, DeriveError> {
         let mut out = VPoly::zero();
         if self.symbols.vector(l.vector()).motion == Motion::Moves {
             let order = u32::from(l.order()) + 1;
@@ -47,39 +71,72 @@ impl<'a> Differentiator<'a> {
 
     /// d̃F/dt of a vector polynomial.
     pub fn vector(&self, p: &VPoly, frame: FrameId) -> Result<VPoly, DeriveError> {
-        let mut out = VPoly::zero();
+        let mut out = Collector::default();
+        let mut scratch = Vec::new();
         for (term, q) in &p.terms {
             // The scalar factors' derivative times the word.
             if !term.scalar.is_empty() {
                 let ds = self.monomial(&term.scalar)?;
                 let word = VPoly::from_word(term.word.clone());
-                out.add_scaled(&word.scale(&ds, &self.limits)?, q, &self.limits)?;
+                for (t, c) in &word.scale(&ds, &self.limits)?.terms {
+                    let c = mul_q(q, c)?;
+                    out.group(&t.scalar).add(&t.word, c, &self.limits)?;
+                }
             }
-            // The word's derivative, one letter at a time, times the scalar factors.
-            let scalar = SPoly::monomial(term.scalar.clone());
+            // The word's derivative, one letter at a time, times the scalar factors: the word
+            // with its i-th letter replaced by that letter's derivative, crossed with the letters
+            // after it, then with those before it from the innermost out.
             for i in 0..term.word.len() {
-                let d = self.word_with_derivative_at(&term.word, i, frame)?;
-                out.add_scaled(&d.scale(&scalar, &self.limits)?, q, &self.limits)?;
+                let (outer, tail) = (&term.word[..i], &term.word[i + 1..]);
+                let sink = &mut Sink {
+                    group: out.group(&term.scalar),
+                    scratch: &mut scratch,
+                };
+                for (t, c) in &self.cached_letter(term.word[i], frame)?.terms {
+                    let c = mul_q(q, c)?;
+                    if tail.is_empty() {
+                        self.cross_outer(outer, &t.word, c, sink)?;
+                    } else {
+                        for (w, k) in self.limits.cross_scaled(&t.word, tail, &c)? {
+                            self.cross_outer(outer, &w, k, sink)?;
+                        }
+                    }
+                }
             }
         }
-        Ok(out)
+        Ok(out.finish())
     }
 
-    /// The word with its i-th letter replaced by that letter's derivative in `frame`.
-    fn word_with_derivative_at(
+    /// Adds `outer[0] × (outer[1] × (… × (c · w)))` to the sink. The products are not collected
+    /// on the way: the sum collects them once (collecting every intermediate product as well cost
+    /// more than all the rewriting).
+    fn cross_outer(
         &self,
-        word: &[Letter],
-        i: usize,
-        frame: FrameId,
-    ) -> Result<VPoly, DeriveError> {
-        let mut acc = self.letter(word[i], frame)?;
-        if i + 1 < word.len() {
-            acc = acc.cross(&VPoly::from_word(word[i + 1..].to_vec()), &self.limits)?;
+        outer: &[Letter],
+        w: &[Letter],
+        c: Q,
+        sink: &mut Sink<'_>,
+    ) -> Result<(), DeriveError> {
+        let lim = &self.limits;
+        let Some((&x, rest)) = outer.split_last() else {
+            return sink.group.add(w, c, lim);
+        };
+        if rest.is_empty() {
+            // The outermost letter: a product that is one word, as it mostly is, is built in
+            // place, spending what `cross_words` would (the pair and the word).
+            if let Some(sign) = prepended(x, w, sink.scratch) {
+                if sink.scratch.is_empty() {
+                    return lim.spend(1);
+                }
+                lim.spend(2)?;
+                let c = mul_q(&c, &Q::from(sign as i128))?;
+                return sink.group.add(sink.scratch, c, lim);
+            }
         }
-        for &outer in word[..i].iter().rev() {
-            acc = VPoly::letter(outer).cross(&acc, &self.limits)?;
+        for (v, k) in lim.cross_scaled(&[x], w, &c)? {
+            self.cross_outer(rest, &v, k, sink)?;
         }
-        Ok(acc)
+        Ok(())
     }
 
     /// The derivative of a product of scalar factors (the same in every frame).
@@ -138,6 +195,33 @@ impl<'a> Differentiator<'a> {
             .position(|f| f.parent.is_none())
             .expect("a model has a root frame");
         FrameId(i as u32)
+    }
+}
+
+/// Where the products of one term's derivative go: the terms of the sum with its scalar factors,
+/// and a buffer for a word built in place.
+struct Sink<'s> {
+    group: Group<'s>,
+    scratch: &'s mut Vec<Letter>,
+}
+
+/// `x × w` when it is at most one basis word, as `cross_words` gives it: the word is left in
+/// `buf` (empty when the product is zero) and its sign returned. `None` when it takes the Jacobi
+/// identity.
+fn prepended(x: Letter, w: &[Letter], buf: &mut Vec<Letter>) -> Option<i64> {
+    buf.clear();
+    match w {
+        [y] if x == *y => Some(1),
+        [y] if x > *y => {
+            buf.extend([*y, x]);
+            Some(-1)
+        }
+        _ if x <= *w.last()? => {
+            buf.push(x);
+            buf.extend_from_slice(w);
+            Some(1)
+        }
+        _ => None,
     }
 }
 

@@ -80,19 +80,21 @@ impl Mode {
 
     /// Applies the mode to a fully expanded form.
     pub fn apply(&self, p: &VPoly) -> Applied {
-        let mut out = Applied::default();
-        for (t, q) in &p.terms {
-            if self.term_zeroed(t) {
-                continue;
-            }
-            let target = if self.truncated(t) {
-                &mut out.neglected
-            } else {
-                &mut out.kept
-            };
-            target.terms.insert(t.clone(), *q);
+        // Both parts come out in order, so each map is built at once from its sorted terms.
+        let (neglected, kept): (Vec<_>, Vec<_>) = p
+            .terms
+            .iter()
+            .filter(|(t, _)| !self.term_zeroed(t))
+            .map(|(t, q)| (t.clone(), *q))
+            .partition(|(t, _)| self.truncated(t));
+        Applied {
+            kept: VPoly {
+                terms: kept.into_iter().collect(),
+            },
+            neglected: VPoly {
+                terms: neglected.into_iter().collect(),
+            },
         }
-        out
     }
 }
 

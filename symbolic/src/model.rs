@@ -220,7 +220,7 @@ impl Model {
 
     /// The canonical expansion of a vector expression of this model.
     pub fn expand(&self, id: ExprId) -> Result<VPoly, DeriveError> {
-        self.expander().expand_vector(id)
+        self.expander().into_vector(id)
     }
 
     /// Derives equation `equation` under mode `mode`.
