@@ -7,8 +7,12 @@
 //! output is the `.stderr` file next to it. Nothing else in those files can fail: they only
 //! invoke the macro and never use a kernel.
 //!
+//! They live in this crate, not in the root package, because trybuild compiles them in a project
+//! with the dependencies of the crate under test: here that is only the engine and codegen, not
+//! the root package's CLI and test dependencies.
+//!
 //! Regenerate the expected output after a deliberate change of a message with
-//! `TRYBUILD=overwrite cargo test --test ui`, and read the diff.
+//! `TRYBUILD=overwrite cargo test -p dtilde-macros --test ui`, and read the diff.
 
 #[test]
 fn model_errors_are_reported_at_their_tokens() {
