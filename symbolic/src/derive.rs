@@ -5,8 +5,9 @@
 //! signed sum of relative angular velocities along the tree path. Products follow the product
 //! rule; scalars (masses, dot and triple products) have the same derivative in every frame.
 
+use crate::collect::{Collector, Group};
 use crate::error::DeriveError;
-use crate::poly::{mul_q, Collector, Group, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols};
 use crate::syntax::Motion;
 use num_traits::One;

@@ -19,6 +19,7 @@
 pub mod arena;
 pub mod audit;
 mod chain;
+mod collect;
 pub mod derive;
 pub mod equiv;
 pub mod error;
