@@ -20,6 +20,7 @@ pub mod arena;
 pub mod audit;
 pub mod bodies;
 mod chain;
+mod collect;
 pub mod derive;
 pub mod equiv;
 pub mod error;

@@ -237,8 +237,7 @@ impl Model {
     /// The canonical expansion of a vector expression of this model, its reciprocals of masses
     /// reduced ([`crate::recip`]).
     pub fn expand(&self, id: ExprId) -> Result<VPoly, DeriveError> {
-        let mut expander = self.expander();
-        let v = expander.expand_vector(id)?;
+        let v = self.expander().into_vector(id)?;
         recip::normalize(&v, &self.recips.recips, &self.limits)
     }
 

@@ -153,8 +153,23 @@ impl Limits {
         })
     }
 
+    /// `c · (u × v)` for two basis words, as basis words with coefficients, spending one pair
+    /// and the words of the rewriting: the product of one term by one word.
+    pub(crate) fn cross_scaled(
+        &self,
+        u: &[Letter],
+        v: &[Letter],
+        c: &Q,
+    ) -> Result<Vec<(Word, Q)>, DeriveError> {
+        self.spend(1)?;
+        self.words(u, v)?
+            .into_iter()
+            .map(|(w, k)| Ok((w, mul_q(c, &Q::from(k as i128))?)))
+            .collect()
+    }
+
     /// Spends `pairs` products of terms, or stops at the work limit.
-    fn spend(&self, pairs: usize) -> Result<(), DeriveError> {
+    pub(crate) fn spend(&self, pairs: usize) -> Result<(), DeriveError> {
         let done = self.work.fetch_add(pairs as u64, Ordering::Relaxed) + pairs as u64;
         // Spending exactly the whole budget is allowed; only going past it stops.
         if done > self.work_limit {
@@ -185,8 +200,7 @@ fn accumulate<K: Ord>(
             }
         }
         Entry::Occupied(mut e) => {
-            let sum =
-                num_traits::CheckedAdd::checked_add(e.get(), &q).ok_or(DeriveError::Overflow)?;
+            let sum = add_q(e.get(), &q)?;
             if sum.is_zero() {
                 e.remove();
             } else {
@@ -197,9 +211,28 @@ fn accumulate<K: Ord>(
     Ok(())
 }
 
-fn mul_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
-    use num_traits::CheckedMul;
-    a.checked_mul(b).ok_or(DeriveError::Overflow)
+// Nearly every coefficient is an integer; `Ratio`'s own arithmetic reduces by two gcds of i128
+// each time, which made up a good part of a derivation. The integer paths give the same reduced
+// values.
+
+/// `a + b`, exact, or [`DeriveError::Overflow`].
+pub(crate) fn add_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
+    let sum = if a.is_integer() && b.is_integer() {
+        a.numer().checked_add(*b.numer()).map(Q::from_integer)
+    } else {
+        num_traits::CheckedAdd::checked_add(a, b)
+    };
+    sum.ok_or(DeriveError::Overflow)
+}
+
+/// `a · b`, exact, or [`DeriveError::Overflow`].
+pub(crate) fn mul_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
+    let product = if a.is_integer() && b.is_integer() {
+        a.numer().checked_mul(*b.numer()).map(Q::from_integer)
+    } else {
+        num_traits::CheckedMul::checked_mul(a, b)
+    };
+    product.ok_or(DeriveError::Overflow)
 }
 
 /// The product of two scalar monomials.
