@@ -120,28 +120,58 @@ impl SDag {
         (negative, self.mul(c, x))
     }
 
-    /// `Σ q_i x_i`, accumulated from the right so that sums sharing a suffix share operations.
-    fn linear(&mut self, items: &[(Q, SId)]) -> SId {
-        let mut acc: Option<(bool, SId)> = None;
-        for &(q, x) in items.iter().rev() {
-            let (neg, term) = if self.fold {
-                self.scaled(q, x)
-            } else if q.is_one() {
-                (false, x)
-            } else {
-                let c = self.push(SOp::Const(q));
-                (false, self.mul(c, x))
-            };
-            acc = Some(match acc {
-                None => (neg, term),
-                Some((acc_neg, a)) => match (neg, acc_neg) {
-                    (false, false) => (false, self.add(term, a)),
-                    (false, true) => (false, self.sub(term, a)),
-                    (true, false) => (false, self.sub(a, term)),
-                    (true, true) => (true, self.add(term, a)),
-                },
-            });
+    /// A term of a linear combination: `q · x` as a sign and a positive part.
+    fn term(&mut self, q: Q, x: SId) -> (bool, SId) {
+        if self.fold {
+            self.scaled(q, x)
+        } else if q.is_one() {
+            (false, x)
+        } else {
+            let c = self.push(SOp::Const(q));
+            (false, self.mul(c, x))
         }
+    }
+
+    /// `±a ± b` as a sign and a positive part: a subtraction where the signs differ.
+    fn combine(&mut self, (na, a): (bool, SId), (nb, b): (bool, SId)) -> (bool, SId) {
+        match (na, nb) {
+            (false, false) => (false, self.add(a, b)),
+            (false, true) => (false, self.sub(a, b)),
+            (true, false) => (false, self.sub(b, a)),
+            (true, true) => (true, self.add(a, b)),
+        }
+    }
+
+    /// `Σ q_i x_i` as a balanced tree, (a + b) + (c + d): the same additions as a chain, in
+    /// log₂ n steps of latency instead of n - 1. For the kernel's outputs, whose partial sums
+    /// nothing else shares.
+    fn balanced(&mut self, items: &[(Q, SId)]) -> (bool, SId) {
+        if let [(q, x)] = items {
+            return self.term(*q, *x);
+        }
+        let (l, r) = items.split_at(items.len() / 2);
+        let (l, r) = (self.balanced(l), self.balanced(r));
+        self.combine(l, r)
+    }
+
+    /// `Σ q_i x_i`: accumulated from the right so that sums sharing a suffix share operations
+    /// (ω3 = w3 + ω2 reuses ω2), or balanced.
+    fn linear(&mut self, items: &[(Q, SId)], balance: bool) -> SId {
+        let acc = if items.is_empty() {
+            None
+        } else if balance {
+            Some(self.balanced(items))
+        } else {
+            let mut acc: Option<(bool, SId)> = None;
+            for &(q, x) in items.iter().rev() {
+                let t = self.term(q, x);
+                acc = Some(match acc {
+                    None => t,
+                    Some(a) => self.combine(t, a),
+                });
+            }
+            acc
+        };
         match acc {
             None => self.push(SOp::Const(Q::zero())),
             Some((false, x)) => x,
@@ -151,7 +181,7 @@ impl SDag {
 
     fn dot(&mut self, a: [SId; 3], b: [SId; 3]) -> SId {
         let p: Vec<(Q, SId)> = (0..3).map(|i| (Q::one(), self.mul(a[i], b[i]))).collect();
-        self.linear(&p)
+        self.linear(&p, false)
     }
 
     fn cross(&mut self, a: [SId; 3], b: [SId; 3]) -> [SId; 3] {
@@ -182,10 +212,12 @@ impl SDag {
         }
     }
 
-    /// Lowers every node of a vector DAG, each once; returns the components of each node.
-    pub fn lower(&mut self, dag: &VDag) -> Vec<[SId; 3]> {
+    /// Lowers every node of a vector DAG, each once; returns the components of each node. With
+    /// folding, the sums of `roots` are balanced trees.
+    pub fn lower(&mut self, dag: &VDag, roots: &[VId]) -> Vec<[SId; 3]> {
         let mut out: Vec<[SId; 3]> = Vec::with_capacity(dag.nodes.len());
-        for node in &dag.nodes {
+        for (id, node) in dag.nodes.iter().enumerate() {
+            let balance = self.fold && roots.contains(&VId(id as u32));
             let v = match node {
                 VNode::Input(l) => self.input(*l),
                 VNode::Cross(a, b) => self.cross(out[a.0 as usize], out[b.0 as usize]),
@@ -194,7 +226,7 @@ impl SDag {
                         .iter()
                         .map(|(q, v)| (*q, out[v.0 as usize][i]))
                         .collect();
-                    self.linear(&comps)
+                    self.linear(&comps, balance)
                 }),
                 VNode::Scaled(factors, v) => {
                     let mut s = self.factor(&factors[0]);
@@ -249,7 +281,7 @@ impl SDag {
 /// Lowers `roots` of a fresh vector DAG; returns the program and each root's components.
 pub fn program(dag: &VDag, roots: &[VId], intern: bool, fold: bool) -> (SDag, Vec<[SId; 3]>) {
     let mut s = SDag::new(intern, fold);
-    let comps = s.lower(dag);
+    let comps = s.lower(dag, roots);
     let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
     (s, outs)
 }
