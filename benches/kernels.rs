@@ -1,6 +1,6 @@
 //! Kernel speed, f64, on one batch of random states in one run: every generated kernel beside the
 //! compact form a person writes with nalgebra (`support/hand.rs`), checked to agree before it is
-//! timed; eq21 and eq7 beside their naive term-by-term forms and the interpreter.
+//! timed, and its batched form on `WideF64x4` lanes (checked equal to it, bit for bit); eq21 and eq7 beside their naive term-by-term forms and the interpreter.
 //!
 //! Criterion measures each; the summary table at the end is computed here from the medians of
 //! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
@@ -11,7 +11,7 @@ mod hand;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde::symbolic::{Assignment, Model, Value};
-use dtilde_generated as k;
+use dtilde_generated::{self as k, WideF64x4};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -26,19 +26,30 @@ const BATCH: usize = 4096;
 /// Timed passes of the batch per kernel and side, for the summary table.
 const ROUNDS: usize = 301;
 
-/// One kernel of `dtilde-generated` and its hand-written form, on the same inputs. Both are
-/// static calls (closures and function items, not pointers), so that each kernel is inlined into
-/// its pass over the batch as it would be in a user's loop.
-struct Case<G, H> {
+/// One kernel of `dtilde-generated`, its hand-written form, and its batched form on states built
+/// from the same inputs. All are static calls (closures and function items, not pointers), so
+/// that each kernel is inlined into its pass over the batch as it would be in a user's loop.
+struct Case<G, H, F, B> {
     name: &'static str,
     generated: G,
     hand: H,
+    state: F,
+    batch: B,
 }
 
-/// Calls a positional kernel with the elements of an array.
-macro_rules! positional {
-    ($f:path; $($i:literal)*) => {
-        |a: &[V; _]| $f($(a[$i]),*)
+/// A kernel's case: its positional function called with the elements of an array, its state
+/// struct and its batched form on `WideF64x4` lanes.
+macro_rules! case {
+    ($name:ident, $batch:ident, $state:ident, $hand:path; $($i:literal)*) => {
+        Case {
+            name: stringify!($name),
+            generated: |a: &[V; _]| k::$name($(a[$i]),*),
+            hand: $hand,
+            state: |a: &[V; _]| k::$state::from_inputs(a, &[]).expect("the kernel's inputs"),
+            batch: |s: &[k::$state<f64>], out: &mut [V]| {
+                k::$batch::<WideF64x4>(s, out).expect("as many outputs as states")
+            },
+        }
     };
 }
 
@@ -57,15 +68,15 @@ fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [
 }
 
 /// The largest relative difference |g - h| / |h| between the two sides over the batch.
-fn disagreement<const N: usize, G, H>(c: &Case<G, H>, states: &[[V; N]]) -> f64
-where
-    G: Fn(&[V; N]) -> V,
-    H: Fn(&[V; N]) -> V,
-{
+fn disagreement<const N: usize>(
+    generated: impl Fn(&[V; N]) -> V,
+    hand: impl Fn(&[V; N]) -> V,
+    states: &[[V; N]],
+) -> f64 {
     states
         .iter()
         .map(|s| {
-            let (g, h) = ((c.generated)(s), (c.hand)(s));
+            let (g, h) = (generated(s), hand(s));
             (g - h).norm() / h.norm().max(f64::MIN_POSITIVE)
         })
         .fold(0.0, f64::max)
@@ -76,23 +87,39 @@ fn median_ns(mut samples: Vec<Duration>) -> f64 {
     samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
 }
 
-/// A row of the summary table: median ns per call of each side.
+/// A row of the summary table: median ns per call of each side, and per state of the batch.
 struct Row {
     name: &'static str,
     generated: f64,
     hand: f64,
+    batch: f64,
 }
 
-fn compare<const N: usize, G, H>(c: &mut Criterion, case: Case<G, H>, rng: &mut StdRng) -> Row
+fn compare<const N: usize, G, H, F, B, S>(
+    c: &mut Criterion,
+    case: Case<G, H, F, B>,
+    rng: &mut StdRng,
+) -> Row
 where
     G: Fn(&[V; N]) -> V + Copy,
     H: Fn(&[V; N]) -> V + Copy,
+    F: Fn(&[V; N]) -> S,
+    B: Fn(&[S], &mut [V]) + Copy,
 {
     let states = states::<N>(rng);
-    let worst = disagreement(&case, &states);
+    let worst = disagreement(case.generated, case.hand, &states);
     assert!(
         worst <= 1e-12,
         "{}: generated and hand-written differ by {worst:e} (relative)",
+        case.name
+    );
+    let structs: Vec<S> = states.iter().map(&case.state).collect();
+    let (mut single, mut batched) = (vec![V::zeros(); BATCH], vec![V::zeros(); BATCH]);
+    pass(case.generated, &states, &mut single);
+    (case.batch)(&structs, &mut batched);
+    assert!(
+        single == batched,
+        "{}: the batched kernel differs from the scalar one",
         case.name
     );
     let mut out = vec![V::zeros(); BATCH];
@@ -104,8 +131,11 @@ where
     g.bench_function("hand", |b| {
         b.iter(|| pass(case.hand, black_box(&states), &mut out))
     });
+    g.bench_function("batch_f64x4", |b| {
+        b.iter(|| (case.batch)(black_box(&structs), &mut out))
+    });
     g.finish();
-    let (mut gen, mut hand) = (Vec::new(), Vec::new());
+    let (mut gen, mut hand, mut batch) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         let t = Instant::now();
         pass(case.generated, black_box(&states), &mut out);
@@ -113,12 +143,16 @@ where
         let t = Instant::now();
         pass(case.hand, black_box(&states), &mut out);
         hand.push(t.elapsed());
+        let t = Instant::now();
+        (case.batch)(black_box(&structs), &mut out);
+        batch.push(t.elapsed());
     }
     black_box(&out);
     Row {
         name: case.name,
         generated: median_ns(gen),
         hand: median_ns(hand),
+        batch: median_ns(batch),
     }
 }
 
@@ -128,88 +162,51 @@ fn versus_hand(c: &mut Criterion) -> Vec<Row> {
     vec![
         compare(
             c,
-            Case {
-                name: "eq7_general",
-                generated: positional!(k::eq7_general; 0 1 2 3 4 5 6 7),
-                hand: hand::eq7_general,
-            },
+            case!(eq7_general, eq7_general_batch, Eq7GeneralState, hand::eq7_general; 0 1 2 3 4 5 6 7),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq7_fixed",
-                generated: positional!(k::eq7_fixed; 0 1 2 3),
-                hand: hand::eq7_fixed,
-            },
+            case!(eq7_fixed, eq7_fixed_batch, Eq7FixedState, hand::eq7_fixed; 0 1 2 3),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq7_limited",
-                generated: positional!(k::eq7_limited; 0 1 2 3 4 5 6 7),
-                hand: hand::eq7_limited,
-            },
+            case!(eq7_limited, eq7_limited_batch, Eq7LimitedState, hand::eq7_limited; 0 1 2 3 4 5 6 7),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq21_general",
-                generated: positional!(k::eq21_general; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
-                hand: hand::eq21_general,
-            },
+            case!(eq21_general, eq21_general_batch, Eq21GeneralState, hand::eq21_general; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq21_fixed",
-                generated: positional!(k::eq21_fixed; 0 1 2 3 4 5 6),
-                hand: hand::eq21_fixed,
-            },
+            case!(eq21_fixed, eq21_fixed_batch, Eq21FixedState, hand::eq21_fixed; 0 1 2 3 4 5 6),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq21_limited",
-                generated: positional!(k::eq21_limited; 0 1 2 3 4 5 6 7 8 9 10 11 12),
-                hand: hand::eq21_limited,
-            },
+            case!(eq21_limited, eq21_limited_batch, Eq21LimitedState, hand::eq21_limited; 0 1 2 3 4 5 6 7 8 9 10 11 12),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq31_general",
-                generated: positional!(k::eq31_general; 0 1 2 3 4 5 6 7 8 9 10 11),
-                hand: hand::eq31_general,
-            },
+            case!(eq31_general, eq31_general_batch, Eq31GeneralState, hand::eq31_general; 0 1 2 3 4 5 6 7 8 9 10 11),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq31_fixed",
-                generated: positional!(k::eq31_fixed; 0 1 2 3 4 5),
-                hand: hand::eq31_fixed,
-            },
+            case!(eq31_fixed, eq31_fixed_batch, Eq31FixedState, hand::eq31_fixed; 0 1 2 3 4 5),
             r,
         ),
         compare(
             c,
-            Case {
-                name: "eq31_limited",
-                generated: positional!(k::eq31_limited; 0 1 2 3 4 5 6 7 8 9 10 11),
-                hand: hand::eq31_limited,
-            },
+            case!(eq31_limited, eq31_limited_batch, Eq31LimitedState, hand::eq31_limited; 0 1 2 3 4 5 6 7 8 9 10 11),
             r,
         ),
     ]
 }
-
 /// eq21 general and eq7 general against their naive forms, and eq21 against the interpreter.
 fn versus_naive(c: &mut Criterion) {
     let a: Vec<V> = (0..17)
@@ -271,17 +268,20 @@ fn kernels(c: &mut Criterion) {
     let rows = versus_hand(c);
     versus_naive(c);
     println!("\nmedian ns per call over {ROUNDS} passes of {BATCH} random states, f64");
+    println!("batch: ns per state of {{kernel}}_batch::<WideF64x4>; speedup: generated/batch");
     println!(
-        "{:<14} {:>10} {:>10} {:>15}",
-        "kernel", "generated", "hand", "generated/hand"
+        "{:<14} {:>10} {:>10} {:>15} {:>10} {:>8}",
+        "kernel", "generated", "hand", "generated/hand", "batch", "speedup"
     );
     for r in &rows {
         println!(
-            "{:<14} {:>10.2} {:>10.2} {:>15.2}",
+            "{:<14} {:>10.2} {:>10.2} {:>15.2} {:>10.2} {:>8.2}",
             r.name,
             r.generated,
             r.hand,
-            r.generated / r.hand
+            r.generated / r.hand,
+            r.batch,
+            r.generated / r.batch
         );
     }
 }

@@ -409,8 +409,12 @@ pub fn emit(
         (k.name.clone(), k.doc())
     };
     let mut tokens = emit::function(&k, &name, options, &doc);
-    if !naive && k.has_companion() {
-        tokens.extend(emit::companion(&k));
+    if !naive {
+        if k.has_companion() {
+            tokens.extend(emit::companion(&k));
+        }
+        tokens.extend(dtilde_codegen::state::state(&k));
+        tokens.extend(dtilde_codegen::batch::batch(&k));
     }
     emit::pretty(tokens).map_err(CliError::new)
 }

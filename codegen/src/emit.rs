@@ -1,4 +1,6 @@
-//! Rust tokens: each kernel a function generic over `T: RealField + Copy`, over nalgebra.
+//! Rust tokens: each kernel a function generic over `T: SimdRealField + Copy` (a scalar such as
+//! f64, or SIMD lanes of scalars), over nalgebra; its state struct ([`crate::state`]) and batched
+//! form ([`crate::batch`]).
 
 use crate::kernel::{Input, InputKind, Kernel, KernelError, Options};
 use crate::scalar::{SDag, SId, SOp};
@@ -110,7 +112,7 @@ fn params(inputs: &[Input]) -> Vec<TokenStream> {
 }
 
 /// Doc attributes, one a line, so that formatted code shows them as `///` comments.
-fn doc_attrs(doc: &str) -> TokenStream {
+pub(crate) fn doc_attrs(doc: &str) -> TokenStream {
     let lines = doc.lines().map(|l| {
         if l.is_empty() {
             String::new()
@@ -132,7 +134,7 @@ pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> Toke
         #doc
         #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
         #[inline]
-        pub fn #name<T: ::nalgebra::RealField + Copy>(#(#params),*) -> ::nalgebra::Vector3<T> {
+        pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*) -> ::nalgebra::Vector3<T> {
             #body
         }
     }
@@ -161,7 +163,7 @@ pub fn companion(k: &Kernel<'_>) -> TokenStream {
         #doc
         #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
         #[inline]
-        pub fn #name<T: ::nalgebra::RealField + Copy>(#(#params),*)
+        pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*)
             -> (::nalgebra::Vector3<T>, ::nalgebra::Vector3<T>) {
             #body
         }
@@ -203,6 +205,8 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
         for mode in &model.modes {
             let k = Kernel::new(model, &eq.name, &mode.name)?;
             items.push(function(&k, &k.name, Options::OPTIMISED, &k.doc()));
+            items.push(crate::state::state(&k));
+            items.push(crate::batch::batch(&k));
             if k.has_companion() {
                 items.push(companion(&k));
             }
@@ -248,8 +252,11 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
             });
         }
     }
+    let batch_support = crate::batch::support();
     Ok(quote! {
         #(#items)*
+
+        #batch_support
 
         /// Operation counts of a kernel (a subtraction counts as an add).
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,15 +1,19 @@
 //! # dtilde-codegen
 //!
 //! Turns a canonical form of dtilde-symbolic into a Rust function over nalgebra, generic over the
-//! scalar. The pipeline: the vector DAG ([`vector`]: term by term, or factored), then scalar
-//! operations ([`scalar`]: component-level CSE and folding), then tokens ([`emit`]). Every stage is
-//! judged by its operation count ([`OpCount`]), reported in the emitted rustdoc.
+//! scalar (a real type, or SIMD lanes of one). The pipeline: the vector DAG ([`vector`]: term by
+//! term, or factored), then scalar operations ([`scalar`]: component-level CSE and folding), then
+//! tokens ([`emit`]), with each kernel's state struct ([`state`]) and its batched form over a
+//! slice of states ([`batch`]). Every stage is judged by its operation count ([`OpCount`]),
+//! reported in the emitted rustdoc.
 #![warn(missing_docs)]
 
+pub mod batch;
 pub mod emit;
 pub mod expand;
 pub mod kernel;
 pub mod scalar;
+pub mod state;
 pub mod vector;
 
 pub use emit::{model_kernels, pretty};
