@@ -29,13 +29,19 @@ const ROUNDS: usize = 301;
 /// One kernel of `dtilde-generated`, its hand-written form, and its batched form on states built
 /// from the same inputs. All are static calls (closures and function items, not pointers), so
 /// that each kernel is inlined into its pass over the batch as it would be in a user's loop.
-struct Case<G, H, F, B> {
+struct Case<G, H, F, B, P, E> {
     name: &'static str,
     generated: G,
     hand: H,
     state: F,
     batch: B,
+    /// The states four at a time, already in `WideF64x4` lanes (a caller's own SoA layout).
+    packed: P,
+    /// The kernel on one state of lanes.
+    lanes: E,
 }
+
+type W = Vector3<WideF64x4>;
 
 /// A kernel's case: its positional function called with the elements of an array, its state
 /// struct and its batched form on `WideF64x4` lanes.
@@ -49,6 +55,22 @@ macro_rules! case {
             batch: |s: &[k::$state<f64>], out: &mut [V]| {
                 k::$batch::<WideF64x4>(s, out).expect("as many outputs as states")
             },
+            packed: |states: &[[V; _]]| -> Vec<k::$state<WideF64x4>> {
+                states
+                    .chunks_exact(4)
+                    .map(|c| {
+                        let lanes: Vec<W> = (0..c[0].len())
+                            .map(|i| {
+                                W::from_fn(|j, _| {
+                                    WideF64x4::from([c[0][i][j], c[1][i][j], c[2][i][j], c[3][i][j]])
+                                })
+                            })
+                            .collect();
+                        k::$state::from_inputs(&lanes, &[]).expect("the kernel's inputs")
+                    })
+                    .collect()
+            },
+            lanes: |s: &k::$state<WideF64x4>| s.eval(),
         }
     };
 }
@@ -62,6 +84,14 @@ fn states<const N: usize>(rng: &mut StdRng) -> Vec<[V; N]> {
 /// One pass of `f` over the batch, written to `out` so that nothing is optimised away.
 #[inline(never)]
 fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [V]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(s);
+    }
+}
+
+/// One pass of `f` over states in lanes.
+#[inline(never)]
+fn pass_lanes<S>(f: impl Fn(&S) -> W, states: &[S], out: &mut [W]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
         *o = f(s);
     }
@@ -93,11 +123,12 @@ struct Row {
     generated: f64,
     hand: f64,
     batch: f64,
+    lanes: f64,
 }
 
-fn compare<const N: usize, G, H, F, B, S>(
+fn compare<const N: usize, G, H, F, B, S, P, E, SL>(
     c: &mut Criterion,
-    case: Case<G, H, F, B>,
+    case: Case<G, H, F, B, P, E>,
     rng: &mut StdRng,
 ) -> Row
 where
@@ -105,6 +136,8 @@ where
     H: Fn(&[V; N]) -> V + Copy,
     F: Fn(&[V; N]) -> S,
     B: Fn(&[S], &mut [V]) + Copy,
+    P: Fn(&[[V; N]]) -> Vec<SL>,
+    E: Fn(&SL) -> W + Copy,
 {
     let states = states::<N>(rng);
     let worst = disagreement(case.generated, case.hand, &states);
@@ -122,6 +155,17 @@ where
         "{}: the batched kernel differs from the scalar one",
         case.name
     );
+    let packed = (case.packed)(&states);
+    let mut lane_out = vec![W::zeros(); BATCH / 4];
+    pass_lanes(case.lanes, &packed, &mut lane_out);
+    let unpacked = lane_out
+        .iter()
+        .flat_map(|w| (0..4).map(move |i| w.map(|x| x.0.to_array()[i])));
+    assert!(
+        unpacked.eq(single.iter().copied()),
+        "{}: the kernel on lanes differs from the scalar one",
+        case.name
+    );
     let mut out = vec![V::zeros(); BATCH];
     let mut g = c.benchmark_group(case.name);
     g.throughput(criterion::Throughput::Elements(BATCH as u64));
@@ -134,8 +178,12 @@ where
     g.bench_function("batch_f64x4", |b| {
         b.iter(|| (case.batch)(black_box(&structs), &mut out))
     });
+    g.bench_function("lanes_f64x4", |b| {
+        b.iter(|| pass_lanes(case.lanes, black_box(&packed), &mut lane_out))
+    });
     g.finish();
-    let (mut gen, mut hand, mut batch) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut gen, mut hand, mut batch, mut lanes) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         let t = Instant::now();
         pass(case.generated, black_box(&states), &mut out);
@@ -146,13 +194,18 @@ where
         let t = Instant::now();
         (case.batch)(black_box(&structs), &mut out);
         batch.push(t.elapsed());
+        let t = Instant::now();
+        pass_lanes(case.lanes, black_box(&packed), &mut lane_out);
+        lanes.push(t.elapsed());
     }
+    black_box(&lane_out);
     black_box(&out);
     Row {
         name: case.name,
         generated: median_ns(gen),
         hand: median_ns(hand),
         batch: median_ns(batch),
+        lanes: median_ns(lanes),
     }
 }
 
@@ -268,20 +321,24 @@ fn kernels(c: &mut Criterion) {
     let rows = versus_hand(c);
     versus_naive(c);
     println!("\nmedian ns per call over {ROUNDS} passes of {BATCH} random states, f64");
-    println!("batch: ns per state of {{kernel}}_batch::<WideF64x4>; speedup: generated/batch");
+    println!("batch: ns per state of {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
+    println!("lanes: ns per state of the kernel on states already in WideF64x4 lanes;");
+    println!("the ratios under them: per-state throughput against the single-state kernel");
     println!(
-        "{:<14} {:>10} {:>10} {:>15} {:>10} {:>8}",
-        "kernel", "generated", "hand", "generated/hand", "batch", "speedup"
+        "{:<14} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8}",
+        "kernel", "generated", "hand", "generated/hand", "batch", "ratio", "lanes", "ratio"
     );
     for r in &rows {
         println!(
-            "{:<14} {:>10.2} {:>10.2} {:>15.2} {:>10.2} {:>8.2}",
+            "{:<14} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
             r.name,
             r.generated,
             r.hand,
             r.generated / r.hand,
             r.batch,
-            r.generated / r.batch
+            r.generated / r.batch,
+            r.lanes,
+            r.generated / r.lanes
         );
     }
 }
