@@ -1,21 +1,274 @@
-//! Kernel speed: the optimised kernels against their naive term-by-term forms and the
-//! interpreter, on the same inputs in the same run.
+//! Kernel speed, f64, on one batch of random states in one run: every generated kernel beside the
+//! compact form a person writes with nalgebra (`support/hand.rs`), checked to agree before it is
+//! timed, and its batched form on `WideF64x4` lanes (checked equal to it, bit for bit); eq21 and eq7 beside their naive term-by-term forms and the interpreter.
+//!
+//! Criterion measures each; the summary table at the end is computed here from the medians of
+//! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
+//! a change in the load of the machine affects both sides alike.
+
+#[path = "support/hand.rs"]
+mod hand;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde::symbolic::{Assignment, Model, Value};
-use dtilde_generated as k;
+use dtilde_generated::{self as k, WideF64x4};
 use nalgebra::Vector3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
-fn v(i: usize) -> Vector3<f64> {
-    let x = i as f64;
-    Vector3::new(0.3 + 0.1 * x, -0.7 + 0.05 * x, 0.2 - 0.03 * x)
+type V = Vector3<f64>;
+
+/// States per batch.
+const BATCH: usize = 4096;
+/// Timed passes of the batch per kernel and side, for the summary table.
+const ROUNDS: usize = 301;
+
+/// One kernel of `dtilde-generated`, its hand-written form, and its batched form on states built
+/// from the same inputs. All are static calls (closures and function items, not pointers), so
+/// that each kernel is inlined into its pass over the batch as it would be in a user's loop.
+struct Case<G, H, F, B, P, E> {
+    name: &'static str,
+    generated: G,
+    hand: H,
+    state: F,
+    batch: B,
+    /// The states four at a time, already in `WideF64x4` lanes (a caller's own SoA layout).
+    packed: P,
+    /// The kernel on one state of lanes.
+    lanes: E,
 }
 
-fn kernels(c: &mut Criterion) {
-    let a: Vec<Vector3<f64>> = (0..17).map(v).collect();
-    let mut g = c.benchmark_group("eq21_general");
+type W = Vector3<WideF64x4>;
+
+/// A kernel's case: its positional function called with the elements of an array, its state
+/// struct and its batched form on `WideF64x4` lanes.
+macro_rules! case {
+    ($name:ident, $batch:ident, $state:ident, $hand:path; $($i:literal)*) => {
+        Case {
+            name: stringify!($name),
+            generated: |a: &[V; _]| k::$name($(a[$i]),*),
+            hand: $hand,
+            state: |a: &[V; _]| k::$state::from_inputs(a, &[], &[]).expect("the kernel's inputs"),
+            batch: |s: &[k::$state<f64>], out: &mut [V]| {
+                k::$batch::<WideF64x4>(s, out).expect("as many outputs as states")
+            },
+            packed: |states: &[[V; _]]| -> Vec<k::$state<WideF64x4>> {
+                states
+                    .chunks_exact(4)
+                    .map(|c| {
+                        let lanes: Vec<W> = (0..c[0].len())
+                            .map(|i| {
+                                W::from_fn(|j, _| {
+                                    WideF64x4::from([c[0][i][j], c[1][i][j], c[2][i][j], c[3][i][j]])
+                                })
+                            })
+                            .collect();
+                        k::$state::from_inputs(&lanes, &[], &[]).expect("the kernel's inputs")
+                    })
+                    .collect()
+            },
+            lanes: |s: &k::$state<WideF64x4>| s.eval(),
+        }
+    };
+}
+
+fn states<const N: usize>(rng: &mut StdRng) -> Vec<[V; N]> {
+    (0..BATCH)
+        .map(|_| std::array::from_fn(|_| V::from_fn(|_, _| rng.random_range(-1.0..1.0))))
+        .collect()
+}
+
+/// One pass of `f` over the batch, written to `out` so that nothing is optimised away.
+#[inline(never)]
+fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [V]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(s);
+    }
+}
+
+/// One pass of `f` over states in lanes.
+#[inline(never)]
+fn pass_lanes<S>(f: impl Fn(&S) -> W, states: &[S], out: &mut [W]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(s);
+    }
+}
+
+/// The largest relative difference |g - h| / |h| between the two sides over the batch.
+fn disagreement<const N: usize>(
+    generated: impl Fn(&[V; N]) -> V,
+    hand: impl Fn(&[V; N]) -> V,
+    states: &[[V; N]],
+) -> f64 {
+    states
+        .iter()
+        .map(|s| {
+            let (g, h) = (generated(s), hand(s));
+            (g - h).norm() / h.norm().max(f64::MIN_POSITIVE)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn median_ns(mut samples: Vec<Duration>) -> f64 {
+    samples.sort();
+    samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
+}
+
+/// A row of the summary table: median ns per call of each side, and per state of the batch.
+struct Row {
+    name: &'static str,
+    generated: f64,
+    hand: f64,
+    batch: f64,
+    lanes: f64,
+}
+
+fn compare<const N: usize, G, H, F, B, S, P, E, SL>(
+    c: &mut Criterion,
+    case: Case<G, H, F, B, P, E>,
+    rng: &mut StdRng,
+) -> Row
+where
+    G: Fn(&[V; N]) -> V + Copy,
+    H: Fn(&[V; N]) -> V + Copy,
+    F: Fn(&[V; N]) -> S,
+    B: Fn(&[S], &mut [V]) + Copy,
+    P: Fn(&[[V; N]]) -> Vec<SL>,
+    E: Fn(&SL) -> W + Copy,
+{
+    let states = states::<N>(rng);
+    let worst = disagreement(case.generated, case.hand, &states);
+    assert!(
+        worst <= 1e-12,
+        "{}: generated and hand-written differ by {worst:e} (relative)",
+        case.name
+    );
+    let structs: Vec<S> = states.iter().map(&case.state).collect();
+    let (mut single, mut batched) = (vec![V::zeros(); BATCH], vec![V::zeros(); BATCH]);
+    pass(case.generated, &states, &mut single);
+    (case.batch)(&structs, &mut batched);
+    assert!(
+        single == batched,
+        "{}: the batched kernel differs from the scalar one",
+        case.name
+    );
+    let packed = (case.packed)(&states);
+    let mut lane_out = vec![W::zeros(); BATCH / 4];
+    pass_lanes(case.lanes, &packed, &mut lane_out);
+    let unpacked = lane_out
+        .iter()
+        .flat_map(|w| (0..4).map(move |i| w.map(|x| x.0.to_array()[i])));
+    assert!(
+        unpacked.eq(single.iter().copied()),
+        "{}: the kernel on lanes differs from the scalar one",
+        case.name
+    );
+    let mut out = vec![V::zeros(); BATCH];
+    let mut g = c.benchmark_group(case.name);
+    g.throughput(criterion::Throughput::Elements(BATCH as u64));
+    g.bench_function("generated", |b| {
+        b.iter(|| pass(case.generated, black_box(&states), &mut out))
+    });
+    g.bench_function("hand", |b| {
+        b.iter(|| pass(case.hand, black_box(&states), &mut out))
+    });
+    g.bench_function("batch_f64x4", |b| {
+        b.iter(|| (case.batch)(black_box(&structs), &mut out))
+    });
+    g.bench_function("lanes_f64x4", |b| {
+        b.iter(|| pass_lanes(case.lanes, black_box(&packed), &mut lane_out))
+    });
+    g.finish();
+    let (mut gen, mut hand, mut batch, mut lanes) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        let t = Instant::now();
+        pass(case.generated, black_box(&states), &mut out);
+        gen.push(t.elapsed());
+        let t = Instant::now();
+        pass(case.hand, black_box(&states), &mut out);
+        hand.push(t.elapsed());
+        let t = Instant::now();
+        (case.batch)(black_box(&structs), &mut out);
+        batch.push(t.elapsed());
+        let t = Instant::now();
+        pass_lanes(case.lanes, black_box(&packed), &mut lane_out);
+        lanes.push(t.elapsed());
+    }
+    black_box(&lane_out);
+    black_box(&out);
+    Row {
+        name: case.name,
+        generated: median_ns(gen),
+        hand: median_ns(hand),
+        batch: median_ns(batch),
+        lanes: median_ns(lanes),
+    }
+}
+
+fn versus_hand(c: &mut Criterion) -> Vec<Row> {
+    let mut rng = StdRng::seed_from_u64(8);
+    let r = &mut rng;
+    vec![
+        compare(
+            c,
+            case!(eq7_general, eq7_general_batch, Eq7GeneralState, hand::eq7_general; 0 1 2 3 4 5 6 7),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq7_fixed, eq7_fixed_batch, Eq7FixedState, hand::eq7_fixed; 0 1 2 3),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq7_limited, eq7_limited_batch, Eq7LimitedState, hand::eq7_limited; 0 1 2 3 4 5 6 7),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq21_general, eq21_general_batch, Eq21GeneralState, hand::eq21_general; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq21_fixed, eq21_fixed_batch, Eq21FixedState, hand::eq21_fixed; 0 1 2 3 4 5 6),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq21_limited, eq21_limited_batch, Eq21LimitedState, hand::eq21_limited; 0 1 2 3 4 5 6 7 8 9 10 11 12),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq31_general, eq31_general_batch, Eq31GeneralState, hand::eq31_general; 0 1 2 3 4 5 6 7 8 9 10 11),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq31_fixed, eq31_fixed_batch, Eq31FixedState, hand::eq31_fixed; 0 1 2 3 4 5),
+            r,
+        ),
+        compare(
+            c,
+            case!(eq31_limited, eq31_limited_batch, Eq31LimitedState, hand::eq31_limited; 0 1 2 3 4 5 6 7 8 9 10 11),
+            r,
+        ),
+    ]
+}
+/// eq21 general and eq7 general against their naive forms, and eq21 against the interpreter.
+fn versus_naive(c: &mut Criterion) {
+    let a: Vec<V> = (0..17)
+        .map(|i| {
+            let x = i as f64;
+            V::new(0.3 + 0.1 * x, -0.7 + 0.05 * x, 0.2 - 0.03 * x)
+        })
+        .collect();
+    let mut g = c.benchmark_group("eq21_general_single");
     g.bench_function("optimised", |b| {
         b.iter(|| {
             let a = black_box(&a);
@@ -40,7 +293,7 @@ fn kernels(c: &mut Criterion) {
         .inputs(&form)
         .into_iter()
         .enumerate()
-        .map(|(i, n)| (n, Value::Vector(v(i).into())))
+        .map(|(i, n)| (n, Value::Vector(a[i].into())))
         .collect();
     let assignment = Assignment::for_form(&model, &form, &named).unwrap();
     g.bench_function("interpreter", |b| {
@@ -48,7 +301,7 @@ fn kernels(c: &mut Criterion) {
     });
     g.finish();
 
-    let mut g = c.benchmark_group("eq7_general");
+    let mut g = c.benchmark_group("eq7_general_single");
     g.bench_function("optimised", |b| {
         b.iter(|| {
             let a = black_box(&a);
@@ -64,5 +317,42 @@ fn kernels(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernels);
+fn kernels(c: &mut Criterion) {
+    let rows = versus_hand(c);
+    versus_naive(c);
+    println!("\nmedian ns per call over {ROUNDS} passes of {BATCH} random states, f64");
+    println!("batch: ns per state of {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
+    println!("lanes: ns per state of the kernel on states already in WideF64x4 lanes;");
+    println!("the ratios under them: per-state throughput against the single-state kernel");
+    println!(
+        "{:<14} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8}",
+        "kernel", "generated", "hand", "generated/hand", "batch", "ratio", "lanes", "ratio"
+    );
+    for r in &rows {
+        println!(
+            "{:<14} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
+            r.name,
+            r.generated,
+            r.hand,
+            r.generated / r.hand,
+            r.batch,
+            r.generated / r.batch,
+            r.lanes,
+            r.generated / r.lanes
+        );
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(1))
+        .sample_size(30)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = kernels
+}
 criterion_main!(benches);

@@ -163,7 +163,11 @@ mod tests {
         }
         assert_eq!(
             counts,
-            [("general", 2210, 889), ("fixed", 473, 141), ("limited", 605, 214)],
+            [
+                ("general", 2210, 889),
+                ("fixed", 473, 141),
+                ("limited", 605, 214)
+            ],
             "(mode, terms with reciprocal letters, terms with rational-function coefficients)"
         );
     }
