@@ -32,7 +32,7 @@ macro_rules! check {
         let inputs = random_inputs(entry.vector_inputs.len(), $rng);
         let scalar: Vec<Vector3<f64>> = inputs
             .iter()
-            .map(|x| eval::<f64>($eq, $mode, x, &[]).unwrap())
+            .map(|x| eval::<f64>($eq, $mode, x, &[], &[]).unwrap())
             .collect();
         let states: Vec<k::$state<f64>> = inputs
             .iter()
@@ -54,7 +54,7 @@ macro_rules! check {
             .collect();
         let scalar32: Vec<Vector3<f32>> = inputs32
             .iter()
-            .map(|x| eval::<f32>($eq, $mode, x, &[]).unwrap())
+            .map(|x| eval::<f32>($eq, $mode, x, &[], &[]).unwrap())
             .collect();
         let states32: Vec<k::$state<f32>> = inputs32
             .iter()

@@ -323,3 +323,101 @@ fn bad_bodies_input_ends_with_status_2_and_names_the_input() {
         }
     }
 }
+
+/// The kernel's inputs of `equation` under `mode`, converted to `T`.
+type Inputs<T> = (Vec<Vector3<T>>, Vec<T>, Vec<Matrix3<T>>);
+
+fn kernel_inputs<T: nalgebra::RealField + Copy>(
+    equation: &str,
+    mode: &str,
+    s: &DynScenario,
+    convert: impl Fn(f64) -> T + Copy,
+) -> Inputs<T> {
+    let k = dtilde_generated::KERNELS
+        .iter()
+        .find(|k| k.equation == equation && k.mode == mode)
+        .expect("every equation × mode has a kernel");
+    (
+        k.vector_inputs
+            .iter()
+            .map(|n| s.input(n).vector().map(convert))
+            .collect(),
+        k.scalar_inputs
+            .iter()
+            .map(|n| convert(s.input(n).scalar()))
+            .collect(),
+        k.tensor_inputs
+            .iter()
+            .map(|n| s.input(n).tensor().map(convert))
+            .collect(),
+    )
+}
+
+/// f32: eq24's kernel does about 9000 operations, so its rounding error is up to a few thousand
+/// times f32's epsilon (1.2e-7); 1e-3 relative to max(|truth|, 1) leaves room for that and still
+/// catches any wrong term.
+#[test]
+fn f32_kernels_equal_the_sums_within_single_precision() {
+    let clouds = clouds(22, false);
+    for eq in EQUATIONS {
+        let mut worst = 0.0f64;
+        for s in clouds.iter().take(200) {
+            let (v, m, t) = kernel_inputs(eq, "general", s, |x| x as f32);
+            let got = dtilde_generated::eval::<f32>(eq, "general", &v, &m, &t).unwrap();
+            worst = worst.max(rel_err(&got.map(f64::from), &truth_of(eq, s)));
+        }
+        assert!(worst <= 1e-3, "{eq}: f32 error {worst:e}");
+    }
+}
+
+/// Dual numbers: the kernel's derivative along a random direction of every input (vectors,
+/// masses and tensors) equals a central finite difference of the f64 kernel.
+#[test]
+fn dual_number_derivatives_equal_finite_differences() {
+    use num_dual::Dual64;
+    use rand::Rng;
+    let clouds = clouds(23, false);
+    let mut rng = StdRng::seed_from_u64(24);
+    let h = 1e-6;
+    for eq in EQUATIONS {
+        for s in clouds.iter().take(20) {
+            let (v, m, t) = kernel_inputs(eq, "general", s, |x| x);
+            let mut r = || rng.random_range(-1.0..1.0);
+            let dv: Vec<Vector3<f64>> = v.iter().map(|_| Vector3::from_fn(|_, _| r())).collect();
+            let dm: Vec<f64> = m.iter().map(|_| r()).collect();
+            let dt: Vec<Matrix3<f64>> = t
+                .iter()
+                .map(|_| {
+                    let a = Matrix3::from_fn(|_, _| r());
+                    a + a.transpose()
+                })
+                .collect();
+            let shifted = |e: f64| {
+                let v: Vec<_> = v.iter().zip(&dv).map(|(x, d)| x + d * e).collect();
+                let m: Vec<_> = m.iter().zip(&dm).map(|(x, d)| x + d * e).collect();
+                let t: Vec<_> = t.iter().zip(&dt).map(|(x, d)| x + d * e).collect();
+                dtilde_generated::eval::<f64>(eq, "general", &v, &m, &t).unwrap()
+            };
+            let dual_v: Vec<Vector3<Dual64>> = v
+                .iter()
+                .zip(&dv)
+                .map(|(x, d)| Vector3::from_fn(|i, _| Dual64::new(x[i], d[i])))
+                .collect();
+            let dual_m: Vec<Dual64> = m.iter().zip(&dm).map(|(x, d)| Dual64::new(*x, *d)).collect();
+            let dual_t: Vec<Matrix3<Dual64>> = t
+                .iter()
+                .zip(&dt)
+                .map(|(x, d)| Matrix3::from_fn(|i, j| Dual64::new(x[(i, j)], d[(i, j)])))
+                .collect();
+            let got = dtilde_generated::eval::<Dual64>(eq, "general", &dual_v, &dual_m, &dual_t)
+                .unwrap();
+            let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+            let derivative = got.map(|c| c.eps);
+            assert_eq!(got.map(|c| c.re), shifted(0.0));
+            assert!(
+                (derivative - fd).norm() <= 1e-5 * fd.norm().max(1.0),
+                "{eq}: dual {derivative:?} vs finite difference {fd:?}"
+            );
+        }
+    }
+}
