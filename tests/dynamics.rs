@@ -403,14 +403,18 @@ fn dual_number_derivatives_equal_finite_differences() {
                 .zip(&dv)
                 .map(|(x, d)| Vector3::from_fn(|i, _| Dual64::new(x[i], d[i])))
                 .collect();
-            let dual_m: Vec<Dual64> = m.iter().zip(&dm).map(|(x, d)| Dual64::new(*x, *d)).collect();
+            let dual_m: Vec<Dual64> = m
+                .iter()
+                .zip(&dm)
+                .map(|(x, d)| Dual64::new(*x, *d))
+                .collect();
             let dual_t: Vec<Matrix3<Dual64>> = t
                 .iter()
                 .zip(&dt)
                 .map(|(x, d)| Matrix3::from_fn(|i, j| Dual64::new(x[(i, j)], d[(i, j)])))
                 .collect();
-            let got = dtilde_generated::eval::<Dual64>(eq, "general", &dual_v, &dual_m, &dual_t)
-                .unwrap();
+            let got =
+                dtilde_generated::eval::<Dual64>(eq, "general", &dual_v, &dual_m, &dual_t).unwrap();
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
             assert_eq!(got.map(|c| c.re), shifted(0.0));
