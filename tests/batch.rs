@@ -96,7 +96,16 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
         check!("eq31", "fixed", Eq31FixedState, eq31_fixed_batch, r),
         check!("eq31", "limited", Eq31LimitedState, eq31_limited_batch, r),
     ];
-    assert_eq!(checked.iter().sum::<usize>(), KERNELS.len(), "every kernel");
+    // The dynamics kernels' batches are checked on point clouds in tests/dynamics.rs.
+    let kinematic = KERNELS
+        .iter()
+        .filter(|k| ["eq7", "eq21", "eq31"].contains(&k.equation))
+        .count();
+    assert_eq!(
+        checked.iter().sum::<usize>(),
+        kinematic,
+        "every kinematic kernel"
+    );
 }
 
 #[test]

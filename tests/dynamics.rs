@@ -425,3 +425,30 @@ fn dual_number_derivatives_equal_finite_differences() {
         }
     }
 }
+
+/// The batched dynamics kernels on four lanes equal the scalar kernels, state by state, exactly.
+#[test]
+fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
+    use dtilde_generated as k;
+    let clouds = clouds(25, false);
+    macro_rules! check {
+        ($eq:literal, $state:ident, $batch:ident) => {{
+            let states: Vec<k::$state<f64>> = clouds
+                .iter()
+                .take(10)
+                .map(|s| {
+                    let (v, m, t) = kernel_inputs($eq, "general", s, |x| x);
+                    k::$state::from_inputs(&v, &m, &t).expect("the kernel's inputs")
+                })
+                .collect();
+            let mut out = vec![Vector3::zeros(); states.len()];
+            k::$batch::<k::WideF64x4>(&states, &mut out).unwrap();
+            for (s, o) in states.iter().zip(&out) {
+                assert_eq!(*o, s.eval(), "{}", $eq);
+            }
+        }};
+    }
+    check!("eq16", Eq16GeneralState, eq16_general_batch);
+    check!("eq24", Eq24GeneralState, eq24_general_batch);
+    check!("eq32", Eq32GeneralState, eq32_general_batch);
+}

@@ -347,6 +347,9 @@ struct Lowering {
     recips: recip::Table,
     /// The element-mass symbol of the sums over bodies, declared with the first body.
     element_mass: Option<ScalarId>,
+    /// Whether a `sum` over bodies is being lowered: sums do not nest, since every sum over a
+    /// body has that body's one element letter.
+    in_sum: bool,
     limits: Limits,
     /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
     /// share one namespace; frames, modes and equations each have their own.
@@ -515,6 +518,19 @@ impl Lowering {
         }
         let frame = self.frame(&b.frame)?;
         let frame_name = &self.symbols.frame(frame).name;
+        if let Some(other) = self
+            .bodies
+            .iter()
+            .find(|x| self.symbols.scalars[x.mass.0 as usize].name == b.mass.text)
+        {
+            return Err(ModelError::new(
+                b.mass.span,
+                format!(
+                    "body `{}` has the mass `{}` of body `{}`: give each body a mass symbol of its own",
+                    b.name.text, b.mass.text, other.name
+                ),
+            ));
+        }
         let Some(&Binding::Scalar(mass)) = self.bindings.get(&b.mass.text) else {
             return Err(ModelError::new(
                 b.mass.span,
@@ -654,6 +670,12 @@ impl Lowering {
         summand: &syntax::Expr,
         order: u32,
     ) -> Result<ExprId, ModelError> {
+        if self.in_sum {
+            return Err(ModelError::new(
+                e.span,
+                "a `sum` over bodies inside another `sum` is not supported: write the product of two sums with `let`",
+            ));
+        }
         let ids = self.body_ids(bodies)?;
         let mass_name = format!("m_{}", element.text);
         for name in [&element.text, &mass_name] {
@@ -677,7 +699,9 @@ impl Lowering {
                 .insert(element.text.clone(), Binding::Composite(position));
             self.bindings
                 .insert(mass_name.clone(), Binding::Scalar(body.element_mass.0));
+            self.in_sum = true;
             let lowered = self.expr(summand, order);
+            self.in_sum = false;
             self.bindings.remove(&element.text);
             self.bindings.remove(&mass_name);
             let lowered = lowered?;
