@@ -184,7 +184,7 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             } else {
                 eval_compiled(&model, equation, mode, &text)?
             };
-            Ok(format!("{}\n", json_vector(finite(v)?)))
+            Ok(format!("{}\n", finite(v)?.json()))
         }
         Command::Emit {
             equation,
@@ -227,6 +227,15 @@ pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result
     let d = model.derive(equation, mode).map_err(CliError::new)?;
     let r = Renderer::new(model, format);
     let mut out = heading(model, &d.equation, &d.mode)?;
+    let tensor = model
+        .equation(equation)
+        .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);
+    if let Some(probe) = model.symbols.probe.filter(|_| tensor) {
+        out.push_str(&format!(
+            "a tensor X, shown as X {0} for any vector {0}: its columns are X e₁, X e₂, X e₃\n",
+            r.letter(model.symbols.letter(probe, 0))
+        ));
+    }
     out.push_str(&format!("= {}\n", r.display(d.form())));
     out.push_str(&format!("terms: {}", d.form().len()));
     if !d.applied.neglected.is_empty() {
@@ -332,16 +341,61 @@ fn tensor(
     Ok(m)
 }
 
+/// The value `eval` prints: a vector, or a tensor as its rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Evaluated {
+    /// A vector quantity.
+    Vector([f64; 3]),
+    /// A tensor-valued quantity, row by row, in the common basis.
+    Tensor([[f64; 3]; 3]),
+}
+
+impl Evaluated {
+    /// The numbers, a tensor's row by row.
+    pub fn flat(&self) -> Vec<f64> {
+        match self {
+            Evaluated::Vector(v) => v.to_vec(),
+            Evaluated::Tensor(rows) => rows.iter().flatten().copied().collect(),
+        }
+    }
+
+    /// As JSON with full precision (shortest round trip): an array, or an array of rows.
+    pub fn json(&self) -> String {
+        match self {
+            Evaluated::Vector(v) => json_vector(*v),
+            Evaluated::Tensor(rows) => {
+                let rows: Vec<String> = rows.iter().map(|r| json_vector(*r)).collect();
+                format!("[{}]", rows.join(","))
+            }
+        }
+    }
+
+    fn from_matrix(m: &nalgebra::Matrix3<f64>) -> Self {
+        Evaluated::Tensor(std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])))
+    }
+}
+
 /// `dtilde eval --interpret`: the symbolic form evaluated on the given inputs.
 pub fn eval_interpreted(
     model: &Model,
     equation: &str,
     mode: &str,
     text: &str,
-) -> Result<[f64; 3], CliError> {
+) -> Result<Evaluated, CliError> {
     let (d, _, assignment) = checked_inputs(model, equation, mode, text)?;
-    let v = assignment.eval(d.form());
-    Ok([v.x, v.y, v.z])
+    let tensor = model
+        .equation(equation)
+        .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);
+    match model.symbols.probe.filter(|_| tensor) {
+        Some(probe) => {
+            let u = model.symbols.letter(probe, 0);
+            Ok(Evaluated::from_matrix(&assignment.eval_tensor(d.form(), u)))
+        }
+        None => {
+            let v = assignment.eval(d.form());
+            Ok(Evaluated::Vector([v.x, v.y, v.z]))
+        }
+    }
 }
 
 /// The derivation `eval` runs, its named inputs, and their assignment to the form's letters.
@@ -381,8 +435,8 @@ pub fn json_vector(v: [f64; 3]) -> String {
 }
 
 /// A result that overflowed is an error, not `null`s in the output.
-fn finite(v: [f64; 3]) -> Result<[f64; 3], CliError> {
-    if v.iter().all(|x| x.is_finite()) {
+fn finite(v: Evaluated) -> Result<Evaluated, CliError> {
+    if v.flat().iter().all(|x| x.is_finite()) {
         Ok(v)
     } else {
         Err(CliError(
@@ -397,7 +451,7 @@ pub fn eval_compiled(
     equation: &str,
     mode: &str,
     text: &str,
-) -> Result<[f64; 3], CliError> {
+) -> Result<Evaluated, CliError> {
     let (d, named, _) = checked_inputs(model, equation, mode, text)?;
     let kernel = dtilde_generated::KERNELS
         .iter()
@@ -434,7 +488,10 @@ pub fn eval_compiled(
             "the kernel of {equation} [{mode}] rejected its inputs"
         ))
     })?;
-    Ok([v.x, v.y, v.z])
+    Ok(match v {
+        dtilde_generated::Output::Vector(v) => Evaluated::Vector([v.x, v.y, v.z]),
+        dtilde_generated::Output::Tensor(m) => Evaluated::from_matrix(&m),
+    })
 }
 
 /// `dtilde emit`: the kernel's Rust source, formatted, or its operation count as JSON.

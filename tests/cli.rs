@@ -227,7 +227,7 @@ impl Subject {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(
             bits(&printed),
-            bits(&expected),
+            bits(&expected.flat()),
             "eval {equation} {mode} by {engine:?} printed {line}, in-process {expected:?}"
         );
         Vector3::from_column_slice(&printed)

@@ -8,7 +8,8 @@
 //! error <= 1e-12); `fixed` on clouds whose manipulator is fixed, and not on others; `limited` by
 //! scaling every angular velocity by λ (the general form is c0 + c1 λ + c2 λ², the limited form
 //! c0 + c1 λ and its neglected part c2 λ²); and the momentum route (dP/dt, dH_O/dt,
-//! dH_O1/dt + v_O1 × P_M) equals the same forms.
+//! dH_O1/dt + v_O1 × P_M) equals the same forms. The tensor-valued inertia_O and d0_inertia_O
+//! equal the clouds' inertia tensor about O and its local derivative in frame 0, in every mode.
 
 #[path = "support/clouds.rs"]
 mod clouds;
@@ -59,6 +60,13 @@ fn interpret(model: &Model, form: &VPoly, s: &DynScenario, lambda: f64) -> Vecto
 
 /// The compiled kernel of `dtilde-generated`, called through its dispatch table.
 fn compiled(equation: &str, mode: &str, s: &DynScenario) -> Vector3<f64> {
+    kernel_output(equation, mode, s)
+        .vector()
+        .expect("a vector-valued kernel")
+}
+
+/// What the compiled kernel of `equation` under `mode` returns on a cloud's inputs.
+fn kernel_output(equation: &str, mode: &str, s: &DynScenario) -> dtilde_generated::Output<f64> {
     let k = dtilde_generated::KERNELS
         .iter()
         .find(|k| k.equation == equation && k.mode == mode)
@@ -149,6 +157,99 @@ fn every_equation_equals_the_sums_over_the_points() {
             ) > 1e-3,
             "{eq}: the fixed form matched a moving manipulator"
         );
+    }
+}
+
+const TENSORS: [&str; 2] = ["inertia_O", "d0_inertia_O"];
+
+fn tensor_truth(equation: &str, s: &DynScenario) -> Matrix3<f64> {
+    match equation {
+        "inertia_O" => s.inertia_o,
+        _ => s.d0_inertia_o,
+    }
+}
+
+fn rel_err_tensor(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    (a - b).norm() / b.norm().max(1.0)
+}
+
+fn interpret_tensor(model: &Model, form: &VPoly, s: &DynScenario) -> Matrix3<f64> {
+    let named = named(model, form, s, 1.0);
+    let probe = model
+        .symbols
+        .probe
+        .expect("the model has tensor-valued quantities");
+    Assignment::for_form(model, form, &named)
+        .expect("the cloud provides every input")
+        .eval_tensor(form, model.symbols.letter(probe, 0))
+}
+
+/// inertia_O and d0_inertia_O against the clouds' tensors about O (Σ m (|r|² E − r rᵀ) over the
+/// points, and its local derivative in frame 0 from the points' trajectories), interpreter and
+/// kernel, in every mode: `limited` keeps everything, since the tensor is of degree 0 in the
+/// angular velocities and its local derivative of degree 1.
+#[test]
+fn inertia_tensors_equal_the_sums_over_the_points() {
+    let model = Model::paper();
+    let free = clouds(26, false);
+    let fixed = clouds(27, true);
+    for eq in TENSORS {
+        for (mode, clouds) in [("general", &free), ("limited", &free), ("fixed", &fixed)] {
+            let d = model.derive(eq, mode).unwrap();
+            assert!(d.applied.neglected.is_empty(), "{eq} {mode} neglects terms");
+            let (mut interpreted, mut kernel, mut asymmetry) = (0.0f64, 0.0f64, 0.0f64);
+            for s in clouds {
+                let truth = tensor_truth(eq, s);
+                interpreted = interpreted.max(rel_err_tensor(
+                    &interpret_tensor(&model, d.form(), s),
+                    &truth,
+                ));
+                let k = kernel_output(eq, mode, s)
+                    .tensor()
+                    .expect("a tensor-valued kernel");
+                kernel = kernel.max(rel_err_tensor(&k, &truth));
+                asymmetry = asymmetry.max((k - k.transpose()).norm() / k.norm().max(1.0));
+            }
+            assert!(
+                interpreted <= TOLERANCE && kernel <= TOLERANCE && asymmetry <= TOLERANCE,
+                "{eq} {mode}: worst relative error {interpreted:e} (interpreter), {kernel:e} \
+                 (kernel), asymmetry {asymmetry:e}"
+            );
+        }
+    }
+    // The arm's motion is in d0_inertia_O: without it (fixed) the form is wrong on moving arms,
+    // and the tensor itself changes with the arm's pose.
+    let fixed_form = model.derive("d0_inertia_O", "fixed").unwrap();
+    let s = &free[1];
+    assert!(
+        rel_err_tensor(
+            &interpret_tensor(&model, fixed_form.form(), s),
+            &s.d0_inertia_o
+        ) > 1e-3,
+        "d0_inertia_O fixed matched a moving arm"
+    );
+}
+
+#[test]
+fn eval_of_an_inertia_tensor_prints_its_rows() {
+    let model = Model::paper();
+    let mut rng = StdRng::seed_from_u64(28);
+    let s = DynScenario::random(4, &options(false), &mut rng);
+    for eq in TENSORS {
+        let state = json_state(&model, eq, &s).to_string();
+        for extra in [&[][..], &["--interpret"][..]] {
+            let args = [&["eval", eq][..], extra].concat();
+            let (code, out, err) = dtilde(&args, &state);
+            assert_eq!(code, Some(0), "{args:?}: {err}");
+            let rows: Vec<Vec<f64>> = serde_json::from_str(&out).unwrap();
+            assert!(
+                rows.len() == 3 && rows.iter().all(|r| r.len() == 3),
+                "{out}"
+            );
+            let got = Matrix3::from_fn(|i, j| rows[i][j]);
+            let err = rel_err_tensor(&got, &tensor_truth(eq, &s));
+            assert!(err <= 1e-11, "{args:?}: relative error {err:e}");
+        }
     }
 }
 
@@ -432,7 +533,10 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
     use dtilde_generated as k;
     let clouds = clouds(25, false);
     macro_rules! check {
-        ($eq:literal, $state:ident, $batch:ident) => {{
+        ($eq:literal, $state:ident, $batch:ident) => {
+            check!($eq, $state, $batch, Vector3::zeros())
+        };
+        ($eq:literal, $state:ident, $batch:ident, $zero:expr) => {{
             let states: Vec<k::$state<f64>> = clouds
                 .iter()
                 .take(10)
@@ -441,7 +545,7 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
                     k::$state::from_inputs(&v, &m, &t).expect("the kernel's inputs")
                 })
                 .collect();
-            let mut out = vec![Vector3::zeros(); states.len()];
+            let mut out = vec![$zero; states.len()];
             k::$batch::<k::WideF64x4>(&states, &mut out).unwrap();
             for (s, o) in states.iter().zip(&out) {
                 assert_eq!(*o, s.eval(), "{}", $eq);
@@ -451,4 +555,16 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
     check!("eq16", Eq16GeneralState, eq16_general_batch);
     check!("eq24", Eq24GeneralState, eq24_general_batch);
     check!("eq32", Eq32GeneralState, eq32_general_batch);
+    check!(
+        "inertia_O",
+        InertiaOGeneralState,
+        inertia_o_general_batch,
+        Matrix3::zeros()
+    );
+    check!(
+        "d0_inertia_O",
+        D0InertiaOGeneralState,
+        d0_inertia_o_general_batch,
+        Matrix3::zeros()
+    );
 }

@@ -38,12 +38,17 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
          Returns [`LengthMismatch`], and writes nothing, unless `out` is as long as `states`."
     );
     let doc = crate::emit::doc_attrs(&doc);
+    let (output, unpack) = if k.is_tensor() {
+        (quote!(Matrix3), quote!(unpack_matrix))
+    } else {
+        (quote!(Vector3), quote!(unpack))
+    };
     quote! {
         #doc
         #[inline]
         pub fn #name<L>(
             states: &[#state<<L as ::nalgebra::SimdValue>::Element>],
-            out: &mut [::nalgebra::Vector3<<L as ::nalgebra::SimdValue>::Element>],
+            out: &mut [::nalgebra::#output<<L as ::nalgebra::SimdValue>::Element>],
         ) -> ::core::result::Result<(), LengthMismatch>
         where
             L: ::nalgebra::SimdRealField + Copy,
@@ -55,7 +60,7 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
             let mut chunks = states.chunks_exact(L::LANES);
             let mut outs = out.chunks_exact_mut(L::LANES);
             for (chunk, o) in (&mut chunks).zip(&mut outs) {
-                unpack(#kernel::<L>(#(#packed),*), o);
+                #unpack(#kernel::<L>(#(#packed),*), o);
             }
             for (s, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
                 *o = #kernel(#(#tail),*);
@@ -126,6 +131,20 @@ pub fn support() -> TokenStream {
             <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar + Copy,
         {
             ::nalgebra::Matrix3::from_fn(|i, j| pack(chunk, |s| get(s)[(i, j)]))
+        }
+
+        /// Lane `i` of the tensor `m` into `out[i]`.
+        #[inline(always)]
+        #[allow(dead_code)]
+        fn unpack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar>(
+            m: ::nalgebra::Matrix3<L>,
+            out: &mut [::nalgebra::Matrix3<<L as ::nalgebra::SimdValue>::Element>],
+        ) where
+            <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar,
+        {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = ::nalgebra::Matrix3::from_fn(|r, c| m[(r, c)].extract(i));
+            }
         }
 
         /// Lane `i` of `v` into `out[i]`.

@@ -47,8 +47,9 @@ fn operand(
     }
 }
 
-/// The body: one `let` per live operation, then the outputs.
-fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input]) -> TokenStream {
+/// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
+/// `Matrix3` from each three outputs, its columns.
+fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
     let args: HashMap<InputKind, Ident> = inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
     let roots: Vec<SId> = outs.concat();
     let live = p.live(&roots);
@@ -88,17 +89,29 @@ fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input]) -> TokenStream {
         let t = format_ident!("t{}", n);
         lets.push(quote!(let #t: T = #e;));
     }
-    let vectors: Vec<TokenStream> = outs
-        .iter()
-        .map(|c| {
-            let (x, y, z) = (
-                operand(p, c[0], &args, &names),
-                operand(p, c[1], &args, &names),
-                operand(p, c[2], &args, &names),
-            );
-            quote!(::nalgebra::Vector3::new(#x, #y, #z))
-        })
-        .collect();
+    let vectors: Vec<TokenStream> = if tensor {
+        outs.chunks(3)
+            .map(|columns| {
+                // Matrix3::new takes the entries row by row; entry (i, j) is column j's i-th.
+                let entries = (0..3).flat_map(|i| {
+                    let (args, names) = (&args, &names);
+                    columns.iter().map(move |c| operand(p, c[i], args, names))
+                });
+                quote!(::nalgebra::Matrix3::new(#(#entries),*))
+            })
+            .collect()
+    } else {
+        outs.iter()
+            .map(|c| {
+                let (x, y, z) = (
+                    operand(p, c[0], &args, &names),
+                    operand(p, c[1], &args, &names),
+                    operand(p, c[2], &args, &names),
+                );
+                quote!(::nalgebra::Vector3::new(#x, #y, #z))
+            })
+            .collect()
+    };
     let result = if vectors.len() == 1 {
         vectors[0].clone()
     } else {
@@ -136,15 +149,16 @@ pub(crate) fn doc_attrs(doc: &str) -> TokenStream {
 /// The kernel function under `options`, named `name`.
 pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> TokenStream {
     let (p, outs) = k.program(&[&k.kept], options);
-    let body = body(&p, &outs, &k.inputs);
+    let body = body(&p, &outs, &k.inputs, k.is_tensor());
     let params = params(&k.inputs);
     let name = ident(name);
     let doc = doc_attrs(doc);
+    let output = k.output_type();
     quote! {
         #doc
         #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
         #[inline]
-        pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*) -> ::nalgebra::Vector3<T> {
+        pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*) -> #output {
             #body
         }
     }
@@ -155,8 +169,9 @@ pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> Toke
 pub fn companion(k: &Kernel<'_>) -> TokenStream {
     let (p, outs) = k.program(&[&k.kept, &k.neglected], Options::OPTIMISED);
     let count = p.count(&outs.concat());
-    let body = body(&p, &outs, &k.companion_inputs);
+    let body = body(&p, &outs, &k.companion_inputs, k.is_tensor());
     let params = params(&k.companion_inputs);
+    let output = k.output_type();
     let name = format_ident!("{}_with_neglected", k.name);
     let base = &k.name;
     let doc = format!(
@@ -174,7 +189,7 @@ pub fn companion(k: &Kernel<'_>) -> TokenStream {
         #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
         #[inline]
         pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*)
-            -> (::nalgebra::Vector3<T>, ::nalgebra::Vector3<T>) {
+            -> (#output, #output) {
             #body
         }
     }
@@ -218,6 +233,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
     let mut items = Vec::new();
     let mut table = Vec::new();
     let mut arms = Vec::new();
+    let mut tensor_arms = Vec::new();
     for eq in &model.equations {
         for mode in &model.modes {
             let k = Kernel::new(model, &eq.name, &mode.name)?;
@@ -261,7 +277,17 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
             let c = k.count(Options::OPTIMISED);
             let n = k.count(Options::NAIVE);
             let (cm, ca, cn, nm, na, nn) = (c.mul, c.add, c.neg, n.mul, n.add, n.neg);
-            arms.push(dispatch_arm(&k));
+            let eval = if k.is_tensor() {
+                tensor_arms.push(dispatch_arm(&k));
+                quote!(|vectors, scalars, tensors| {
+                    eval_tensor::<f64>(#e, #m, vectors, scalars, tensors).map(Output::Tensor)
+                })
+            } else {
+                arms.push(dispatch_arm(&k));
+                quote!(|vectors, scalars, tensors| {
+                    eval::<f64>(#e, #m, vectors, scalars, tensors).map(Output::Vector)
+                })
+            };
             table.push(quote! {
                 Kernel {
                     equation: #e,
@@ -269,7 +295,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
                     vector_inputs: &[#(#vector_inputs),*],
                     scalar_inputs: &[#(#scalar_inputs),*],
                     tensor_inputs: &[#(#tensor_inputs),*],
-                    eval: |vectors, scalars, tensors| eval::<f64>(#e, #m, vectors, scalars, tensors),
+                    eval: #eval,
                     ops: OpCount { mul: #cm, add: #ca, neg: #cn },
                     naive_ops: OpCount { mul: #nm, add: #na, neg: #nn },
                 }
@@ -311,18 +337,46 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
                 &[::nalgebra::Vector3<f64>],
                 &[f64],
                 &[::nalgebra::Matrix3<f64>],
-            ) -> Option<::nalgebra::Vector3<f64>>,
+            ) -> Option<Output<f64>>,
             /// The optimised kernel's operation count.
             pub ops: OpCount,
             /// The naive term-by-term form's operation count.
             pub naive_ops: OpCount,
         }
 
+        /// What a kernel returns: a vector, or a tensor (in the common basis).
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum Output<T: ::nalgebra::Scalar> {
+            /// A vector quantity.
+            Vector(::nalgebra::Vector3<T>),
+            /// A tensor-valued quantity.
+            Tensor(::nalgebra::Matrix3<T>),
+        }
+
+        impl<T: ::nalgebra::Scalar> Output<T> {
+            /// The vector, if the kernel returns one.
+            pub fn vector(self) -> Option<::nalgebra::Vector3<T>> {
+                match self {
+                    Output::Vector(v) => Some(v),
+                    Output::Tensor(_) => None,
+                }
+            }
+
+            /// The tensor, if the kernel returns one.
+            pub fn tensor(self) -> Option<::nalgebra::Matrix3<T>> {
+                match self {
+                    Output::Tensor(t) => Some(t),
+                    Output::Vector(_) => None,
+                }
+            }
+        }
+
         /// Every kernel of the model.
         pub const KERNELS: &[Kernel] = &[#(#table),*];
 
-        /// Runs the kernel of `equation` under `mode` on inputs in the order of its [`Kernel`]
-        /// entry, for any scalar type; `None` for an unknown kernel or slices of other lengths.
+        /// Runs the vector-valued kernel of `equation` under `mode` on inputs in the order of its
+        /// [`Kernel`] entry, for any scalar type; `None` for an unknown kernel, a tensor-valued
+        /// one ([`eval_tensor`]), or slices of other lengths.
         pub fn eval<T: ::nalgebra::RealField + Copy>(
             equation: &str,
             mode: &str,
@@ -333,6 +387,22 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelEr
             let _ = (scalars, tensors);
             match (equation, mode) {
                 #(#arms)*
+                _ => None,
+            }
+        }
+
+        /// Runs the tensor-valued kernel of `equation` under `mode` as [`eval`] runs a vector
+        /// one; `None` for an unknown kernel, a vector-valued one, or slices of other lengths.
+        #[allow(unused_variables)]
+        pub fn eval_tensor<T: ::nalgebra::RealField + Copy>(
+            equation: &str,
+            mode: &str,
+            vectors: &[::nalgebra::Vector3<T>],
+            scalars: &[T],
+            tensors: &[::nalgebra::Matrix3<T>],
+        ) -> Option<::nalgebra::Matrix3<T>> {
+            match (equation, mode) {
+                #(#tensor_arms)*
                 _ => None,
             }
         }

@@ -3,7 +3,7 @@
 use crate::scalar::{program, OpCount, SDag, SId};
 use crate::vector::VDag;
 use dtilde_symbolic::poly::VPoly;
-use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter};
+use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use dtilde_symbolic::{Model, Renderer};
 
 /// Which optimisation passes run.
@@ -106,6 +106,9 @@ pub struct Kernel<'m> {
     pub inputs: Vec<Input>,
     /// The inputs of `kept` and `neglected` together (for the companion).
     pub companion_inputs: Vec<Input>,
+    /// For a tensor-valued equation, the probe u of its forms X u: the kernel returns the
+    /// `Matrix3` whose columns are X eⱼ.
+    pub probe: Option<VectorId>,
 }
 
 /// A kernel that cannot be emitted, and why.
@@ -184,6 +187,10 @@ impl<'m> Kernel<'m> {
             .derive(equation, mode)
             .map_err(|e| KernelError(e.to_string()))?;
         let name = format!("{}_{}", rust_name(equation)?, rust_name(mode)?);
+        let tensor = model
+            .equation(equation)
+            .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);
+        let probe = if tensor { model.symbols.probe } else { None };
         let inputs = inputs_of(model, &[&d.applied.kept])?;
         let companion_inputs = inputs_of(model, &[&d.applied.kept, &d.applied.neglected])?;
         Ok(Kernel {
@@ -195,7 +202,22 @@ impl<'m> Kernel<'m> {
             neglected: d.applied.neglected,
             inputs,
             companion_inputs,
+            probe,
         })
+    }
+
+    /// Whether the kernel returns a tensor (`Matrix3<T>`) rather than a vector.
+    pub fn is_tensor(&self) -> bool {
+        self.probe.is_some()
+    }
+
+    /// The Rust type of the kernel's value over `T`.
+    pub fn output_type(&self) -> proc_macro2::TokenStream {
+        if self.is_tensor() {
+            quote::quote!(::nalgebra::Matrix3<T>)
+        } else {
+            quote::quote!(::nalgebra::Vector3<T>)
+        }
     }
 
     /// Whether the mode truncates, so that a companion returning the neglected part exists.
@@ -215,6 +237,7 @@ impl<'m> Kernel<'m> {
             options.component_cse,
             options.fold,
             recip_masses(self.model),
+            self.probe,
         )
     }
 
@@ -274,7 +297,7 @@ impl<'m> Kernel<'m> {
 pub fn written_count(model: &Model, expr: dtilde_symbolic::ExprId) -> Result<OpCount, KernelError> {
     let mut dag = VDag::new(true);
     let root = crate::vector::from_arena(&mut dag, &model.arena, expr)?;
-    let (p, outs) = program(&dag, &[root], true, true, recip_masses(model));
+    let (p, outs) = program(&dag, &[root], true, true, recip_masses(model), None);
     Ok(p.count(&outs.concat()))
 }
 

@@ -3,7 +3,7 @@
 
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
-use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter};
+use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use num_traits::{One, Signed, Zero};
 use std::collections::HashMap;
 
@@ -62,6 +62,9 @@ pub struct SDag {
     fold: bool,
     /// The masses each reciprocal of the model sums.
     recips: Vec<Vec<ScalarId>>,
+    /// The probe of a tensor-valued form and the column being lowered: the probe's components
+    /// are the constants of eⱼ, which folding then drops.
+    probe: Option<(VectorId, usize)>,
 }
 
 impl SDag {
@@ -99,7 +102,26 @@ impl SDag {
         id
     }
 
+    /// The constant an operation is, if it is one.
+    fn constant(&self, id: SId) -> Option<Q> {
+        match &self.ops[id.0 as usize] {
+            SOp::Const(q) => Some(*q),
+            _ => None,
+        }
+    }
+
+    fn is(&self, id: SId, value: i64) -> bool {
+        self.constant(id) == Some(Q::from(value as i128))
+    }
+
     fn add(&mut self, a: SId, b: SId) -> SId {
+        // Zeros come only from a probe's components (tensor-valued forms), and go at once.
+        if self.is(a, 0) {
+            return b;
+        }
+        if self.is(b, 0) {
+            return a;
+        }
         let (a, b) = if self.intern {
             (a.min(b), a.max(b))
         } else {
@@ -109,10 +131,22 @@ impl SDag {
     }
 
     fn sub(&mut self, a: SId, b: SId) -> SId {
+        if self.is(b, 0) {
+            return a;
+        }
+        if self.is(a, 0) {
+            return self.push(SOp::Neg(b));
+        }
         self.push(SOp::Sub(a, b))
     }
 
     fn mul(&mut self, a: SId, b: SId) -> SId {
+        if self.is(a, 0) || self.is(b, 1) {
+            return a;
+        }
+        if self.is(b, 0) || self.is(a, 1) {
+            return b;
+        }
         let (a, b) = if self.intern {
             (a.min(b), a.max(b))
         } else {
@@ -215,6 +249,14 @@ impl SDag {
                 let row = [0u8, 1, 2].map(|j| self.tensor(t, i, j));
                 self.dot(row, v)
             });
+        }
+        if let Some((probe, column)) = self.probe {
+            if l.vector() == probe {
+                return [0, 1, 2].map(|i| {
+                    let q = if i == column { Q::one() } else { Q::zero() };
+                    self.push(SOp::Const(q))
+                });
+            }
         }
         [0, 1, 2].map(|i| self.push(SOp::Component(l, i)))
     }
@@ -320,16 +362,33 @@ impl SDag {
     }
 }
 
-/// Lowers `roots` of a fresh vector DAG; returns the program and each root's components.
+/// Lowers `roots` of a fresh vector DAG; returns the program and each root's components. With a
+/// `probe` (tensor-valued forms X u), each root gives three outputs, the columns X eⱼ, lowered one
+/// after the other into the same program, so that what does not depend on u is computed once.
 pub fn program(
     dag: &VDag,
     roots: &[VId],
     intern: bool,
     fold: bool,
     recips: Vec<Vec<ScalarId>>,
+    probe: Option<VectorId>,
 ) -> (SDag, Vec<[SId; 3]>) {
     let mut s = SDag::new(intern, fold).with_recips(recips);
-    let comps = s.lower(dag, roots);
-    let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
+    let Some(probe) = probe else {
+        let comps = s.lower(dag, roots);
+        let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
+        return (s, outs);
+    };
+    let columns: Vec<Vec<[SId; 3]>> = (0..3)
+        .map(|j| {
+            s.probe = Some((probe, j));
+            s.lower(dag, roots)
+        })
+        .collect();
+    s.probe = None;
+    let outs = roots
+        .iter()
+        .flat_map(|r| columns.iter().map(|c| c[r.0 as usize]))
+        .collect();
     (s, outs)
 }

@@ -146,6 +146,7 @@ pub fn state(k: &Kernel<'_>) -> TokenStream {
         k.name, k.name
     );
     let eval_doc = format!(" [`{}`] on this state.", k.name);
+    let output = k.output_type();
     quote! {
         #[doc = #doc]
         #[derive(Debug, Clone, Copy, PartialEq)]
@@ -170,7 +171,7 @@ pub fn state(k: &Kernel<'_>) -> TokenStream {
 
             #[doc = #eval_doc]
             #[inline]
-            pub fn eval(&self) -> ::nalgebra::Vector3<T> {
+            pub fn eval(&self) -> #output {
                 #kernel(#(#args),*)
             }
         }

@@ -221,6 +221,7 @@ pub fn from_arena(
         }
         Node::Deriv { .. } => return Err(err("a derivative")),
         Node::MassSum { .. } => return Err(err("a sum over bodies")),
+        Node::Apply { .. } => return Err(err("a tensor applied to a vector")),
         Node::Recip(_) => return Err(err("a scalar")),
         Node::Dot(..) | Node::Scalar(_) | Node::Const(_) => return Err(err("a scalar")),
     })

@@ -7,7 +7,7 @@ use crate::bodies::Body;
 use crate::derive::Differentiator;
 use crate::error::DeriveError;
 use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
-use crate::symbols::{FrameId, Letter, ScalarId, Symbols};
+use crate::symbols::{FrameId, Letter, ScalarId, Symbols, TensorLetter};
 use num_traits::One;
 use std::collections::HashMap;
 
@@ -43,6 +43,13 @@ pub enum Node {
     Dot(ExprId, ExprId),
     /// The reciprocal of a sum of masses, by its index in the model's table.
     Recip(u32),
+    /// A tensor atom applied to a vector expression.
+    Apply {
+        /// The tensor atom.
+        tensor: TensorLetter,
+        /// The vector it is applied to.
+        arg: ExprId,
+    },
     /// The sum over the elements of one body of a summand in which the element is the body's
     /// element letter and its mass the model's element-mass symbol.
     MassSum {
@@ -182,6 +189,14 @@ impl Arena {
         Ok(self.intern(Node::MassSum { body, summand }, Kind::Vector))
     }
 
+    /// The tensor atom `tensor` applied to the vector `arg`.
+    pub fn apply(&mut self, tensor: TensorLetter, arg: ExprId) -> Result<ExprId, KindError> {
+        if self.kind(arg) != Kind::Vector {
+            return Err(KindError("a tensor applies to a vector, this is a scalar"));
+        }
+        Ok(self.intern(Node::Apply { tensor, arg }, Kind::Vector))
+    }
+
     /// The `order`-th local derivative of `expr` in `frame`.
     pub fn deriv(&mut self, frame: FrameId, order: u32, expr: ExprId) -> ExprId {
         let kind = self.kind(expr);
@@ -245,6 +260,10 @@ impl<'a> Expander<'a> {
                 let summand = vector(self.expand(summand)?);
                 let body = &self.bodies[body as usize];
                 Expanded::Vector(crate::bodies::reduce(body, &summand, self.symbols, lim)?)
+            }
+            Node::Apply { tensor, arg } => {
+                let arg = vector(self.expand(arg)?);
+                Expanded::Vector(crate::tensor::apply(tensor, &arg, lim)?)
             }
             Node::Sum(items) => {
                 let mut parts = Vec::with_capacity(items.len());

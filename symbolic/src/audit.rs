@@ -298,10 +298,11 @@ fn common_differences(model: &Model, findings: &mut [Finding]) -> Result<(), Err
     Ok(())
 }
 
-/// Whether an expression sums over the elements of a body anywhere.
+/// Whether an expression sums over the elements of a body, or applies a tensor, anywhere: what
+/// the trees of `explain` do not hold.
 pub fn has_mass_sum(model: &Model, id: ExprId) -> bool {
     match model.arena.node(id) {
-        Node::MassSum { .. } | Node::Recip(_) => true,
+        Node::MassSum { .. } | Node::Recip(_) | Node::Apply { .. } => true,
         Node::Sum(items) => items.iter().any(|&i| has_mass_sum(model, i)),
         Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
             has_mass_sum(model, *a) || has_mass_sum(model, *b)
@@ -326,6 +327,7 @@ fn letters(model: &Model, id: ExprId, out: &mut Vec<Letter>) {
         }
         Node::Deriv { expr, .. } => letters(model, *expr, out),
         Node::MassSum { summand, .. } => letters(model, *summand, out),
+        Node::Apply { arg, .. } => letters(model, *arg, out),
         Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
     }
 }
@@ -350,6 +352,7 @@ pub fn unexpanded(model: &Model, id: ExprId) -> Vec<ExprId> {
                 walk(model, *b, out);
             }
             Node::MassSum { summand, .. } => walk(model, *summand, out),
+            Node::Apply { arg, .. } => walk(model, *arg, out),
             Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
         }
     }
@@ -363,6 +366,7 @@ pub fn unexpanded(model: &Model, id: ExprId) -> Vec<ExprId> {
             Node::Sum(items) => items.iter().any(|&i| has_product(model, i)),
             Node::Deriv { expr, .. } => has_product(model, *expr),
             Node::MassSum { .. } => true,
+            Node::Apply { .. } => true,
             Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => false,
         }
     }
@@ -438,6 +442,11 @@ impl Written<'_> {
                 let names: Vec<String> = masses.iter().map(|&m| self.r.scalar(m)).collect();
                 format!("1/({})", names.join(" + "))
             }
+            Node::Apply { tensor, arg } => format!(
+                "{} {}",
+                self.r.tensor_letter(*tensor),
+                self.expr(*arg, true)
+            ),
             Node::MassSum { body, summand } => format!(
                 "Σ_{} ({})",
                 self.model.bodies[*body as usize].name,

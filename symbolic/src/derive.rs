@@ -7,7 +7,7 @@
 
 use crate::collect::{Collector, Group};
 use crate::error::DeriveError;
-use crate::poly::{mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mono_mul, mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols, TensorLetter};
 use crate::syntax::Motion;
 use crate::tensor;
@@ -127,26 +127,47 @@ impl<'a> Differentiator<'a> {
             }
             // The word's derivative, one letter at a time, times the scalar factors: the word
             // with its i-th letter replaced by that letter's derivative, crossed with the letters
-            // after it, then with those before it from the innermost out.
+            // after it, then with those before it from the innermost out. A letter's derivative
+            // has scalar factors of its own only where a tensor is applied (tr(T) from
+            // T (ω × a)); those terms go to the group of the product of both monomials.
             for i in 0..term.word.len() {
                 let (outer, tail) = (&term.word[..i], &term.word[i + 1..]);
-                let sink = &mut Sink {
+                let d = self.cached_letter(term.word[i], frame)?;
+                let mut sink = Sink {
                     group: out.group(&term.scalar),
                     scratch: &mut scratch,
                 };
-                for (t, c) in &self.cached_letter(term.word[i], frame)?.terms {
-                    let c = mul_q(q, c)?;
-                    if tail.is_empty() {
-                        self.cross_outer(outer, &t.word, c, sink)?;
-                    } else {
-                        for (w, k) in self.limits.cross_scaled(&t.word, tail, &c)? {
-                            self.cross_outer(outer, &w, k, sink)?;
-                        }
-                    }
+                for (t, c) in d.terms.iter().filter(|(t, _)| t.scalar.is_empty()) {
+                    self.product(outer, &t.word, tail, mul_q(q, c)?, &mut sink)?;
+                }
+                for (t, c) in d.terms.iter().filter(|(t, _)| !t.scalar.is_empty()) {
+                    let mut sink = Sink {
+                        group: out.group(&mono_mul(&term.scalar, &t.scalar)),
+                        scratch: &mut scratch,
+                    };
+                    self.product(outer, &t.word, tail, mul_q(q, c)?, &mut sink)?;
                 }
             }
         }
         Ok(out.finish())
+    }
+
+    /// Adds `outer × (c · w × tail)`, nested as the word it replaces a letter of, to the sink.
+    fn product(
+        &self,
+        outer: &[Letter],
+        w: &[Letter],
+        tail: &[Letter],
+        c: Q,
+        sink: &mut Sink<'_>,
+    ) -> Result<(), DeriveError> {
+        if tail.is_empty() {
+            return self.cross_outer(outer, w, c, sink);
+        }
+        for (v, k) in self.limits.cross_scaled(w, tail, &c)? {
+            self.cross_outer(outer, &v, k, sink)?;
+        }
+        Ok(())
     }
 
     /// Adds `outer[0] × (outer[1] × (… × (c · w)))` to the sink. The products are not collected

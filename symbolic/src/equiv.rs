@@ -238,7 +238,7 @@ fn comp(model: &Model, id: ExprId) -> Result<Comp, DeriveError> {
         },
         Node::Recip(r) => Comp::Scalar(CPoly::var(recip_var(*r))),
         // A sum over elements has no other value than its reduction by the engine.
-        Node::MassSum { .. } => Comp::Vector(components(&model.expand(id)?)),
+        Node::MassSum { .. } | Node::Apply { .. } => Comp::Vector(components(&model.expand(id)?)),
         Node::Deriv { .. } => match model.expander().expand(id)? {
             crate::arena::Expanded::Vector(v) => Comp::Vector(components(&v)),
             crate::arena::Expanded::Scalar(s) => Comp::Scalar(scalar_components(&s)),

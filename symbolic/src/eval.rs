@@ -135,6 +135,19 @@ impl<T: RealField + Copy> Assignment<T> {
         }
     }
 
+    /// The value of a tensor-valued form X u, linear in the probe `u`: the tensor whose column j
+    /// is X eⱼ.
+    pub fn eval_tensor(&self, p: &VPoly, probe: Letter) -> Matrix3<T> {
+        let mut with = self.clone();
+        let columns: Vec<Vector3<T>> = (0..3)
+            .map(|j| {
+                with.vectors.insert(probe, Vector3::ith(j, T::one()));
+                with.eval(p)
+            })
+            .collect();
+        Matrix3::from_columns(&columns)
+    }
+
     /// The value of a canonical form; an input not assigned counts as zero.
     pub fn eval(&self, p: &VPoly) -> Vector3<T> {
         let mut sum = Vector3::zeros();

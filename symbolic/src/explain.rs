@@ -128,7 +128,7 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
     let eq = model.equation(equation)?;
     if crate::audit::has_mass_sum(model, eq.expr) {
         return Err(Error::Unsupported(format!(
-            "`{equation}` sums over the elements of bodies, which `explain` does not show step by step yet: `show` gives its reduced form"
+            "`{equation}` sums over the elements of bodies or applies tensors, which `explain` does not show step by step yet: `show` gives its reduced form"
         )));
     }
     let m = model.mode(mode)?;

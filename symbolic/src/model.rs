@@ -14,6 +14,21 @@ use crate::syntax::{self, ExprKind, Item, ModelAst, Motion, Name, PrintedBody, R
 use proc_macro2::Span;
 use std::collections::HashMap;
 
+mod tensor_valued;
+
+/// What an expression or a quantity is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A scalar.
+    Scalar,
+    /// A 3-vector.
+    Vector,
+    /// A 3×3 tensor X, derived as the vector X u for the model's probe u
+    /// ([`Symbols::probe`](crate::symbols::Symbols::probe)): linear in u, its columns are X u at
+    /// u = e₁, e₂, e₃.
+    Tensor,
+}
+
 /// A named composite vector (`let p_CM = p_CO1 + p_O1M;`).
 #[derive(Debug, Clone)]
 pub struct Composite {
@@ -32,8 +47,10 @@ pub struct Equation {
     pub name: String,
     /// Doc comment lines; the first is its title.
     pub doc: Vec<String>,
-    /// The quantity, as written, in the arena.
+    /// The quantity, as written, in the arena: for a tensor-valued one, applied to the probe.
     pub expr: ExprId,
+    /// A vector, or a tensor ([`Shape::Tensor`]).
+    pub shape: Shape,
     /// Where it was declared.
     pub span: Span,
 }
@@ -282,6 +299,7 @@ impl Model {
         form.letters()
             .into_iter()
             .map(|l| l.application().map_or(l, |(_, v)| v))
+            .filter(|l| Some(l.vector()) != self.symbols.probe)
             .collect()
     }
 
@@ -331,6 +349,8 @@ enum Binding {
     Composite(ExprId),
     Scalar(u32),
     Tensor(u32),
+    /// A tensor-valued `let`, by its index in `tensor_lets`: lowered where it is applied.
+    TensorLet(usize),
 }
 
 #[derive(Default)]
@@ -355,6 +375,8 @@ struct Lowering {
     /// share one namespace; frames, modes and equations each have their own.
     names: HashMap<String, Span>,
     bindings: HashMap<String, Binding>,
+    /// The values of the tensor-valued `let`s.
+    tensor_lets: Vec<syntax::Expr>,
 }
 
 impl Lowering {
@@ -435,6 +457,14 @@ impl Lowering {
                         self.bindings.insert(n.text.clone(), Binding::Scalar(id));
                     }
                 }
+                Item::Let(l) if self.shape(&l.value) == Shape::Tensor => {
+                    self.declare(&l.name, "composite")?;
+                    self.bindings.insert(
+                        l.name.text.clone(),
+                        Binding::TensorLet(self.tensor_lets.len()),
+                    );
+                    self.tensor_lets.push(l.value.clone());
+                }
                 Item::Let(l) => {
                     let expr = self.expr(&l.value, 0)?;
                     self.declare(&l.name, "composite")?;
@@ -463,7 +493,14 @@ impl Lowering {
                     self.modes.push(mode);
                 }
                 Item::Derive(d) => {
-                    let expr = self.expr(&d.value, 0)?;
+                    let shape = self.shape(&d.value);
+                    let expr = if shape == Shape::Tensor {
+                        let probe = self.probe();
+                        let u = self.arena.letter(self.symbols.letter(probe, 0));
+                        self.tensor_expr(&d.value, u, 0)?
+                    } else {
+                        self.expr(&d.value, 0)?
+                    };
                     if self.arena.kind(expr) != Kind::Vector {
                         return Err(ModelError::new(
                             d.value.span,
@@ -480,6 +517,11 @@ impl Lowering {
                         name: d.name.text.clone(),
                         doc: d.doc.clone(),
                         expr,
+                        shape: if shape == Shape::Tensor {
+                            Shape::Tensor
+                        } else {
+                            Shape::Vector
+                        },
                         span: d.name.span,
                     });
                 }
@@ -494,6 +536,12 @@ impl Lowering {
             self.modes.insert(0, Mode::general());
         }
         self.check_printed_refs()?;
+        if let Some(p) = self.symbols.probe {
+            // The probe is shown as `u`, unless the model has a name `u` of its own.
+            if self.names.contains_key("u") {
+                self.symbols.vectors[p.0 as usize].name = "u_probe".into();
+            }
+        }
         Ok(Model {
             symbols: self.symbols,
             arena: self.arena,
@@ -1064,6 +1112,20 @@ impl Lowering {
                 }
                 self.arena.sum(vec![a, b]).map_err(kind_err)?
             }
+            ExprKind::Mul(t, v)
+                if (self.shape(t), self.shape(v)) == (Shape::Tensor, Shape::Vector) =>
+            {
+                self.applied(t, v, order)?
+            }
+            ExprKind::Mul(v, t)
+                if (self.shape(v), self.shape(t)) == (Shape::Vector, Shape::Tensor) =>
+            {
+                return Err(ModelError::new(
+                    e.span,
+                    "a tensor is applied to a vector written after it: write `T * v`",
+                ))
+            }
+            ExprKind::Inertia { .. } => return Err(self.tensor_here(e)),
             ExprKind::Mul(a, b) => {
                 let (a, b) = (self.expr(a, order)?, self.expr(b, order)?);
                 self.arena.mul(a, b).map_err(kind_err)?
@@ -1122,6 +1184,20 @@ impl Lowering {
         })
     }
 
+    /// The error for a tensor-valued expression where a vector or a scalar must be.
+    fn tensor_here(&self, e: &syntax::Expr) -> ModelError {
+        let what = match &e.kind {
+            ExprKind::Name(n) => format!("`{}` is a tensor", n.text),
+            _ => "this is a tensor".into(),
+        };
+        ModelError::new(
+            e.span,
+            format!(
+                "{what}: apply it to a vector (`T * v`), or derive it as a quantity of its own"
+            ),
+        )
+    }
+
     /// Resolves a name; `order` is the derivative order around it, which with the order of a
     /// named atom (`d1d1_p`) must stay within the order limit.
     fn name(&mut self, n: &Name, order: u32) -> Result<ExprId, ModelError> {
@@ -1129,16 +1205,19 @@ impl Lowering {
             return Ok(match *b {
                 Binding::Composite(id) => id,
                 Binding::Scalar(s) => self.arena.scalar(crate::symbols::ScalarId(s)),
-                Binding::Tensor(_) => {
-                    return Err(ModelError::new(
-                        n.span,
-                        format!(
-                        "`{}` is a tensor: tensors enter equations through the sums over bodies",
-                        n.text
-                    ),
-                    ))
+                Binding::Tensor(_) | Binding::TensorLet(_) => {
+                    return Err(self.tensor_here(&syntax::Expr {
+                        kind: ExprKind::Name(n.clone()),
+                        span: n.span,
+                    }))
                 }
             });
+        }
+        if self.symbols.tensor_letter_by_name(&n.text).is_some() {
+            return Err(self.tensor_here(&syntax::Expr {
+                kind: ExprKind::Name(n.clone()),
+                span: n.span,
+            }));
         }
         match self.symbols.letter_by_name(&n.text) {
             Some(Ok(l)) => {

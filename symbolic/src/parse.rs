@@ -833,6 +833,8 @@ fn atom(input: ParseStream, end: End, depth: usize, ops: &mut Operators) -> syn:
     } else if (ident == "mass" || ident == "centre") && rest.group(Delimiter::Parenthesis).is_some()
     {
         bodies_call(input)
+    } else if ident == "inertia" && rest.group(Delimiter::Parenthesis).is_some() {
+        inertia(input, depth, ops)
     } else if ident == "sum" && rest.ident().is_some() {
         sum(input, end, depth, ops)
     } else if (ident == "d" || ident == "dd") && rest.group(Delimiter::Bracket).is_some() {
@@ -861,6 +863,31 @@ fn bodies_call(input: ParseStream) -> syn::Result<Expr> {
         } else {
             ExprKind::Centre(bodies)
         },
+        span: join(name.span(), parens.span.close()),
+    })
+}
+
+/// `"inertia" "(" IDENT ("," IDENT)* ("about" expr)? ")"`, known to start with `inertia (`.
+fn inertia(input: ParseStream, depth: usize, ops: &mut Operators) -> syn::Result<Expr> {
+    let name = input.call(Ident::parse_any)?;
+    let content;
+    let parens = syn::parenthesized!(content in input);
+    let inner = End::of_group(&parens.span, "`)`");
+    let bodies = name_list(&content, inner, "expected a body name")?;
+    let about = if peek_keyword(&content, "about") {
+        content.call(Ident::parse_any)?;
+        let point = expr(&content, inner, nested(depth, parens.span.open())?, ops)?;
+        Some(Box::new(point))
+    } else {
+        None
+    };
+    finish(
+        &content,
+        inner,
+        "expected `,`, `about` or `)` after a body name",
+    )?;
+    Ok(Expr {
+        kind: ExprKind::Inertia { bodies, about },
         span: join(name.span(), parens.span.close()),
     })
 }
@@ -1028,6 +1055,10 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ),
             ExprKind::Mass(bodies) => format!("(mass {})", names(bodies).join(",")),
             ExprKind::Centre(bodies) => format!("(centre {})", names(bodies).join(",")),
+            ExprKind::Inertia { bodies, about } => match about {
+                Some(p) => format!("(inertia {} about {})", names(bodies).join(","), show(p)),
+                None => format!("(inertia {})", names(bodies).join(",")),
+            },
         }
     }
 

@@ -218,6 +218,10 @@ pub struct Symbols {
     pub scalars: Vec<ScalarSym>,
     /// The tensor symbols in declaration order.
     pub tensors: Vec<TensorSym>,
+    /// The probe `u` of the tensor-valued quantities, if the model has any: a vector constant in
+    /// the root frame that a tensor-valued quantity X is applied to, so that X u, linear in u, is
+    /// a vector form ([`crate::model::Shape::Tensor`]). No name of the model refers to it.
+    pub probe: Option<VectorId>,
 }
 
 impl Symbols {
@@ -377,7 +381,8 @@ impl Symbols {
     pub fn vector_by_name(&self, name: &str) -> Option<VectorId> {
         self.vectors
             .iter()
-            .position(|v| v.name == name)
+            .enumerate()
+            .position(|(i, v)| v.name == name && self.probe != Some(VectorId(i as u32)))
             .map(|i| VectorId(i as u32))
     }
 

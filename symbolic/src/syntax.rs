@@ -242,6 +242,14 @@ pub enum ExprKind {
     Mass(Vec<Name>),
     /// `centre(B1, B2)`: the bodies' centre of mass, from the reference point.
     Centre(Vec<Name>),
+    /// `inertia(B1, B2)` or `inertia(B1, B2 about P)`: the bodies' inertia tensor about the
+    /// reference point, or about the point at `P` from it. A tensor-valued expression.
+    Inertia {
+        /// The bodies.
+        bodies: Vec<Name>,
+        /// The point it is about, from the reference point (the reference point itself if none).
+        about: Option<Box<Expr>>,
+    },
     /// `d[F](e)`, `dd[F](e)` or `d[F; n](e)`: the n-th local derivative in frame F
     Deriv {
         /// The frame the derivative is seen from.

@@ -241,9 +241,9 @@ fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) 
             order: *order,
             expr: sub(*expr),
         },
-        // `explain` refuses equations with sums over bodies before it builds a tree.
+        // `explain` refuses equations with sums over bodies or tensors before it builds a tree.
         Node::Recip(_) => Tree::Zero(Kind::Scalar),
-        Node::MassSum { .. } => Tree::Zero(Kind::Vector),
+        Node::MassSum { .. } | Node::Apply { .. } => Tree::Zero(Kind::Vector),
     };
     match names.get(&id) {
         Some(name) if !top => Tree::Composite(name.to_string(), Box::new(tree)),
