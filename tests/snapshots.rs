@@ -6,7 +6,16 @@ use dtilde::symbolic::{Format, Model};
 
 fn check(format: Format, suffix: &str) {
     let model = Model::paper();
-    for eq in ["eq7", "eq21", "eq31", "eq16", "eq24", "eq32"] {
+    for eq in [
+        "eq7",
+        "eq21",
+        "eq31",
+        "eq16",
+        "eq24",
+        "eq32",
+        "inertia_O",
+        "d0_inertia_O",
+    ] {
         for mode in ["general", "fixed", "limited"] {
             let text = show(&model, eq, mode, format).unwrap();
             insta::assert_snapshot!(format!("{eq}_{mode}_{suffix}"), text);
