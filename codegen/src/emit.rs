@@ -213,14 +213,27 @@ fn dispatch_arm(k: &Kernel<'_>) -> TokenStream {
     }
 }
 
-/// Every kernel of a model, its companions, optionally naive variants, and a dispatch table.
-pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, KernelError> {
+/// A kernel of a model that cannot be emitted: why, and where its equation is declared.
+#[derive(Debug, Clone)]
+pub struct EquationError {
+    /// The span of the equation's name in the model.
+    pub span: Span,
+    /// Why its kernel cannot be emitted.
+    pub error: KernelError,
+}
+
+/// Every kernel of a model, its companions, optionally naive variants, and a dispatch table; a
+/// kernel that cannot be emitted is an error at its equation.
+pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, EquationError> {
     let mut items = Vec::new();
     let mut table = Vec::new();
     let mut arms = Vec::new();
     for eq in &model.equations {
         for mode in &model.modes {
-            let k = Kernel::new(model, &eq.name, &mode.name)?;
+            let k = Kernel::new(model, &eq.name, &mode.name).map_err(|error| EquationError {
+                span: eq.span,
+                error,
+            })?;
             items.push(function(&k, &k.name, Options::OPTIMISED, &k.doc()));
             items.push(crate::state::state(&k));
             items.push(crate::batch::batch(&k));

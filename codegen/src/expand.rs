@@ -4,7 +4,7 @@
 
 use crate::emit::model_kernels;
 use dtilde_symbolic::Model;
-use proc_macro2::{Span, TokenStream};
+use proc_macro2::TokenStream;
 use quote::quote;
 use syn::parse::{Parse, ParseStream};
 use syn::{LitStr, Token};
@@ -48,7 +48,8 @@ impl Parse for Source {
 }
 
 /// Expands `kernels!(...)`: the kernels of every equation × mode, or `compile_error!`s whose
-/// spans point into the model (inline) or at the file's path (with the line and column).
+/// spans point into the model (inline: at the offending token, or at the name of an equation whose
+/// kernel cannot be emitted) or at the file's path (with the line and column).
 pub fn expand(input: TokenStream) -> TokenStream {
     match try_expand(input) {
         Ok(tokens) => tokens,
@@ -60,7 +61,8 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
     match syn::parse2::<Source>(input)? {
         Source::Inline(tokens) => {
             let model = Model::parse_tokens(tokens).map_err(|e| e.to_syn())?;
-            kernels(&model, false, Span::call_site())
+            // A kernel that cannot be emitted is an error at its equation's name.
+            model_kernels(&model, false).map_err(|e| syn::Error::new(e.span, e.error.to_string()))
         }
         Source::File { path, naive } => {
             let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
@@ -73,7 +75,8 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
             })?;
             let model = Model::parse(&text)
                 .map_err(|e| syn::Error::new(path.span(), format!("{}:{e}", path.value())))?;
-            let kernels = kernels(&model, naive, path.span())?;
+            let kernels = model_kernels(&model, naive)
+                .map_err(|e| syn::Error::new(path.span(), e.error.to_string()))?;
             // Depending on the file makes a change to it rebuild the kernels.
             let full = full.to_string_lossy().into_owned();
             Ok(quote! {
@@ -82,8 +85,4 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
             })
         }
     }
-}
-
-fn kernels(model: &Model, naive: bool, span: Span) -> syn::Result<TokenStream> {
-    model_kernels(model, naive).map_err(|e| syn::Error::new(span, e.to_string()))
 }

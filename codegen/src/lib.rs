@@ -16,7 +16,7 @@ pub mod scalar;
 pub mod state;
 pub mod vector;
 
-pub use emit::{model_kernels, pretty};
+pub use emit::{model_kernels, pretty, EquationError};
 pub use expand::expand;
 pub use kernel::{Kernel, KernelError, Options, STAGES};
 pub use scalar::OpCount;

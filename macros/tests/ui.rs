@@ -2,9 +2,12 @@
 //!
 //! What it proves: each file of `tests/ui/` invokes the macro on a model with one mistake (an
 //! unknown or cyclic frame, a duplicate name, a kind mismatch, a derivative order above the limit,
-//! an unexpected token, a bad option or a missing model file, ...) and fails to compile with
-//! exactly one error, ours, whose span points at the offending token of the model; the expected
-//! output is the `.stderr` file next to it. Nothing else in those files can fail: they only
+//! an unexpected token, a bad option or a missing model file, a body's mass, centre, inertia or
+//! spin of the wrong kind, a `sum` over bodies that is malformed or nested, a tensor used
+//! directly, ...) and fails to compile with exactly one error, ours, whose span points at the
+//! offending token of the model, or for a sum that no body's tensors reduce (found only when its
+//! equation is derived) at the equation's name; the expected output is the `.stderr` file next to
+//! it. Nothing else in those files can fail: they only
 //! invoke the macro and never use a kernel.
 //!
 //! They live in this crate, not in the root package, because trybuild compiles them in a project
