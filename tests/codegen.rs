@@ -1,5 +1,7 @@
-//! The emitted kernels: their source and operation counts (snapshots), and the counts against the
-//! hand-derived compact forms of `codegen/models/hand.dtl`, each proved equal to its derived form.
+//! The emitted kernels: the source and operation counts of every kernel of the paper, kinematic
+//! (eq7, eq21, eq31) and dynamic (eq16, eq24, eq32), in every mode (snapshots), and the counts of
+//! the kinematic ones against the hand-derived compact forms of `codegen/models/hand.dtl`, each
+//! proved equal to its derived form (the dynamics kernels have none: their row shows `-`).
 
 use dtilde::cli::emit;
 use dtilde::symbolic::{equiv, Model, PAPER_MODEL};
@@ -12,14 +14,22 @@ fn paper_with_hand_forms() -> Model {
     Model::parse(&format!("{PAPER_MODEL}\n{HAND}")).unwrap()
 }
 
+const MODES: [&str; 3] = ["general", "fixed", "limited"];
+
+/// The kinematic kernels, each with a hand-derived form in `hand.dtl`.
 fn kernels() -> Vec<(&'static str, &'static str)> {
-    let mut out = Vec::new();
-    for eq in ["eq7", "eq21", "eq31"] {
-        for mode in ["general", "fixed", "limited"] {
-            out.push((eq, mode));
-        }
-    }
-    out
+    ["eq7", "eq21", "eq31"]
+        .into_iter()
+        .flat_map(|eq| MODES.map(|mode| (eq, mode)))
+        .collect()
+}
+
+/// The dynamics kernels (section 8), which have no hand-derived form.
+fn dynamics_kernels() -> Vec<(&'static str, &'static str)> {
+    ["eq16", "eq24", "eq32"]
+        .into_iter()
+        .flat_map(|eq| MODES.map(|mode| (eq, mode)))
+        .collect()
 }
 
 #[test]
@@ -45,17 +55,23 @@ fn every_kernel_costs_no_more_than_its_hand_derived_form() {
 #[test]
 fn operation_counts() {
     let model = paper_with_hand_forms();
+    let f = |c: dtilde_codegen::OpCount| format!("{}/{}/{}", c.mul, c.add, c.neg);
     let mut table = String::from("kernel | naive | optimised | hand-derived (mul/add/neg)\n");
     let mut stages = String::new();
-    for (eq, mode) in kernels() {
+    let hand_derived = kernels().into_iter().map(|k| (k, true));
+    let dynamics = dynamics_kernels().into_iter().map(|k| (k, false));
+    for ((eq, mode), has_hand_form) in hand_derived.chain(dynamics) {
         let k = Kernel::new(&model, eq, mode).unwrap();
-        let hand = model.equation(&format!("hand_{eq}_{mode}")).unwrap();
-        let f = |c: dtilde_codegen::OpCount| format!("{}/{}/{}", c.mul, c.add, c.neg);
+        let hand = if has_hand_form {
+            let hand = model.equation(&format!("hand_{eq}_{mode}")).unwrap();
+            f(written_count(&model, hand.expr).unwrap())
+        } else {
+            "-".to_owned()
+        };
         table.push_str(&format!(
-            "{eq}_{mode} | {} | {} | {}\n",
+            "{eq}_{mode} | {} | {} | {hand}\n",
             f(k.count(Options::NAIVE)),
             f(k.count(Options::OPTIMISED)),
-            f(written_count(&model, hand.expr).unwrap())
         ));
         stages.push_str(&format!("{eq}_{mode}:"));
         for (_, o) in STAGES {
@@ -69,7 +85,7 @@ fn operation_counts() {
 #[test]
 fn emitted_source() {
     let model = Model::paper();
-    for (eq, mode) in kernels() {
+    for (eq, mode) in kernels().into_iter().chain(dynamics_kernels()) {
         let source = emit(&model, eq, mode, false, false).unwrap();
         insta::assert_snapshot!(format!("emit_{eq}_{mode}"), source);
     }
