@@ -17,6 +17,18 @@
 //!    threads, renders byte for byte the same for every equation × mode.
 //! 5. `term_limit_stops_a_blow_up`: a derivation too big for its term limit stops with an
 //!    error that names the limit, without hanging or panicking.
+//! 6. `tensor_expressions_keep_their_value`: symmetric tensor atoms (fixed in a frame, or moving
+//!    with their local derivative in their home frame an atom too) applied to vectors and to cross
+//!    products, with cross products, sums, scalar multiples (dot products included) and local
+//!    derivatives seen from any frame of the branching tree: the canonical form the engine builds
+//!    (`tensor::apply`'s identity T (a × b) = tr(T) a × b − (T a) × b − a × (T b), the derivative
+//!    of an applied tensor, the Jacobi basis), evaluated by the interpreter, has the value of an
+//!    independent truth: the scenario's explicit rotations, each tensor's components in its home
+//!    frame random symmetric cubics in t, taken to the world as R C Rᵀ, every node evaluated on
+//!    Taylor series (2,000 cases). The arena has no node for a tensor (a model's tensors enter
+//!    its equations through sums over bodies), so these trees are built with the engine's
+//!    operations on canonical polynomials, and a failure shows the tree with `T(x)` for an
+//!    application.
 //!
 //! Failing cases are shrunk and reported with the expression in the model language, so a
 //! reproduction can be pasted into a model file as `derive bug = …;`
@@ -27,10 +39,14 @@
 mod truth;
 
 use dtilde::symbolic::arena::{Arena, Kind};
-use dtilde::symbolic::symbols::{FrameId, Letter, ScalarId, VectorId};
+use dtilde::symbolic::derive::Differentiator;
+use dtilde::symbolic::poly::{SFactor, SPoly};
+use dtilde::symbolic::symbols::{FrameId, Letter, ScalarId, TensorId, TensorLetter, VectorId};
 use dtilde::symbolic::syntax::Motion;
+use dtilde::symbolic::tensor;
 use dtilde::symbolic::{
-    chain_model, equiv, Assignment, ExprId, Format, Model, Renderer, VPoly, Value, PAPER_MODEL, Q,
+    chain_model, equiv, Assignment, DeriveError, ExprId, Format, Limits, Model, Renderer, VPoly,
+    Value, PAPER_MODEL, Q,
 };
 use nalgebra::Vector3;
 use proptest::collection::vec;
@@ -38,12 +54,12 @@ use proptest::prelude::*;
 use proptest::strategy::Union;
 use proptest::test_runner::{TestCaseResult, TestRunner};
 use rand::rngs::StdRng;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use std::cell::{Cell, RefCell};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
-use truth::{FrameSpec, Scenario, TExpr, VectorSpec};
+use truth::{FrameSpec, Scenario, TExpr, TMat3, TVec3, Taylor, VectorSpec};
 
 /// A small model for the derivative-free properties: few letters, so that drawn expressions
 /// repeat them and the simplifications (a × a = 0, Jacobi, a · (a × b) = 0) have work to do.
@@ -804,6 +820,570 @@ fn term_limit_stops_a_blow_up() {
         message.contains("term limit") && message.contains("50"),
         "the error should name the term limit of 50: {message}"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. Tensor expressions against the truth
+
+/// The tensors added to [`BRANCHING_MODEL`]'s frames and vectors: symmetric tensors fixed in a
+/// link, moving in the platform (an inertia tensor whose elements move), moving at the end of
+/// the chain and fixed on the branch. Name, home frame (an index into [`branching_frames`]),
+/// moving.
+const TENSORS: [(&str, usize, bool); 4] = [
+    ("I", 2, false),
+    ("J", 1, true),
+    ("K", 3, true),
+    ("G", 4, false),
+];
+
+/// [`BRANCHING_MODEL`] with the [`TENSORS`].
+fn tensor_model() -> String {
+    let frames = branching_frames();
+    let mut text = BRANCHING_MODEL.to_owned();
+    for (name, home, moving) in TENSORS {
+        let motion = if moving { "moves" } else { "fixed" };
+        text.push_str(&format!(
+            "tensor {name} {motion} in {};\n",
+            frames[home].name
+        ));
+    }
+    text
+}
+
+/// A vector expression with tensors, as drawn. Vector atoms index the fixture's letters, tensor
+/// atoms its table of tensor atoms (each tensor, and the first local derivative in its home
+/// frame of a moving one). A tensor is applied to a tensor-free operand only (the canonical form
+/// carries no `T (S a)`); everything else may hold tensors.
+#[derive(Debug, Clone)]
+enum TTree {
+    Letter(usize),
+    /// A tensor atom applied to a vector expression.
+    Apply(usize, Box<TTree>),
+    /// A scalar times a vector.
+    Scaled(Factor, Box<TTree>),
+    Sum(Vec<TTree>),
+    Cross(Box<TTree>, Box<TTree>),
+    Local {
+        frame: usize,
+        order: u32,
+        expr: Box<TTree>,
+    },
+}
+
+/// A scalar factor of a [`TTree`].
+#[derive(Debug, Clone)]
+enum Factor {
+    /// `numerator / denominator`.
+    Constant(i64, i64),
+    Scalar(usize),
+    Dot(Box<TTree>, Box<TTree>),
+}
+
+impl TTree {
+    /// Whether some local derivative differentiates an applied tensor.
+    fn differentiates_a_tensor(&self) -> bool {
+        match self {
+            TTree::Letter(_) => false,
+            TTree::Apply(_, x) => x.differentiates_a_tensor(),
+            TTree::Scaled(f, x) => f.differentiates_a_tensor() || x.differentiates_a_tensor(),
+            TTree::Sum(items) => items.iter().any(TTree::differentiates_a_tensor),
+            TTree::Cross(a, b) => a.differentiates_a_tensor() || b.differentiates_a_tensor(),
+            TTree::Local { expr, .. } => expr.has_tensor() || expr.differentiates_a_tensor(),
+        }
+    }
+
+    /// Whether a tensor is applied somewhere in the tree.
+    fn has_tensor(&self) -> bool {
+        match self {
+            TTree::Letter(_) => false,
+            TTree::Apply(..) => true,
+            TTree::Scaled(f, x) => f.has_tensor() || x.has_tensor(),
+            TTree::Sum(items) => items.iter().any(TTree::has_tensor),
+            TTree::Cross(a, b) => a.has_tensor() || b.has_tensor(),
+            TTree::Local { expr, .. } => expr.has_tensor(),
+        }
+    }
+
+    /// Whether a tensor is applied to a cross product (directly, or through a sum or a scalar).
+    fn applies_a_tensor_to_a_cross_product(&self) -> bool {
+        fn crosses(t: &TTree) -> bool {
+            match t {
+                TTree::Cross(..) => true,
+                TTree::Scaled(_, x) => crosses(x),
+                TTree::Sum(items) => items.iter().any(crosses),
+                _ => false,
+            }
+        }
+        match self {
+            TTree::Letter(_) => false,
+            TTree::Apply(_, x) => crosses(x) || x.applies_a_tensor_to_a_cross_product(),
+            TTree::Scaled(f, x) => {
+                matches!(f, Factor::Dot(a, b) if a.applies_a_tensor_to_a_cross_product() || b.applies_a_tensor_to_a_cross_product())
+                    || x.applies_a_tensor_to_a_cross_product()
+            }
+            TTree::Sum(items) => items.iter().any(TTree::applies_a_tensor_to_a_cross_product),
+            TTree::Cross(a, b) => {
+                a.applies_a_tensor_to_a_cross_product() || b.applies_a_tensor_to_a_cross_product()
+            }
+            TTree::Local { expr, .. } => expr.applies_a_tensor_to_a_cross_product(),
+        }
+    }
+}
+
+impl Factor {
+    fn has_tensor(&self) -> bool {
+        matches!(self, Factor::Dot(a, b) if a.has_tensor() || b.has_tensor())
+    }
+
+    fn differentiates_a_tensor(&self) -> bool {
+        matches!(self, Factor::Dot(a, b) if a.differentiates_a_tensor() || b.differentiates_a_tensor())
+    }
+}
+
+/// How big a drawn tensor expression may grow: a [`Budget`], and whether tensors may be applied
+/// (not inside the operand of an application).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct TBudget {
+    budget: Budget,
+    tensors: bool,
+}
+
+impl TBudget {
+    fn inner(self, degree: u32, orders: u32) -> TBudget {
+        TBudget {
+            budget: self.budget.inner(degree, orders),
+            ..self
+        }
+    }
+}
+
+/// Strategies for [`TTree`]s over a tensor fixture's tables.
+struct TensorGrammar {
+    letters: usize,
+    tensors: usize,
+    scalars: usize,
+    frames: usize,
+    vectors: RefCell<HashMap<TBudget, BoxedStrategy<TTree>>>,
+    factors: RefCell<HashMap<TBudget, BoxedStrategy<Factor>>>,
+}
+
+impl TensorGrammar {
+    /// A vector expression within `b`; an applied tensor atom counts as one letter, as it is
+    /// one in the canonical form.
+    fn vector(&self, b: TBudget) -> BoxedStrategy<TTree> {
+        if let Some(s) = self.vectors.borrow().get(&b) {
+            return s.clone();
+        }
+        let s = self.make_vector(b);
+        self.vectors.borrow_mut().insert(b, s.clone());
+        s
+    }
+
+    fn make_vector(&self, b: TBudget) -> BoxedStrategy<TTree> {
+        let letter = (0..self.letters).prop_map(TTree::Letter).boxed();
+        let (degree, orders) = (b.budget.degree, b.budget.orders);
+        if b.budget.depth == 0 {
+            return letter;
+        }
+        let same = self.vector(b.inner(degree, orders));
+        let applied = b.tensors.then(|| {
+            let operand = TBudget {
+                tensors: false,
+                ..b.inner(degree, orders)
+            };
+            (0..self.tensors, self.vector(operand))
+                .prop_map(|(t, x)| TTree::Apply(t, boxed_t(x)))
+                .boxed()
+        });
+        let scaled = (0..degree).map(|d| {
+            (
+                self.factor(b.inner(d, orders)),
+                self.vector(b.inner(degree - d, orders)),
+            )
+                .prop_map(|(f, x)| TTree::Scaled(f, boxed_t(x)))
+                .boxed()
+        });
+        let crosses = (1..degree).map(|d| {
+            (
+                self.vector(b.inner(d, orders)),
+                self.vector(b.inner(degree - d, orders)),
+            )
+                .prop_map(|(x, y)| TTree::Cross(boxed_t(x), boxed_t(y)))
+                .boxed()
+        });
+        let frames = self.frames;
+        let locals = (1..=orders).filter(|&o| o < degree).map(|order| {
+            (
+                0..frames,
+                self.vector(b.inner(degree - order, orders - order)),
+            )
+                .prop_map(move |(frame, expr)| TTree::Local {
+                    frame,
+                    order,
+                    expr: boxed_t(expr),
+                })
+                .boxed()
+        });
+        let arms = [
+            tfamily(1, [letter]),
+            tfamily(3, applied),
+            tfamily(2, [vec(same, 1..=3).prop_map(TTree::Sum).boxed()]),
+            tfamily(1, scaled),
+            tfamily(3, crosses),
+            tfamily(3, locals),
+        ];
+        Union::new_weighted(arms.into_iter().flatten().collect()).boxed()
+    }
+
+    /// A scalar factor of degree `b.degree`: a constant or a symbol (degree 0), or a dot product
+    /// (degree 2 or more), whose operands may hold tensors even inside an application.
+    fn factor(&self, b: TBudget) -> BoxedStrategy<Factor> {
+        if let Some(s) = self.factors.borrow().get(&b) {
+            return s.clone();
+        }
+        let degree = b.budget.degree;
+        let leaf = prop_oneof![
+            (0..self.scalars).prop_map(Factor::Scalar),
+            (prop::sample::select(&NUMERATORS[..]), 1i64..=3)
+                .prop_map(|(n, d)| Factor::Constant(n, d)),
+        ]
+        .boxed();
+        let s = if degree < 2 || b.budget.depth == 0 {
+            leaf
+        } else {
+            let b = TBudget { tensors: true, ..b };
+            let dots: Vec<_> = (1..degree)
+                .map(|d| {
+                    let (x, y) = (
+                        self.vector(b.inner(d, b.budget.orders)),
+                        self.vector(b.inner(degree - d, b.budget.orders)),
+                    );
+                    (x, y)
+                        .prop_map(|(x, y)| Factor::Dot(boxed_t(x), boxed_t(y)))
+                        .boxed()
+                })
+                .collect();
+            Union::new_weighted(vec![(1, leaf), (2, Union::new(dots).boxed())]).boxed()
+        };
+        self.factors.borrow_mut().insert(b, s.clone());
+        s
+    }
+}
+
+fn boxed_t(t: TTree) -> Box<TTree> {
+    Box::new(t)
+}
+
+/// [`family`] for tensor trees.
+fn tfamily(
+    weight: u32,
+    alternatives: impl IntoIterator<Item = BoxedStrategy<TTree>>,
+) -> Option<(u32, BoxedStrategy<TTree>)> {
+    let alternatives: Vec<_> = alternatives.into_iter().collect();
+    (!alternatives.is_empty()).then(|| (weight, Union::new(alternatives).boxed()))
+}
+
+/// The tensor model, its vector atoms and its tensor atoms.
+struct TensorFixture {
+    fx: Fixture,
+    tensors: Vec<TensorLetter>,
+}
+
+impl TensorFixture {
+    fn new() -> TensorFixture {
+        let fx = Fixture::parse(&tensor_model());
+        let symbols = &fx.model.symbols;
+        let tensors = (0..symbols.tensors.len() as u32)
+            .flat_map(|t| [0, 1].map(|order| TensorLetter::new(TensorId(t), order)))
+            .filter(|&t| symbols.tensor_exists(t))
+            .collect();
+        TensorFixture { fx, tensors }
+    }
+
+    fn grammar(&self) -> TensorGrammar {
+        let symbols = &self.fx.model.symbols;
+        TensorGrammar {
+            letters: self.fx.letters.len(),
+            tensors: self.tensors.len(),
+            scalars: symbols.scalars.len(),
+            frames: symbols.frames.len(),
+            vectors: RefCell::default(),
+            factors: RefCell::default(),
+        }
+    }
+
+    /// The engine's canonical form of a tree: each node by the engine's own operation on
+    /// canonical polynomials (`tensor::apply`, the cross product, the differentiator).
+    fn engine(&self, tree: &TTree, d: &Differentiator, lim: &Limits) -> VPoly {
+        let ok =
+            |r: Result<VPoly, DeriveError>| r.expect("small expressions stay within the limits");
+        match tree {
+            TTree::Letter(i) => VPoly::letter(self.fx.letters[*i]),
+            TTree::Apply(t, x) => ok(tensor::apply(
+                self.tensors[*t],
+                &self.engine(x, d, lim),
+                lim,
+            )),
+            TTree::Scaled(f, x) => ok(self
+                .engine(x, d, lim)
+                .scale(&self.engine_factor(f, d, lim), lim)),
+            TTree::Sum(items) => {
+                let mut out = VPoly::zero();
+                for item in items {
+                    out.add_scaled(&self.engine(item, d, lim), &Q::from(1), lim)
+                        .expect("small expressions stay within the limits");
+                }
+                out
+            }
+            TTree::Cross(a, b) => ok(self.engine(a, d, lim).cross(&self.engine(b, d, lim), lim)),
+            TTree::Local { frame, order, expr } => {
+                let mut p = self.engine(expr, d, lim);
+                for _ in 0..*order {
+                    p = ok(d.vector(&p, FrameId(*frame as u32)));
+                }
+                p
+            }
+        }
+    }
+
+    fn engine_factor(&self, f: &Factor, d: &Differentiator, lim: &Limits) -> SPoly {
+        match f {
+            Factor::Constant(n, k) => SPoly::constant(Q::new(*n as i128, *k as i128)),
+            Factor::Scalar(i) => SPoly::factor(SFactor::Sym(ScalarId(*i as u32))),
+            Factor::Dot(a, b) => self
+                .engine(a, d, lim)
+                .dot(&self.engine(b, d, lim), lim)
+                .expect("small expressions stay within the limits"),
+        }
+    }
+
+    /// The tree as text: the model language's operators, `T(x)` for an application (which the
+    /// model language does not write: tensors enter it through sums over bodies).
+    fn source(&self, tree: &TTree) -> String {
+        let symbols = &self.fx.model.symbols;
+        let go = |t: &TTree| self.source(t);
+        match tree {
+            TTree::Letter(i) => symbols.letter_name(self.fx.letters[*i]),
+            TTree::Apply(t, x) => format!(
+                "{}({})",
+                symbols.tensor_letter_name(self.tensors[*t]),
+                go(x)
+            ),
+            TTree::Scaled(f, x) => {
+                let f = match f {
+                    Factor::Constant(n, d) => format!("({n}/{d})"),
+                    Factor::Scalar(i) => symbols.scalars[*i].name.clone(),
+                    Factor::Dot(a, b) => format!("dot({}, {})", go(a), go(b)),
+                };
+                format!("({f} * {})", go(x))
+            }
+            TTree::Sum(items) => {
+                format!("({})", items.iter().map(go).collect::<Vec<_>>().join(" + "))
+            }
+            TTree::Cross(a, b) => format!("({} ^ {})", go(a), go(b)),
+            TTree::Local { frame, order, expr } => {
+                format!("d[{}; {order}]({})", symbols.frames[*frame].name, go(expr))
+            }
+        }
+    }
+}
+
+/// The truth of a tensor expression: the scenario's explicit rotations and vectors, and each
+/// tensor's components in its home frame as random symmetric cubics in `t`, taken to the world
+/// basis as `R_H(t) C(t) R_H(t)^T`; every node evaluated on Taylor series, local derivatives
+/// from their definition `R_F d/dt (R_F^T x)`. Nothing of the engine's rules.
+struct TensorTruth<'a> {
+    tf: &'a TensorFixture,
+    scenario: &'a Scenario,
+    /// Per tensor symbol, its components in its home frame.
+    components: Vec<[[Taylor; 3]; 3]>,
+    masses: &'a [f64],
+}
+
+impl<'a> TensorTruth<'a> {
+    fn random(
+        tf: &'a TensorFixture,
+        scenario: &'a Scenario,
+        masses: &'a [f64],
+        rng: &mut StdRng,
+    ) -> TensorTruth<'a> {
+        let components = TENSORS
+            .iter()
+            .map(|&(_, _, moving)| {
+                // The upper triangle, row by row, mirrored.
+                let [xx, xy, xz, yy, yz, zz] = [(); 6].map(|()| {
+                    let mut k = [rng.random_range(-1.0..=1.0), 0.0, 0.0, 0.0];
+                    if moving {
+                        for x in &mut k[1..] {
+                            *x = rng.random_range(-1.0..=1.0);
+                        }
+                    }
+                    Taylor::from_coeffs(&k)
+                });
+                [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]
+            })
+            .collect();
+        TensorTruth {
+            tf,
+            scenario,
+            components,
+            masses,
+        }
+    }
+
+    /// The world series of a tensor atom d̃H^n T: `R_H (d^n C / dt^n) R_H^T`.
+    fn tensor(&self, t: TensorLetter) -> TMat3 {
+        let i = t.tensor().0 as usize;
+        let c = self.components[i]
+            .map(|row| row.map(|x| (0..t.order()).fold(x, |x, _| x.derivative())));
+        let r = self.scenario.rotation_series(TENSORS[i].1);
+        *r * TMat3(c) * r.transpose()
+    }
+
+    /// The interpreter's value of a tensor atom: the tensor series at `t = 0`, as rows.
+    fn tensor_value(&self, t: TensorLetter) -> Value {
+        let m = self.tensor(t).value();
+        Value::Tensor(std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])))
+    }
+
+    fn vector(&self, tree: &TTree) -> TVec3 {
+        match tree {
+            TTree::Letter(i) => {
+                self.scenario
+                    .eval_series(&truth_expr(&Tree::Letter(*i), &self.tf.fx, self.masses))
+            }
+            TTree::Apply(t, x) => self.tensor(self.tf.tensors[*t]) * self.vector(x),
+            TTree::Scaled(f, x) => self.vector(x).scale(self.factor(f)),
+            TTree::Sum(items) => {
+                let mut values = items.iter().map(|t| self.vector(t));
+                let first = values.next().expect("a sum has an operand");
+                values.fold(first, |a, b| a + b)
+            }
+            TTree::Cross(a, b) => self.vector(a).cross(&self.vector(b)),
+            TTree::Local { frame, order, expr } => {
+                let r = self.scenario.rotation_series(*frame);
+                let seen =
+                    (0..*order).fold(r.transpose() * self.vector(expr), |x, _| x.derivative());
+                *r * seen
+            }
+        }
+    }
+
+    fn factor(&self, f: &Factor) -> Taylor {
+        match f {
+            Factor::Constant(n, d) => Taylor::constant(*n as f64 / *d as f64),
+            Factor::Scalar(i) => Taylor::constant(self.masses[*i]),
+            Factor::Dot(a, b) => self.vector(a).dot(&self.vector(b)),
+        }
+    }
+}
+
+/// Tensor expressions of depth 5 (an application takes a level), terms of up to four letters,
+/// derivatives up to a total order of 2.
+const WITH_TENSORS: TBudget = TBudget {
+    budget: Budget {
+        depth: 5,
+        ..WITH_DERIVATIVES
+    },
+    tensors: true,
+};
+
+impl TensorFixture {
+    /// Checks one tree against the truth of the scenario drawn from `seed`, with `masses` the
+    /// values of the scalar symbols.
+    fn check(&self, tree: &TTree, seed: u64, masses: &[f64]) -> TestCaseResult {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let scenario = Scenario::random(&branching_frames(), &branching_vectors(), &[], &mut rng);
+        let truth = TensorTruth::random(self, &scenario, masses, &mut rng);
+        let model = &self.fx.model;
+        let limits = Limits::default();
+        let differentiator = Differentiator::new(&model.symbols, limits.clone());
+        let form = self.engine(tree, &differentiator, &limits);
+        let (engine, scale) = self.fx.engine_value(&form, |name| {
+            if let Some(s) = model.symbols.scalar_by_name(name) {
+                return Value::Scalar(masses[s.0 as usize]);
+            }
+            match model.symbols.tensor_letter_by_name(name) {
+                Some(Ok(t)) => truth.tensor_value(t),
+                Some(Err(_)) => panic!("`{name}` is the derivative of a fixed tensor"),
+                None => Value::Vector(scenario.inputs()[name].into()),
+            }
+        });
+        let expected = truth.vector(tree).value();
+        prop_assert!(
+            close(&engine, &expected, scale),
+            "{}\nengine {engine:?}, truth {expected:?}\ncanonical {}",
+            self.source(tree),
+            self.fx.render(&form)
+        );
+        Ok(())
+    }
+}
+
+#[test]
+fn tensor_expressions_keep_their_value() {
+    const CASES: u32 = 2_000;
+    let tf = TensorFixture::new();
+    let trees = tf.grammar().vector(WITH_TENSORS);
+    let masses = vec(-2.0..2.0f64, tf.fx.model.symbols.scalars.len());
+    let [with_tensor, derived_tensor, crossed] = [(); 3].map(|()| Cell::new(0u32));
+    run(
+        CASES,
+        (trees, any::<u64>(), masses),
+        |(tree, seed, masses)| {
+            tf.check(&tree, seed, &masses)?;
+            for (count, yes) in [
+                (&with_tensor, tree.has_tensor()),
+                (&derived_tensor, tree.differentiates_a_tensor()),
+                (&crossed, tree.applies_a_tensor_to_a_cross_product()),
+            ] {
+                count.set(count.get() + u32::from(yes));
+            }
+            Ok(())
+        },
+    );
+    for (what, count) in [
+        ("applied a tensor", &with_tensor),
+        ("differentiated an applied tensor", &derived_tensor),
+        ("applied a tensor to a cross product", &crossed),
+    ] {
+        assert!(
+            count.get() >= CASES / 4,
+            "only {} of {CASES} cases {what}",
+            count.get()
+        );
+    }
+}
+
+/// The case the property found first: d/dt (I v) seen from A, with v at home in another frame
+/// than I, takes I (ω × v) = tr(I) ω × v − (I ω) × v − ω × (I v) from v's transport, and the
+/// derivative of a polynomial once dropped the trace, the scalar factor of a letter's derivative.
+#[test]
+fn the_derivative_of_an_applied_tensor_keeps_its_trace() {
+    let tf = TensorFixture::new();
+    let symbols = &tf.fx.model.symbols;
+    let w2 = symbols.vector_by_name("w2").expect("w2");
+    let v = tf
+        .fx
+        .letters
+        .iter()
+        .position(|&l| l == symbols.letter(w2, 1))
+        .expect("dL2_w2 is a letter of the fixture");
+    let i = tf
+        .tensors
+        .iter()
+        .position(|&t| symbols.tensor_letter_name(t) == "I")
+        .expect("I is a tensor atom of the fixture");
+    let tree = TTree::Local {
+        frame: 0,
+        order: 1,
+        expr: boxed_t(TTree::Apply(i, boxed_t(TTree::Letter(v)))),
+    };
+    for seed in 0..16 {
+        if let Err(e) = tf.check(&tree, seed, &[0.0, 0.0]) {
+            panic!("seed {seed}: {e}");
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@
 
 use crate::collect::{Collector, Group};
 use crate::error::DeriveError;
-use crate::poly::{mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mono_mul, mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols, TensorLetter};
 use crate::syntax::Motion;
 use crate::tensor;
@@ -130,23 +130,47 @@ impl<'a> Differentiator<'a> {
             // after it, then with those before it from the innermost out.
             for i in 0..term.word.len() {
                 let (outer, tail) = (&term.word[..i], &term.word[i + 1..]);
+                let d = self.cached_letter(term.word[i], frame)?;
                 let sink = &mut Sink {
                     group: out.group(&term.scalar),
                     scratch: &mut scratch,
                 };
-                for (t, c) in &self.cached_letter(term.word[i], frame)?.terms {
-                    let c = mul_q(q, c)?;
-                    if tail.is_empty() {
-                        self.cross_outer(outer, &t.word, c, sink)?;
-                    } else {
-                        for (w, k) in self.limits.cross_scaled(&t.word, tail, &c)? {
-                            self.cross_outer(outer, &w, k, sink)?;
-                        }
-                    }
+                for (t, c) in d.terms.iter().filter(|(t, _)| t.scalar.is_empty()) {
+                    self.replaced(outer, &t.word, tail, mul_q(q, c)?, sink)?;
+                }
+                // A letter's derivative has scalar factors of its own where a tensor is applied
+                // to a cross product (the trace in T (a × b) = tr(T) a × b − …): those terms go
+                // to the group of both monomials.
+                for (t, c) in d.terms.iter().filter(|(t, _)| !t.scalar.is_empty()) {
+                    let scalar = mono_mul(&term.scalar, &t.scalar);
+                    let sink = &mut Sink {
+                        group: out.group(&scalar),
+                        scratch: &mut scratch,
+                    };
+                    self.replaced(outer, &t.word, tail, mul_q(q, c)?, sink)?;
                 }
             }
         }
         Ok(out.finish())
+    }
+
+    /// Adds `outer[0] × (… × ((c · w) × tail))`: the word with one letter replaced by the word
+    /// `w` of that letter's derivative.
+    fn replaced(
+        &self,
+        outer: &[Letter],
+        w: &[Letter],
+        tail: &[Letter],
+        c: Q,
+        sink: &mut Sink<'_>,
+    ) -> Result<(), DeriveError> {
+        if tail.is_empty() {
+            return self.cross_outer(outer, w, c, sink);
+        }
+        for (v, k) in self.limits.cross_scaled(w, tail, &c)? {
+            self.cross_outer(outer, &v, k, sink)?;
+        }
+        Ok(())
     }
 
     /// Adds `outer[0] × (outer[1] × (… × (c · w)))` to the sink. The products are not collected

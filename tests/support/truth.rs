@@ -524,6 +524,12 @@ impl Scenario {
         self.rotations[k].value()
     }
 
+    /// World orientation `R_k(t)` of frame `k` as series: what a tensor at home in `k` needs to
+    /// be taken to the world basis (`R_k T_k R_k^T`).
+    pub fn rotation_series(&self, k: usize) -> &TMat3 {
+        &self.rotations[k]
+    }
+
     fn series(&self, name: &str) -> &TVec3 {
         self.world
             .get(name)
