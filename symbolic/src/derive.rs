@@ -127,33 +127,36 @@ impl<'a> Differentiator<'a> {
             }
             // The word's derivative, one letter at a time, times the scalar factors: the word
             // with its i-th letter replaced by that letter's derivative, crossed with the letters
-            // after it, then with those before it from the innermost out. A letter's derivative
-            // has scalar factors of its own only where a tensor is applied (tr(T) from
-            // T (ω × a)); those terms go to the group of the product of both monomials.
+            // after it, then with those before it from the innermost out.
             for i in 0..term.word.len() {
                 let (outer, tail) = (&term.word[..i], &term.word[i + 1..]);
                 let d = self.cached_letter(term.word[i], frame)?;
-                let mut sink = Sink {
+                let sink = &mut Sink {
                     group: out.group(&term.scalar),
                     scratch: &mut scratch,
                 };
                 for (t, c) in d.terms.iter().filter(|(t, _)| t.scalar.is_empty()) {
-                    self.product(outer, &t.word, tail, mul_q(q, c)?, &mut sink)?;
+                    self.replaced(outer, &t.word, tail, mul_q(q, c)?, sink)?;
                 }
+                // A letter's derivative has scalar factors of its own where a tensor is applied
+                // to a cross product (the trace in T (a × b) = tr(T) a × b − …): those terms go
+                // to the group of both monomials.
                 for (t, c) in d.terms.iter().filter(|(t, _)| !t.scalar.is_empty()) {
-                    let mut sink = Sink {
-                        group: out.group(&mono_mul(&term.scalar, &t.scalar)),
+                    let scalar = mono_mul(&term.scalar, &t.scalar);
+                    let sink = &mut Sink {
+                        group: out.group(&scalar),
                         scratch: &mut scratch,
                     };
-                    self.product(outer, &t.word, tail, mul_q(q, c)?, &mut sink)?;
+                    self.replaced(outer, &t.word, tail, mul_q(q, c)?, sink)?;
                 }
             }
         }
         Ok(out.finish())
     }
 
-    /// Adds `outer × (c · w × tail)`, nested as the word it replaces a letter of, to the sink.
-    fn product(
+    /// Adds `outer[0] × (… × ((c · w) × tail))`: the word with one letter replaced by the word
+    /// `w` of that letter's derivative.
+    fn replaced(
         &self,
         outer: &[Letter],
         w: &[Letter],
