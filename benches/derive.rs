@@ -1,4 +1,5 @@
-//! Derivation cost: the paper's equations in every mode, and eq21 generalised to N links.
+//! Derivation cost: the paper's equations in every mode (the kinematics, then the dynamics), and
+//! eq21 generalised to N links.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use dtilde::symbolic::{chain_model, Model};
@@ -18,6 +19,27 @@ fn paper(c: &mut Criterion) {
             }
         })
     });
+    // The dynamics (SPEC section 8): the mass sums reduced to masses, centres and tensors, each
+    // mode a derivation of its own (as `Model::derive` does it, the full form expanded each time).
+    let mut group = c.benchmark_group("paper_dynamics");
+    group
+        .sample_size(20)
+        .measurement_time(std::time::Duration::from_secs(3));
+    group.bench_function("derive_all_equations_all_modes", |b| {
+        b.iter(|| {
+            for eq in ["eq16", "eq24", "eq32"] {
+                for mode in ["general", "fixed", "limited"] {
+                    black_box(model.derive(eq, mode).unwrap());
+                }
+            }
+        })
+    });
+    for eq in ["eq16", "eq24", "eq32"] {
+        group.bench_function(format!("derive_{eq}_general"), |b| {
+            b.iter(|| black_box(model.derive(eq, "general").unwrap()))
+        });
+    }
+    group.finish();
 }
 
 fn chain(c: &mut Criterion) {

@@ -1,0 +1,301 @@
+//! Dynamics kernel speed, f64: eq16, eq24 and eq32 of `dtilde-generated` in every mode beside
+//! the recursive Newton-Euler form a person writes with nalgebra (`support/hand_dynamics.rs`,
+//! independent of the engine), on one batch of random states in one run, checked to agree before
+//! they are timed; and the operation counts of both sides (the kernel's from its `KERNELS` entry,
+//! the hand-written form's counted by running it once on `support/count.rs`'s counting scalar).
+//!
+//! Criterion measures each; the summary table at the end is computed here from the medians of
+//! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
+//! a change in the load of the machine affects both sides alike (as `kernels.rs` does).
+
+#[path = "support/count.rs"]
+mod count;
+#[path = "support/hand_dynamics.rs"]
+mod hand_dynamics;
+
+use count::{Counted, Ops};
+use criterion::{criterion_group, criterion_main, Criterion};
+use dtilde_generated as k;
+use hand_dynamics::State;
+use nalgebra::{Matrix3, Vector3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+type V = Vector3<f64>;
+type S = State<f64>;
+
+/// States per batch: a state of every input is about 1 KB, so that the batch stays in L2.
+const BATCH: usize = 512;
+/// Timed passes of the batch per kernel and side, for the summary table.
+const ROUNDS: usize = 201;
+/// The largest relative difference |g − h| / |h| allowed between the two sides.
+const TOLERANCE: f64 = 1e-12;
+
+/// One kernel of `dtilde-generated` (called positionally with the state's fields) and its
+/// hand-written form, on f64 and on the counting scalar.
+struct Case<G, H> {
+    equation: &'static str,
+    mode: &'static str,
+    generated: G,
+    hand: H,
+    counted: fn(&State<Counted>) -> Vector3<Counted>,
+}
+
+/// A kernel's case: the kernel called with the state's fields in its order, the hand-written
+/// form of the same name.
+macro_rules! case {
+    ($eq:literal, $mode:literal, $name:ident; $($field:ident $([$i:literal])?)*) => {
+        Case {
+            equation: $eq,
+            mode: $mode,
+            generated: |s: &S| k::$name($(s.$field$([$i])?),*),
+            hand: hand_dynamics::$name::<f64>,
+            counted: hand_dynamics::$name::<Counted>,
+        }
+    };
+}
+
+fn vector(rng: &mut StdRng) -> V {
+    V::from_fn(|_, _| rng.random_range(-1.0..1.0))
+}
+
+fn symmetric(rng: &mut StdRng) -> Matrix3<f64> {
+    let a = Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+    (a + a.transpose()) * 0.5
+}
+
+/// A random state: vector components and tensor elements (symmetric) uniform in [-1, 1],
+/// masses in [0.5, 2].
+fn random(rng: &mut StdRng) -> S {
+    State {
+        omega: vector(rng),
+        d0_omega: vector(rng),
+        w: std::array::from_fn(|_| vector(rng)),
+        dw: std::array::from_fn(|_| vector(rng)),
+        p_co1: vector(rng),
+        joint: std::array::from_fn(|_| vector(rng)),
+        centre: std::array::from_fn(|_| vector(rng)),
+        da_vc: vector(rng),
+        h_c: vector(rng),
+        d0_h_c: vector(rng),
+        m_c: rng.random_range(0.5..2.0),
+        m: std::array::from_fn(|_| rng.random_range(0.5..2.0)),
+        i_c: symmetric(rng),
+        d0_i_c: symmetric(rng),
+        i: std::array::from_fn(|_| symmetric(rng)),
+    }
+}
+
+/// One pass of `f` over the batch, written to `out` so that nothing is optimised away.
+#[inline(never)]
+fn pass(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(s);
+    }
+}
+
+fn median_ns(mut samples: Vec<Duration>) -> f64 {
+    samples.sort();
+    samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
+}
+
+/// A row of the summary table.
+struct Row {
+    name: String,
+    generated: f64,
+    hand: f64,
+    /// The largest relative difference between the two sides over the batch.
+    worst: f64,
+    kernel_ops: Ops,
+    hand_ops: Ops,
+}
+
+fn compare<G, H>(c: &mut Criterion, case: Case<G, H>, states: &[S]) -> Row
+where
+    G: Fn(&S) -> V + Copy,
+    H: Fn(&S) -> V + Copy,
+{
+    let name = format!("{}_{}", case.equation, case.mode);
+    let kernel = k::KERNELS
+        .iter()
+        .find(|k| k.equation == case.equation && k.mode == case.mode)
+        .unwrap_or_else(|| panic!("{name}: no such kernel in dtilde-generated"));
+    // The positional call must take the state's fields in the kernel's order: the dispatch
+    // table, given the inputs by name, computes the same, bit for bit.
+    for s in &states[..16] {
+        let vectors: Vec<V> = kernel.vector_inputs.iter().map(|n| s.vector(n)).collect();
+        let scalars: Vec<f64> = kernel.scalar_inputs.iter().map(|n| s.scalar(n)).collect();
+        let tensors: Vec<Matrix3<f64>> = kernel.tensor_inputs.iter().map(|n| s.tensor(n)).collect();
+        let by_name = (kernel.eval)(&vectors, &scalars, &tensors).expect("the kernel's inputs");
+        assert!(
+            by_name == (case.generated)(s),
+            "{name}: the bench calls the kernel with its inputs out of order"
+        );
+    }
+    let worst = states
+        .iter()
+        .map(|s| {
+            let (g, h) = ((case.generated)(s), (case.hand)(s));
+            (g - h).norm() / h.norm().max(f64::MIN_POSITIVE)
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= TOLERANCE,
+        "{name}: the generated kernel and the hand-written Newton-Euler form differ by {worst:e} \
+         (relative) on the random states, more than {TOLERANCE:e}"
+    );
+    let (counted, hand_ops) = count::count(|| (case.counted)(&states[0].map(Counted)));
+    assert!(
+        counted.map(|x| x.0) == (case.hand)(&states[0]),
+        "{name}: the counted hand-written form computes something else"
+    );
+    let mut out = vec![V::zeros(); BATCH];
+    let mut g = c.benchmark_group(&name);
+    g.throughput(criterion::Throughput::Elements(BATCH as u64));
+    g.bench_function("generated", |b| {
+        b.iter(|| pass(case.generated, black_box(states), &mut out))
+    });
+    g.bench_function("hand", |b| {
+        b.iter(|| pass(case.hand, black_box(states), &mut out))
+    });
+    g.finish();
+    let (mut gen, mut hand) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        let t = Instant::now();
+        pass(case.generated, black_box(states), &mut out);
+        gen.push(t.elapsed());
+        let t = Instant::now();
+        pass(case.hand, black_box(states), &mut out);
+        hand.push(t.elapsed());
+    }
+    black_box(&out);
+    let o = kernel.ops;
+    Row {
+        name,
+        generated: median_ns(gen),
+        hand: median_ns(hand),
+        worst,
+        kernel_ops: Ops {
+            mul: o.mul,
+            add: o.add,
+            neg: o.neg,
+        },
+        hand_ops,
+    }
+}
+
+fn versus_hand(c: &mut Criterion) -> Vec<Row> {
+    let mut rng = StdRng::seed_from_u64(24);
+    let states: Vec<S> = (0..BATCH).map(|_| random(&mut rng)).collect();
+    let st = &states;
+    vec![
+        compare(
+            c,
+            case!("eq16", "general", eq16_general;
+                omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
+                joint[2] centre[0] centre[1] centre[2] centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq16", "fixed", eq16_fixed;
+                omega d0_omega p_co1 joint[0] joint[1] joint[2] centre[0] centre[1] centre[2]
+                centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq16", "limited", eq16_limited;
+                d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] centre[0]
+                centre[1] centre[2] centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq24", "general", eq24_general;
+                omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
+                joint[2] h_c d0_h_c centre[0] centre[1] centre[2] centre[3] i_c d0_i_c i[0] i[1]
+                i[2] i[3] m_c m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq24", "fixed", eq24_fixed;
+                omega d0_omega p_co1 joint[0] joint[1] joint[2] h_c d0_h_c centre[0] centre[1]
+                centre[2] centre[3] i_c d0_i_c i[0] i[1] i[2] i[3] m_c m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq24", "limited", eq24_limited;
+                omega d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] h_c d0_h_c
+                centre[0] centre[1] centre[2] centre[3] i_c d0_i_c i[0] i[1] i[2] i[3] m_c m[0]
+                m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq32", "general", eq32_general;
+                omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
+                joint[2] centre[0] centre[1] centre[2] centre[3] da_vc i[0] i[1] i[2] i[3] m[0]
+                m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq32", "fixed", eq32_fixed;
+                omega d0_omega p_co1 joint[0] joint[1] joint[2] centre[0] centre[1] centre[2]
+                centre[3] da_vc i[0] i[1] i[2] i[3] m[0] m[1] m[2] m[3]),
+            st,
+        ),
+        compare(
+            c,
+            case!("eq32", "limited", eq32_limited;
+                d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] centre[0]
+                centre[1] centre[2] centre[3] da_vc i[0] i[1] i[2] i[3] m[0] m[1] m[2] m[3]),
+            st,
+        ),
+    ]
+}
+
+fn dynamics(c: &mut Criterion) {
+    let rows = versus_hand(c);
+    println!(
+        "\nmedian ns per call over {ROUNDS} alternating passes of {BATCH} random states, f64;"
+    );
+    println!(
+        "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
+    );
+    println!(
+        "{:<16} {:>10} {:>10} {:>15} {:>16} {:>16} {:>10}",
+        "kernel", "generated", "hand", "generated/hand", "kernel ops", "hand ops", "worst"
+    );
+    for r in &rows {
+        println!(
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>16} {:>16} {:>10.1e}",
+            r.name,
+            r.generated,
+            r.hand,
+            r.generated / r.hand,
+            r.kernel_ops.to_string(),
+            r.hand_ops.to_string(),
+            r.worst
+        );
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1))
+        .sample_size(20)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = dynamics
+}
+criterion_main!(benches);
