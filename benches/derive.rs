@@ -34,6 +34,18 @@ fn paper(c: &mut Criterion) {
             }
         })
     });
+    // As the kernels are generated: every mode of an equation from one expansion.
+    group.bench_function("derive_all_equations_all_modes_one_expansion_each", |b| {
+        b.iter(|| {
+            for eq in ["eq16", "eq24", "eq32"] {
+                black_box(
+                    model
+                        .derive_modes(eq, &["general", "fixed", "limited"])
+                        .unwrap(),
+                );
+            }
+        })
+    });
     for eq in ["eq16", "eq24", "eq32"] {
         group.bench_function(format!("derive_{eq}_general"), |b| {
             b.iter(|| black_box(model.derive(eq, "general").unwrap()))

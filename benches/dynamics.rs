@@ -128,7 +128,9 @@ where
         let vectors: Vec<V> = kernel.vector_inputs.iter().map(|n| s.vector(n)).collect();
         let scalars: Vec<f64> = kernel.scalar_inputs.iter().map(|n| s.scalar(n)).collect();
         let tensors: Vec<Matrix3<f64>> = kernel.tensor_inputs.iter().map(|n| s.tensor(n)).collect();
-        let by_name = (kernel.eval)(&vectors, &scalars, &tensors).expect("the kernel's inputs");
+        let by_name = (kernel.eval)(&vectors, &scalars, &tensors)
+            .and_then(k::Output::vector)
+            .expect("the kernel's inputs");
         assert!(
             by_name == (case.generated)(s),
             "{name}: the bench calls the kernel with its inputs out of order"

@@ -26,7 +26,7 @@ fn kernels() -> Vec<(&'static str, &'static str)> {
 
 /// The dynamics kernels (section 8), which have no hand-derived form.
 fn dynamics_kernels() -> Vec<(&'static str, &'static str)> {
-    ["eq16", "eq24", "eq32"]
+    ["eq16", "eq24", "eq32", "inertia_O", "d0_inertia_O"]
         .into_iter()
         .flat_map(|eq| MODES.map(|mode| (eq, mode)))
         .collect()

@@ -244,9 +244,17 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
     let mut table = Vec::new();
     let mut arms = Vec::new();
     let mut tensor_arms = Vec::new();
+    let modes: Vec<&str> = model.modes.iter().map(|m| m.name.as_str()).collect();
     for eq in &model.equations {
-        for mode in &model.modes {
-            let k = Kernel::new(model, &eq.name, &mode.name).map_err(|error| EquationError {
+        // Every mode's kernel from one expansion of the equation.
+        let derivations = model
+            .derive_modes(&eq.name, &modes)
+            .map_err(|e| EquationError {
+                span: eq.span,
+                error: KernelError(e.to_string()),
+            })?;
+        for d in derivations {
+            let k = Kernel::from_derivation(model, d).map_err(|error| EquationError {
                 span: eq.span,
                 error,
             })?;

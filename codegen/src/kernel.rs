@@ -186,6 +186,16 @@ impl<'m> Kernel<'m> {
         let d = model
             .derive(equation, mode)
             .map_err(|e| KernelError(e.to_string()))?;
+        Self::from_derivation(model, d)
+    }
+
+    /// The kernel of a derivation of `model` (as [`Model::derive_modes`] gives them, one
+    /// expansion for every mode).
+    pub fn from_derivation(
+        model: &'m Model,
+        d: dtilde_symbolic::Derivation,
+    ) -> Result<Self, KernelError> {
+        let (equation, mode) = (d.equation.as_str(), d.mode.as_str());
         let name = format!("{}_{}", rust_name(equation)?, rust_name(mode)?);
         let tensor = model
             .equation(equation)
@@ -269,6 +279,12 @@ impl<'m> Kernel<'m> {
             self.equation, self.mode
         );
         s.push_str(&format!("Mode `{}`: {mode_doc}\n\n", self.mode));
+        if self.is_tensor() {
+            s.push_str(
+                "A tensor X, in the common basis: the forms below show X u for any vector u, and \
+                 the kernel returns the matrix whose columns are X e₁, X e₂, X e₃.\n\n",
+            );
+        }
         s.push_str("# Expanded form\n\n```text\n");
         s.push_str(&uni.display(&self.kept));
         s.push_str(&format!(

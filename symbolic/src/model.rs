@@ -271,6 +271,26 @@ impl Model {
         })
     }
 
+    /// Derives `equation` under each of `modes` from one expansion: what `derive` does once per
+    /// mode, with the full form expanded once.
+    pub fn derive_modes(&self, equation: &str, modes: &[&str]) -> Result<Vec<Derivation>, Error> {
+        let eq = self.equation(equation)?;
+        let modes = modes
+            .iter()
+            .map(|m| self.mode(m))
+            .collect::<Result<Vec<_>, _>>()?;
+        let full = self.expand(eq.expr)?;
+        Ok(modes
+            .into_iter()
+            .map(|m| Derivation {
+                equation: eq.name.clone(),
+                mode: m.name.clone(),
+                applied: m.apply(&full),
+                full: full.clone(),
+            })
+            .collect())
+    }
+
     /// The input names a form takes, in structural order: its vector atoms (those that tensors
     /// are applied to among them), its tensor atoms, and its scalar symbols (the masses its
     /// reciprocals sum among them).
