@@ -5,6 +5,9 @@
 //! - Each verdict is computed, not stored: a printed form changed in a test-local copy of the
 //!   printed forms changes its verdict and its lacking and excess terms (matches ↔ differs,
 //!   ill-formed, a reading that differs), and a mode's form that is the general form says so.
+//! - The whole equations with their sums over bodies: (24) and (25) match eq24, (26) differs only
+//!   by terms the limited mode drops, (32) matches once m_M p_O1M × (d̃₀Ω × p_CO1 + Ω × (Ω × p_OO1))
+//!   is added, and the Σⱼ of (24) read with link 4's chain for every link differs.
 //! - `diff` reports a change of physics: a vector made to move adds exactly its new terms; a
 //!   reordering of declarations (other letters, other canonical words) changes nothing; a vector
 //!   moved to another frame trades its derivatives.
@@ -12,7 +15,7 @@
 //!   equation) ends with exit status 2 and one line on stderr.
 
 use dtilde::cli::{run, Cli};
-use dtilde::symbolic::audit::{audit, Finding, Note, Verdict};
+use dtilde::symbolic::audit::{audit_labelled, Finding, Note, Verdict};
 use dtilde::symbolic::{Format, Model, Renderer, PAPER_MODEL, PAPER_PRINTED};
 use std::path::PathBuf;
 use std::process::Command;
@@ -38,11 +41,12 @@ fn printed_with(old: &str, new: &str) -> String {
     PAPER_PRINTED.replace(old, new)
 }
 
-/// The audit of the paper's model read with `printed`, and the finding for `label` of `equation`.
+/// The audit of the paper's model read with `printed`, and the finding for `label` of `equation`
+/// (only the forms of that label are audited: the others' equations are not derived).
 fn finding(printed: &str, label: &str, equation: &str) -> (Model, Finding) {
     let model =
         Model::parse_sources(&[PAPER_MODEL, printed]).unwrap_or_else(|(i, e)| panic!("{i}: {e}"));
-    let f = audit(&model)
+    let f = audit_labelled(&model, |l| l == label)
         .unwrap()
         .into_iter()
         .find(|f| {
@@ -209,6 +213,73 @@ fn the_brackets_of_one_sum_lacking_the_same_vector_are_noted() {
     );
     assert!(!common(&mended));
     assert_eq!(finding(&mended, "(24)", "eq21").1.verdict, Verdict::Matches);
+}
+
+#[test]
+fn the_whole_equations_with_their_sums_over_bodies() {
+    let model = Model::paper_printed();
+    let whole = ["(24) whole", "(25) whole", "(26) whole", "(32) whole"];
+    let findings = audit_labelled(&model, |l| whole.contains(&l)).unwrap();
+    assert_eq!(findings.len(), 4);
+    let of = |label: &str| {
+        let f = findings
+            .iter()
+            .find(|f| model.printed[f.index].label == label)
+            .unwrap_or_else(|| panic!("no {label}"));
+        (f.verdict, f.comparison.as_ref().unwrap())
+    };
+    for label in ["(24) whole", "(25) whole"] {
+        assert_eq!(of(label).0, Verdict::Matches, "{label}");
+    }
+    // (26) keeps terms the limited mode drops, and nothing else differs.
+    let (verdict, c) = of("(26) whole");
+    assert_eq!(verdict, Verdict::Differs);
+    assert!(c.missing.is_zero());
+    let dropped = c.notes.iter().find_map(|n| match n {
+        Note::KeepsTruncated { terms, .. } => Some(terms),
+        _ => None,
+    });
+    assert_eq!(dropped.expect("a KeepsTruncated note").len(), c.extra.len());
+    assert_eq!(of("(32) whole").0, Verdict::Differs);
+
+    // (32) lacks m_M p_O1M × (d̃₀Ω × p_CO1 + Ω × (Ω × p_OO1)) and nothing else.
+    let end = "+ d[A](Omega) ^ (j - p_CO1) + Omega ^ d[A](j - p_CO1))) };";
+    let mended = printed_with(
+        end,
+        &format!(
+            "{} + m_arm * (p_O1M_arm ^ (d0_Omega ^ p_CO1 + {}));",
+            end.trim_end_matches(';'),
+            "Omega ^ (Omega ^ (p_OC_bodies + p_CO1))"
+        ),
+    );
+    assert_eq!(
+        finding(&mended, "(32) whole", "eq32").1.verdict,
+        Verdict::Matches
+    );
+
+    // Σⱼ read literally, link 4's chain for the elements of every link: it differs, with terms
+    // of frames an element of links 1-3 does not turn with, such as (I₁ d̃₂w₂).
+    let literal = "printed \"(24) link 4's chain\" of eq24 in general =
+        sum j in (L1, L2, L3, L4) { (j - p_CO) ^ (m_j * (
+            d[0](w4 ^ (j - p_CO1 - p_O1O2 - p_O2O3 - p_O3O4))
+            + Omega ^ (w4 ^ (j - p_CO1 - p_O1O2 - p_O2O3 - p_O3O4))
+            + d[0](w3 ^ (j - p_CO1 - p_O1O2 - p_O2O3))
+            + Omega ^ (w3 ^ (j - p_CO1 - p_O1O2 - p_O2O3))
+            + d[0](w2 ^ (j - p_CO1 - p_O1O2)) + Omega ^ (w2 ^ (j - p_CO1 - p_O1O2))
+            + d[0](w1 ^ (j - p_CO1)) + Omega ^ (w1 ^ (j - p_CO1))
+            + d[0](Omega ^ (j - p_CO)) + Omega ^ (Omega ^ (j - p_CO)))) }
+        + sum i in (C) { (i - p_CO) ^ (m_i * (
+            dd[0](i - p_CO1) + Omega ^ d[0](i - p_CO1)
+            + d[0](Omega ^ (i - p_CO)) + Omega ^ (Omega ^ (i - p_CO)))) };\n";
+    let (model, f) = finding(
+        &format!("{PAPER_PRINTED}{literal}"),
+        "(24) link 4's chain",
+        "eq24",
+    );
+    assert_eq!(f.verdict, Verdict::Differs);
+    let extra =
+        Renderer::new(&model, Format::Unicode).canonical_lines(&f.comparison.unwrap().extra);
+    assert!(extra.iter().any(|t| t == "(I₁ d̃₂w₂)"), "{extra:?}");
 }
 
 #[test]

@@ -8,7 +8,8 @@
 //! error <= 1e-12); `fixed` on clouds whose manipulator is fixed, and not on others; `limited` by
 //! scaling every angular velocity by λ (the general form is c0 + c1 λ + c2 λ², the limited form
 //! c0 + c1 λ and its neglected part c2 λ²); and the momentum route (dP/dt, dH_O/dt,
-//! dH_O1/dt + v_O1 × P_M) equals the same forms.
+//! dH_O1/dt + v_O1 × P_M) equals the same forms. The paper's printed (24)-(26) and (32) as whole
+//! equations, against the same sums: which side of each difference the audit finds is right.
 
 #[path = "support/clouds.rs"]
 mod clouds;
@@ -205,6 +206,85 @@ fn limited_mode_is_the_first_order_part_in_the_angular_velocities() {
             "{eq} limited: worst relative error {worst:e}"
         );
     }
+}
+
+/// The paper's printed (24), (25), (26) and (32) as whole equations (`paper_printed.dtl`), their
+/// sums over the elementary masses reduced by the engine, against the literal sums over the
+/// points: this decides which side of each difference the audit finds is right.
+/// - (24) and (25) (on fixed manipulators) are the moment about O, as the audit says they match.
+/// - (26) is the moment about O to first order in the angular velocities, but keeps part of the
+///   second: scaled by λ, its coefficients of λ⁰ and λ¹ are those of the general form (which
+///   equals the sums), its coefficient of λ² is not, and not zero either.
+/// - (32) falls short of Σⱼ mⱼ p_O1j × aⱼ by m_M p_O1M × (d̃₀Ω × p_CO1 + Ω × (Ω × p_OO1)), that
+///   vector computed here with nalgebra from the clouds' own centres (p_O1M, p_OO1, m_M).
+#[test]
+fn the_printed_whole_equations_against_the_sums_over_the_points() {
+    use dtilde::symbolic::PrintedForm;
+    let model = Model::paper_printed();
+    let printed = |label: &str| -> VPoly {
+        let p = model
+            .printed
+            .iter()
+            .find(|p| p.label == label)
+            .unwrap_or_else(|| panic!("no {label}"));
+        let PrintedForm::Form(id) = p.form else {
+            panic!("{label} is ill-formed")
+        };
+        model.expand(id).unwrap()
+    };
+    let (p24, p25, p26, p32) = (
+        printed("(24) whole"),
+        printed("(25) whole"),
+        printed("(26) whole"),
+        printed("(32) whole"),
+    );
+    let general = model.derive("eq24", "general").unwrap();
+    let mut rng = StdRng::seed_from_u64(26);
+    let small = |fixed_manipulator| Options {
+        points: 10..=50,
+        ..options(fixed_manipulator)
+    };
+    let (mut worst, mut second_order, mut missing) = (0.0f64, f64::INFINITY, f64::INFINITY);
+    for _ in 0..100 {
+        let s = DynScenario::random(4, &small(false), &mut rng);
+        worst = worst.max(rel_err(&interpret(&model, &p24, &s, 1.0), &s.eq24));
+
+        let coefficients = |form: &VPoly| {
+            let f = |l: f64| interpret(&model, form, &s, l);
+            let (f0, f1, fm1) = (f(0.0), f(1.0), f(-1.0));
+            (f0, (f1 - fm1) / 2.0, (f1 + fm1) / 2.0 - f0)
+        };
+        let (c0, c1, c2) = coefficients(general.form());
+        let (d0, d1, d2) = coefficients(&p26);
+        let scale = s.eq24.norm().max(1.0);
+        worst = worst.max((d0 - c0).norm() / scale);
+        worst = worst.max((d1 - c1).norm() / scale);
+        second_order = second_order
+            .min((d2 - c2).norm() / scale)
+            .min(d2.norm() / scale);
+
+        let vector = |name: &str| s.input(name).vector();
+        let derived = |name: &str| s.derived(name).vector();
+        let (omega, p_co1) = (vector("Omega"), vector("p_CO1"));
+        let lacking = derived("p_O1M").cross(
+            &(vector("d0_Omega").cross(&p_co1) + omega.cross(&omega.cross(&derived("p_OO1")))),
+        ) * s.derived("m_M").scalar();
+        let shortfall = s.eq32 - interpret(&model, &p32, &s, 1.0);
+        worst = worst.max((shortfall - lacking).norm() / s.eq32.norm().max(1.0));
+        missing = missing.min(lacking.norm() / s.eq32.norm().max(1.0));
+
+        let s = DynScenario::random(4, &small(true), &mut rng);
+        worst = worst.max(rel_err(&interpret(&model, &p25, &s, 1.0), &s.eq24));
+    }
+    assert!(worst <= TOLERANCE, "worst relative error {worst:e}");
+    assert!(
+        second_order > 1e-6,
+        "(26)'s second order is the general form's: {second_order:e}"
+    );
+    assert!(
+        missing > 1e-6,
+        "the vector (32) lacks vanished: {missing:e}"
+    );
 }
 
 /// A cloud's inputs of `equation` as eval's JSON: vectors `[x, y, z]`, tensors as rows, masses.

@@ -7,10 +7,11 @@
 
 use super::CliError;
 use dtilde_codegen::{Kernel, OpCount, Options};
+use dtilde_symbolic::arena::Node;
 use dtilde_symbolic::audit::{self, Comparison, Finding, Note};
 use dtilde_symbolic::explain::Tree;
 use dtilde_symbolic::poly::Term;
-use dtilde_symbolic::{Format, Model, PrintedForm, Renderer, VPoly, Q};
+use dtilde_symbolic::{ExprId, Format, Model, PrintedForm, Renderer, VPoly, Q};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -229,12 +230,70 @@ fn finding(model: &Model, r: &Renderer<'_>, f: &Finding) -> String {
             let reading = if c.matches { "matches" } else { "differs" };
             let _ = writeln!(out, "<p>its nearest reading {reading}:</p>");
         }
-        let printed = Tree::from_arena(model, c.expr).render_items(r);
-        out.push_str(&form(r, None, &printed));
+        out.push_str(&form(r, None, &printed_items(model, r, c.expr)));
         out.push_str(&differences(r, c));
     }
     out.push_str("</div>\n");
     out
+}
+
+/// A printed form as the items of its sum, as written. A sum over bodies, or a mass's reciprocal
+/// outside the composites that name it, has no [`Tree`] (no step of a derivation takes one): a
+/// summand with one is written as text, as an equation's own sum over bodies is, the others in
+/// MathML, so that the page still wraps between them.
+fn printed_items(model: &Model, r: &Renderer<'_>, id: ExprId) -> Vec<String> {
+    if !untreed(model, id, true) {
+        return Tree::from_arena(model, id).render_items(r);
+    }
+    let mut items = Vec::new();
+    summands(model, id, true, &mut items);
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, &item)| {
+            let body = if untreed(model, item, false) {
+                format!("<mtext>{}</mtext>", escape(&audit::written(model, item)))
+            } else {
+                let t = Tree::from_arena(model, item);
+                t.render(r, matches!(t, Tree::Sum(_)))
+            };
+            if i == 0 {
+                body
+            } else {
+                format!("<mo form=\"infix\">+</mo>{body}")
+            }
+        })
+        .collect()
+}
+
+/// The summands of a sum, nested sums flattened (not those a composite names).
+fn summands(model: &Model, id: ExprId, top: bool, out: &mut Vec<ExprId>) {
+    let named = !top && model.composites.iter().any(|c| c.expr == id);
+    match model.arena.node(id) {
+        Node::Sum(items) if !named => {
+            for &i in items {
+                summands(model, i, false, out);
+            }
+        }
+        _ => out.push(id),
+    }
+}
+
+/// Whether an expression holds a sum over bodies or a reciprocal of masses outside the
+/// composites [`Tree::from_arena`] names (`top`: the expression itself is not named).
+fn untreed(model: &Model, id: ExprId, top: bool) -> bool {
+    if !top && model.composites.iter().any(|c| c.expr == id) {
+        return false;
+    }
+    match model.arena.node(id) {
+        Node::MassSum { .. } | Node::Recip(_) => true,
+        Node::Sum(items) => items.iter().any(|&i| untreed(model, i, false)),
+        Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
+            untreed(model, *a, false) || untreed(model, *b, false)
+        }
+        Node::Deriv { expr, .. } => untreed(model, *expr, false),
+        Node::Letter(_) | Node::Scalar(_) | Node::Const(_) => false,
+    }
 }
 
 /// Some canonical terms and their coefficients.

@@ -110,9 +110,19 @@ pub struct Finding {
 
 /// Audits every printed form of `model`, in declaration order.
 pub fn audit(model: &Model) -> Result<Vec<Finding>, Error> {
+    audit_labelled(model, |_| true)
+}
+
+/// Audits the printed forms of `model` whose label `keep` accepts, in declaration order: only
+/// their equations are derived. The forms of one label are kept or left together, so the notes
+/// that compare the forms of one label and mode are those of [`audit`].
+pub fn audit_labelled(model: &Model, keep: impl Fn(&str) -> bool) -> Result<Vec<Finding>, Error> {
     let mut derived: BTreeMap<(&str, &str), Derivation> = BTreeMap::new();
     let mut findings = Vec::with_capacity(model.printed.len());
     for (index, p) in model.printed.iter().enumerate() {
+        if !keep(&p.label) {
+            continue;
+        }
         let key = (p.equation.as_str(), p.mode.as_str());
         if let std::collections::btree_map::Entry::Vacant(e) = derived.entry(key) {
             e.insert(model.derive(&p.equation, &p.mode)?);
@@ -525,6 +535,21 @@ mod tests {
             &c.notes[..],
             [Note::KeepsTruncated { neglected: 1, .. }, Note::GeneralForm]
         ));
+    }
+
+    #[test]
+    fn an_audit_of_some_labels_is_the_full_audit_of_those() {
+        let m = model(
+            "printed \"a\" of e in general = dd[A](p);\nprinted \"b\" of e in still = p;\n\
+             printed \"b\" of e in slow = p;",
+        );
+        let all = audit(&m).unwrap();
+        let some = audit_labelled(&m, |l| l == "b").unwrap();
+        let indices: Vec<usize> = some.iter().map(|f| f.index).collect();
+        assert_eq!(indices, [1, 2]);
+        for f in &some {
+            assert_eq!(f.verdict, all[f.index].verdict);
+        }
     }
 
     #[test]
