@@ -286,7 +286,7 @@ fn untreed(model: &Model, id: ExprId, top: bool) -> bool {
         return false;
     }
     match model.arena.node(id) {
-        Node::MassSum { .. } | Node::Recip(_) => true,
+        Node::MassSum { .. } | Node::Recip(_) | Node::Apply { .. } => true,
         Node::Sum(items) => items.iter().any(|&i| untreed(model, i, false)),
         Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
             untreed(model, *a, false) || untreed(model, *b, false)

@@ -58,7 +58,8 @@ pub fn reduce(
         symbols,
         limits,
     };
-    let mut out = VPoly::zero();
+    // The parts are many and mostly alike: collected by hashing, ordered once.
+    let mut out = crate::collect::Collector::default();
     for (term, q) in &summand.terms {
         let dm = SFactor::Sym(body.element_mass);
         let Some(at) = term.scalar.iter().position(|f| *f == dm) else {
@@ -83,12 +84,12 @@ pub fn reduce(
                 let mut mono = scalar;
                 mono.push(SFactor::Sym(body.mass));
                 mono.sort();
-                out.add_scaled(&term_poly(mono, term.word.clone()), q, limits)?;
+                out.group(&mono).add(&term.word, *q, limits)?;
             }
             1 => {}
             2 => {
                 let part = moments.second(&scalar, &term.word)?;
-                out.add_scaled(&part, q, limits)?;
+                out.add_poly(&part, q, limits)?;
             }
             _ => {
                 return Err(moments.error(&format!(
@@ -98,7 +99,7 @@ pub fn reduce(
             }
         }
     }
-    Ok(out)
+    Ok(out.finish())
 }
 
 /// How many element letters a scalar factor holds.
@@ -109,12 +110,6 @@ fn factor_degree(f: &SFactor, element: VectorId) -> usize {
         SFactor::Triple(a, b, c) => count(&a) + count(&b) + count(&c),
         _ => 0,
     }
-}
-
-fn term_poly(scalar: SMono, word: Vec<Letter>) -> VPoly {
-    let mut p = VPoly::zero();
-    p.terms.insert(crate::poly::Term { scalar, word }, Q::one());
-    p
 }
 
 /// Where one element letter sits in a flattened term.

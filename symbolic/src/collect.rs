@@ -69,6 +69,17 @@ impl Collector {
     }
 }
 
+impl Collector {
+    /// Adds `q · p`, each term to its group.
+    pub(crate) fn add_poly(&mut self, p: &VPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
+        for (t, c) in &p.terms {
+            let c = crate::poly::mul_q(q, c)?;
+            self.group(&t.scalar).add(&t.word, c, limits)?;
+        }
+        Ok(())
+    }
+}
+
 impl Group<'_> {
     /// Adds `q · word`, checking the term limit as [`VPoly`]'s own sums do.
     pub(crate) fn add(

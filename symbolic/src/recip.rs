@@ -82,23 +82,16 @@ pub fn normalize(p: &VPoly, recips: &[Recip], limits: &Limits) -> Result<VPoly, 
         return Ok(p.clone());
     }
     let rules = factor_rules(recips);
-    let mut out = VPoly::zero();
+    let mut out = crate::collect::Collector::default();
+    let mut reduced = Vec::new();
     for (t, q) in &p.terms {
-        let mut reduced = Vec::new();
+        reduced.clear();
         reduce(t.scalar.clone(), *q, &rules, &mut reduced);
-        for (scalar, q) in reduced {
-            let mut one = VPoly::zero();
-            one.terms.insert(
-                crate::poly::Term {
-                    scalar,
-                    word: t.word.clone(),
-                },
-                q,
-            );
-            out.add_scaled(&one, &Q::from(1), limits)?;
+        for (scalar, q) in reduced.drain(..) {
+            out.group(&scalar).add(&t.word, q, limits)?;
         }
     }
-    Ok(out)
+    Ok(out.finish())
 }
 
 /// The table of a model's reciprocals, built while the model is lowered.
