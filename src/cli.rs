@@ -10,6 +10,7 @@ use std::io::Read;
 use std::path::PathBuf;
 
 mod explain;
+pub mod plots;
 mod report;
 pub use explain::explain;
 pub use report::{page as report_page, report};

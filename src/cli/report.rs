@@ -45,6 +45,9 @@ white-space: nowrap; }
 .missing { background: #e4f4e4; }
 .extra { background: #fbe6e0; }
 .extra math { text-decoration: line-through; }
+figure { margin: 1em 0 1.6em 1em; }
+figure svg { display: block; max-width: 100%; height: auto; }
+figcaption { font-size: 0.92em; max-width: 60em; margin-top: 0.4em; }
 ";
 
 /// `dtilde report --out DIR`: writes the page of the model (the paper's, with its printed forms,
@@ -63,7 +66,7 @@ pub fn report(model: Option<&Path>, out: &Path) -> Result<String, CliError> {
 }
 
 /// The text that a page may contain as character data or an attribute value.
-fn escape(s: &str) -> String {
+pub(super) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -129,9 +132,10 @@ pub fn page(model: &Model) -> Result<String, CliError> {
          their counts and the operation counts of its kernel, and the paper's printed forms \
          audited against it. Each form is computed from the model when the page is made.</p>\n",
     );
+    let plots = super::plots::section(model)?;
     let _ = writeln!(
         out,
-        "<nav>\n<ul>\n{nav}</ul>\n</nav>\n{body}</body>\n</html>"
+        "<nav>\n<ul>\n<li><a href=\"#plots\">plots</a></li>\n{nav}</ul>\n</nav>\n{plots}{body}</body>\n</html>"
     );
     Ok(out)
 }
