@@ -391,7 +391,7 @@ fn bad_input_ends_with_status_2_and_one_line() {
         ),
         (
             vec!["diff", paper, paper, "eq9"],
-            "unknown equation `eq9` (the models have: eq7, eq21, eq31, eq16, eq24, eq32)",
+            "unknown equation `eq9` (the models have: eq7, eq21, eq31, eq16, eq24, eq32, inertia_O, d0_inertia_O)",
         ),
         (
             vec!["diff", paper, paper, "--mode", "slow"],

@@ -176,7 +176,21 @@ impl<'a> Merged<'a> {
     fn new(old: &'a Model, new: &Model) -> Merged<'a> {
         let mut model = new.clone();
         let mut vectors = Vec::new();
-        for v in &old.symbols.vectors {
+        for (i, v) in old.symbols.vectors.iter().enumerate() {
+            // The probe of the tensor-valued quantities has no name to find it by: it is the new
+            // model's probe, or one of its own.
+            if old.symbols.probe == Some(dtilde_symbolic::symbols::VectorId(i as u32)) {
+                let id = match model.symbols.probe {
+                    Some(p) => p,
+                    None => {
+                        let id = add_vector(&mut model, old, v);
+                        model.symbols.probe = Some(id);
+                        id
+                    }
+                };
+                vectors.push((id, id));
+                continue;
+            }
             let home_name = &old.symbols.frame(v.home).name;
             let same = model
                 .symbols

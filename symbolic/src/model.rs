@@ -1151,20 +1151,8 @@ impl Lowering {
                 self.arena.mul(a, b).map_err(kind_err)?
             }
             ExprKind::Div(a, b) => {
-                let ExprKind::Int(den) = b.kind else {
-                    return Err(ModelError::new(
-                        b.span,
-                        "`/` needs a nonzero integer literal on its right",
-                    ));
-                };
-                if den == 0 {
-                    return Err(ModelError::new(
-                        b.span,
-                        "`/` needs a nonzero integer literal on its right",
-                    ));
-                }
+                let inv = self.reciprocal(b)?;
                 let a = self.expr(a, order)?;
-                let inv = self.arena.constant(Q::new(1, den as i128));
                 self.arena.mul(inv, a).map_err(kind_err)?
             }
             ExprKind::Cross(a, b) => {
@@ -1180,17 +1168,7 @@ impl Lowering {
                 order: n,
                 expr,
             } => {
-                let f = self.frame(frame)?;
-                let total = order.saturating_add(*n);
-                if total > self.limits.order_limit {
-                    return Err(ModelError::new(
-                        e.span,
-                        format!(
-                            "derivative of order {total} is above the order limit of {}",
-                            self.limits.order_limit
-                        ),
-                    ));
-                }
+                let (f, total) = self.derivative_frame(e, frame, order, *n)?;
                 let inner = self.expr(expr, total)?;
                 self.arena.deriv(f, *n, inner)
             }
@@ -1202,6 +1180,40 @@ impl Lowering {
             ExprKind::Mass(bodies) => self.bodies_expr(e, bodies, false)?,
             ExprKind::Centre(bodies) => self.bodies_expr(e, bodies, true)?,
         })
+    }
+
+    /// The frame of `d[F; n](…)` at derivative order `order`, and the total order, which must
+    /// stay within the order limit.
+    fn derivative_frame(
+        &self,
+        e: &syntax::Expr,
+        frame: &Name,
+        order: u32,
+        n: u32,
+    ) -> Result<(FrameId, u32), ModelError> {
+        let f = self.frame(frame)?;
+        let total = order.saturating_add(n);
+        if total > self.limits.order_limit {
+            return Err(ModelError::new(
+                e.span,
+                format!(
+                    "derivative of order {total} is above the order limit of {}",
+                    self.limits.order_limit
+                ),
+            ));
+        }
+        Ok((f, total))
+    }
+
+    /// `1 / n` for the right side of `/`, which must be a nonzero integer literal.
+    fn reciprocal(&mut self, b: &syntax::Expr) -> Result<ExprId, ModelError> {
+        match b.kind {
+            ExprKind::Int(den) if den != 0 => Ok(self.arena.constant(Q::new(1, den as i128))),
+            _ => Err(ModelError::new(
+                b.span,
+                "`/` needs a nonzero integer literal on its right",
+            )),
+        }
     }
 
     /// The error for a tensor-valued expression where a vector or a scalar must be.

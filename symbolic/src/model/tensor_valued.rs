@@ -173,20 +173,8 @@ impl Lowering {
                 self.arena.mul(s, x).map_err(kind_err)?
             }
             ExprKind::Div(a, b) => {
-                let ExprKind::Int(den) = b.kind else {
-                    return Err(ModelError::new(
-                        b.span,
-                        "`/` needs a nonzero integer literal on its right",
-                    ));
-                };
-                if den == 0 {
-                    return Err(ModelError::new(
-                        b.span,
-                        "`/` needs a nonzero integer literal on its right",
-                    ));
-                }
+                let inv = self.reciprocal(b)?;
                 let x = self.tensor_expr(a, arg, order)?;
-                let inv = self.arena.constant(Q::new(1, den as i128));
                 self.arena.mul(inv, x).map_err(kind_err)?
             }
             ExprKind::Deriv {
@@ -194,17 +182,7 @@ impl Lowering {
                 order: n,
                 expr,
             } => {
-                let f = self.frame(frame)?;
-                let total = order.saturating_add(*n);
-                if total > self.limits.order_limit {
-                    return Err(ModelError::new(
-                        e.span,
-                        format!(
-                            "derivative of order {total} is above the order limit of {}",
-                            self.limits.order_limit
-                        ),
-                    ));
-                }
+                let (f, _) = self.derivative_frame(e, frame, order, *n)?;
                 self.tensor_derivative(expr, f, *n, arg, order)?
             }
             _ => return Err(self.not_a_tensor(e)),
