@@ -110,6 +110,11 @@ impl Arena {
         self.nodes.is_empty()
     }
 
+    /// The id of `node`, if the arena holds it.
+    pub fn find(&self, node: &Node) -> Option<ExprId> {
+        self.memo.get(node).copied()
+    }
+
     fn intern(&mut self, node: Node, kind: Kind) -> ExprId {
         if let Some(&id) = self.memo.get(&node) {
             return id;

@@ -46,20 +46,96 @@ pub struct Body {
     pub element_mass: ScalarId,
 }
 
-/// Σ over the elements of `body` of `summand`, exactly.
+/// Σ over the elements of `body` of `summand`, exactly: what the reduced parts of [`split`]
+/// add up to.
 pub fn reduce(
     body: &Body,
     summand: &VPoly,
     symbols: &Symbols,
     limits: &Limits,
 ) -> Result<VPoly, DeriveError> {
+    let [all, _] = reduce_by_degree(body, summand, symbols, limits, false)?.0;
+    Ok(all)
+}
+
+/// A rule of the second moments that a reduction applied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum MomentRule {
+    /// Σ m r rᵀ = J = ½ tr(I) E − I (and its trace, tr J = ½ tr I).
+    Second,
+    /// Σ m r d̃rᵀ = ½ d̃J − ½ [h×] (and its trace, ½ tr d̃J).
+    Rate,
+    /// Σ m r × d̃r = h.
+    Spin,
+    /// Σ m r × d̃²r = d̃h.
+    SpinRate,
+}
+
+/// A body's summand split by its degree in the element letter and its local derivatives, and
+/// each part's sum over the elements: what [`reduce`] adds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Split {
+    /// The terms of degree 0, 1 and 2 of the summand (each still holding the element's mass);
+    /// they add up to the summand.
+    pub by_degree: [VPoly; 3],
+    /// Σ over the elements of each part: the body's mass times the degree-0 part at the centre
+    /// (the centre's position in place of the element's), zero, and the second moments.
+    pub reduced: [VPoly; 3],
+    /// The rules of the second moments the degree-2 part was reduced by, in their order.
+    pub rules: Vec<MomentRule>,
+}
+
+/// `summand` split by degree in the element of `body`, each part summed over the elements.
+pub fn split(
+    body: &Body,
+    summand: &VPoly,
+    symbols: &Symbols,
+    limits: &Limits,
+) -> Result<Split, DeriveError> {
+    let ([zeroth, second], rules) = reduce_by_degree(body, summand, symbols, limits, true)?;
+    let mut by_degree = [VPoly::zero(), VPoly::zero(), VPoly::zero()];
+    for (term, q) in &summand.terms {
+        let degree = term_degree(body, term);
+        by_degree[degree.min(2)].terms.insert(term.clone(), *q);
+    }
+    Ok(Split {
+        by_degree,
+        reduced: [zeroth, VPoly::zero(), second],
+        rules,
+    })
+}
+
+/// The degree of a term in the element letter of `body` and its local derivatives.
+fn term_degree(body: &Body, term: &crate::poly::Term) -> usize {
+    term.word.iter().filter(|l| l.vector() == body.element).count()
+        + term
+            .scalar
+            .iter()
+            .map(|f| factor_degree(f, body.element))
+            .sum::<usize>()
+}
+
+/// The sums of the degree-0 and degree-2 parts of `summand` (with `apart`; without, their
+/// total first and zero second), and the rules of the second moments applied.
+fn reduce_by_degree(
+    body: &Body,
+    summand: &VPoly,
+    symbols: &Symbols,
+    limits: &Limits,
+    apart: bool,
+) -> Result<([VPoly; 2], Vec<MomentRule>), DeriveError> {
     let moments = Moments {
         body,
         symbols,
         limits,
+        used: Default::default(),
     };
     // The parts are many and mostly alike: collected by hashing, ordered once.
-    let mut out = crate::collect::Collector::default();
+    let mut outs = [
+        crate::collect::Collector::default(),
+        crate::collect::Collector::default(),
+    ];
+    let second = usize::from(apart);
     for (term, q) in &summand.terms {
         let dm = SFactor::Sym(body.element_mass);
         let Some(at) = term.scalar.iter().position(|f| *f == dm) else {
@@ -74,24 +150,19 @@ pub fn reduce(
         if term.word.iter().any(|l| l.is_applied() && element(l)) {
             return Err(moments.error("applies a tensor to the element's position"));
         }
-        let degree = term.word.iter().filter(|l| element(l)).count()
-            + scalar
-                .iter()
-                .map(|f| factor_degree(f, body.element))
-                .sum::<usize>();
-        match degree {
+        match term_degree(body, term) {
             0 => {
                 let mut mono = scalar;
                 mono.push(SFactor::Sym(body.mass));
                 mono.sort();
-                out.group(&mono).add(&term.word, *q, limits)?;
+                outs[0].group(&mono).add(&term.word, *q, limits)?;
             }
             1 => {}
             2 => {
                 let part = moments.second(&scalar, &term.word)?;
-                out.add_poly(&part, q, limits)?;
+                outs[second].add_poly(&part, q, limits)?;
             }
-            _ => {
+            degree => {
                 return Err(moments.error(&format!(
                     "has a term of degree {degree} in the element's position and its rates: \
                      moments above the second are not carried"
@@ -99,7 +170,9 @@ pub fn reduce(
             }
         }
     }
-    Ok(out.finish())
+    let [a, b] = outs;
+    let rules = moments.used.into_inner().into_iter().collect();
+    Ok(([a.finish(), b.finish()], rules))
 }
 
 /// How many element letters a scalar factor holds.
@@ -127,6 +200,8 @@ struct Moments<'a> {
     body: &'a Body,
     symbols: &'a Symbols,
     limits: &'a Limits,
+    /// The rules applied so far.
+    used: std::cell::RefCell<std::collections::BTreeSet<MomentRule>>,
 }
 
 impl Moments<'_> {
@@ -135,6 +210,10 @@ impl Moments<'_> {
             body: self.body.name.clone(),
             problem: problem.to_string(),
         }
+    }
+
+    fn note(&self, rule: MomentRule) {
+        self.used.borrow_mut().insert(rule);
     }
 
     fn is_element(&self, l: Letter) -> bool {
@@ -167,8 +246,12 @@ impl Moments<'_> {
     fn apply(&self, u: Letter, v: Letter, c: &VPoly) -> Result<VPoly, DeriveError> {
         let lim = self.limits;
         match (u.order(), v.order()) {
-            (0, 0) => self.j(0, c),
+            (0, 0) => {
+                self.note(MomentRule::Second);
+                self.j(0, c)
+            }
             (0, 1) | (1, 0) => {
+                self.note(MomentRule::Rate);
                 // Σ m r d̃rᵀ = ½ d̃J − ½ [h×]; its transpose has + ½ [h×].
                 let mut out = VPoly::zero();
                 out.add_scaled(&self.j(1, c)?, &Q::new(1, 2), lim)?;
@@ -189,6 +272,11 @@ impl Moments<'_> {
         }) else {
             return Err(self.unsupported(u, v));
         };
+        self.note(if order == 0 {
+            MomentRule::Second
+        } else {
+            MomentRule::Rate
+        });
         let Some(t) = self.tensor(order) else {
             return Ok(SPoly::default());
         };
@@ -213,6 +301,11 @@ impl Moments<'_> {
             (2, 0) => (-1, 1),
             _ => return Err(self.unsupported(u, v)),
         };
+        self.note(if order == 0 {
+            MomentRule::Spin
+        } else {
+            MomentRule::SpinRate
+        });
         let mut out = VPoly::zero();
         out.add_scaled(&self.spin(order), &Q::from(sign), self.limits)?;
         Ok(out)

@@ -12,13 +12,15 @@
 //! engine's modes do.
 
 mod describe;
+mod sums;
 mod tree;
 
 pub use tree::Tree;
 
 use crate::arena::Kind;
+use crate::bodies::MomentRule;
 use crate::mode::Truncation;
-use crate::model::{Error, Model};
+use crate::model::{Derivation, Error, Model};
 use crate::poly::{VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId};
 use num_traits::One;
@@ -28,6 +30,36 @@ use num_traits::One;
 pub enum Rule {
     /// The quantity as the model writes it.
     Quantity,
+    /// A tensor-valued quantity X, shown as X u for a vector u constant in the root frame, and
+    /// lowered by (X + Y) u = X u + Y u and (d̃F X) u = d̃F (X u) − X (d̃F u) in these frames.
+    Tensor(Vec<FrameId>),
+    /// In each body's summand (by body index), the element j at the body's centre plus the
+    /// element letter: j = at + r.
+    Element(Vec<(u32, Tree)>),
+    /// Each body's summand expanded by the engine.
+    Expand,
+    /// Each body's summand split by its degree in the element letter and its local derivatives.
+    Degrees,
+    /// Degree 0 is the body's mass at its centre (`zeroth`), degree 1 vanishes (`first`).
+    LowDegrees {
+        /// Whether a degree-0 sum was reduced.
+        zeroth: bool,
+        /// Whether a degree-1 sum vanished.
+        first: bool,
+    },
+    /// The degree-2 sums reduced to the second moments, by these rules.
+    Moments(Vec<MomentRule>),
+    /// Each body's reduced parts added.
+    BodyParts,
+    /// The bodies' parts added, the derivatives in these frames still around them carried out,
+    /// the reciprocals of sums of masses normalized (when `recips`), like terms collected: the
+    /// canonical form of [`Model::derive`].
+    Summed {
+        /// The frames of the derivatives carried out.
+        derivatives: Vec<FrameId>,
+        /// Whether reciprocals of sums of masses occur.
+        recips: bool,
+    },
     /// Composite vectors written out as their definitions.
     Composites(Vec<(String, Tree)>),
     /// A derivative of order n written as n derivatives of order one, in these frames and orders.
@@ -126,12 +158,22 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
     // First, so that a derivation past the engine's limits is reported before any rewriting.
     let derived = model.derive(equation, mode)?;
     let eq = model.equation(equation)?;
-    if crate::audit::has_mass_sum(model, eq.expr) {
-        return Err(Error::Unsupported(format!(
-            "`{equation}` sums over the elements of bodies or applies tensors, which `explain` does not show step by step yet: `show` gives its reduced form"
-        )));
-    }
     let m = model.mode(mode)?;
+    let mut steps = if crate::audit::has_mass_sum(model, eq.expr) {
+        sums::steps(model, eq, &derived)?
+    } else {
+        derivatives(model, eq, &derived)
+    };
+    mode_steps(m, &derived, &mut steps);
+    Ok(Explanation {
+        equation: derived.equation,
+        mode: derived.mode,
+        steps,
+    })
+}
+
+/// The steps of a quantity without sums over bodies, up to the collected terms.
+fn derivatives(model: &Model, eq: &crate::model::Equation, derived: &Derivation) -> Vec<Step> {
     let mut steps = Vec::new();
     let mut t = Tree::from_arena(model, eq.expr);
     steps.push(Step {
@@ -170,7 +212,11 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
         rule: Rule::Collect,
         form: Form::Canonical(derived.full.clone()),
     });
+    steps
+}
 
+/// The mode's steps after the derived form: its zeroes substituted, its truncation.
+fn mode_steps(m: &crate::mode::Mode, derived: &Derivation, steps: &mut Vec<Step>) {
     let occurring = derived.full.letters();
     let letters: Vec<Letter> = occurring.iter().copied().filter(|&l| m.zeroes(l)).collect();
     let scalars: Vec<ScalarId> = derived
@@ -210,11 +256,6 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
             form: Form::Canonical(applied.kept.clone()),
         });
     }
-    Ok(Explanation {
-        equation: derived.equation,
-        mode: derived.mode,
-        steps,
-    })
 }
 
 /// Every composite replaced by its definition, the names recorded in the order met.
@@ -243,7 +284,14 @@ fn classify(model: &Model, frame: FrameId, order: u32, expr: &Tree) -> Option<Cl
             let to = towards(model, frame, model.symbols.home(*l));
             Class::Transport(model.symbols.frame(frame).depth, frame, to)
         }
-        Tree::Zero(_) | Tree::Composite(..) | Tree::Deriv { .. } => return None,
+        Tree::Zero(_)
+        | Tree::Composite(..)
+        | Tree::Deriv { .. }
+        | Tree::Recip(_)
+        | Tree::Apply(..)
+        | Tree::MassSum { .. }
+        | Tree::Poly(_)
+        | Tree::Parts(_) => return None,
     })
 }
 

@@ -118,6 +118,7 @@ enum Disp {
 pub struct Renderer<'a> {
     symbols: &'a Symbols,
     recips: &'a [crate::recip::Recip],
+    bodies: Vec<String>,
     format: Format,
     composites: Vec<(String, Vec<(Letter, Q)>)>,
 }
@@ -128,6 +129,7 @@ impl<'a> Renderer<'a> {
         Renderer {
             symbols: &model.symbols,
             recips: &model.recips.recips,
+            bodies: model.bodies.iter().map(|b| b.name.clone()).collect(),
             format,
             composites: model.linear_composites(),
         }
@@ -301,6 +303,26 @@ impl<'a> Renderer<'a> {
     }
 
     /// `s` in brackets.
+    /// The reciprocals of sums of masses the model divides by.
+    pub(crate) fn recips(&self) -> &[crate::recip::Recip] {
+        self.recips
+    }
+
+    /// The name of the model's body `body`.
+    pub(crate) fn body_name(&self, body: u32) -> String {
+        self.bodies[body as usize].clone()
+    }
+
+    /// The sum over the elements of body `body`, before its summand.
+    pub(crate) fn sum_over(&self, body: &str) -> String {
+        match self.format {
+            Format::Unicode => format!("Σ_{body} "),
+            Format::Ascii => format!("sum_{body} "),
+            Format::Latex => format!("\\sum_{{{body}}} "),
+            Format::MathMl => format!("<msub>{}{}</msub>", mathml::op("∑"), mathml::ident(body)),
+        }
+    }
+
     pub(crate) fn paren(&self, s: String) -> String {
         match self.format {
             Format::Latex => format!("\\left({s}\\right)"),

@@ -9,7 +9,7 @@ use crate::symbols::FrameId;
 use num_traits::One;
 
 /// A placeholder vector (`a`, `x`) in the notation of the renderer.
-fn var(name: &str) -> Tree {
+pub(super) fn var(name: &str) -> Tree {
     Tree::Composite(name.into(), Box::new(Tree::Zero(Kind::Vector)))
 }
 
@@ -30,7 +30,7 @@ fn plus(items: Vec<Tree>) -> Tree {
 }
 
 /// `lhs = rhs` as inline math.
-fn equation(r: &Renderer<'_>, lhs: &Tree, rhs: &Tree) -> String {
+pub(super) fn equation(r: &Renderer<'_>, lhs: &Tree, rhs: &Tree) -> String {
     r.inline(&format!(
         "{}{}{}",
         lhs.render(r, false),
@@ -64,6 +64,14 @@ impl Step {
         let (a, b, c, x) = (var("a"), var("b"), var("c"), var("x"));
         match &self.rule {
             Rule::Quantity => "the quantity, as the model writes it".into(),
+            rule @ (Rule::Tensor(_)
+            | Rule::Element(_)
+            | Rule::Expand
+            | Rule::Degrees
+            | Rule::LowDegrees { .. }
+            | Rule::Moments(_)
+            | Rule::BodyParts
+            | Rule::Summed { .. }) => super::sums::describe(rule, &self.form, r),
             Rule::Composites(defs) => {
                 let defs = defs.iter().map(|(name, def)| equation(r, &var(name), def));
                 format!(

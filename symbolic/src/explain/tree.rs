@@ -12,7 +12,7 @@ use crate::error::DeriveError;
 use crate::model::Model;
 use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
 use crate::render::Renderer;
-use crate::symbols::{FrameId, Letter, ScalarId};
+use crate::symbols::{FrameId, Letter, ScalarId, TensorLetter};
 use num_traits::{One, Zero};
 use std::collections::HashMap;
 
@@ -37,6 +37,21 @@ pub enum Tree {
     Cross(Box<Tree>, Box<Tree>),
     /// A dot product.
     Dot(Box<Tree>, Box<Tree>),
+    /// The reciprocal of a sum of masses, by its index in the model's table.
+    Recip(u32),
+    /// A tensor atom applied to a vector.
+    Apply(TensorLetter, Box<Tree>),
+    /// The sum over the elements of one body (by its index in the model) of a summand.
+    MassSum {
+        /// The body.
+        body: u32,
+        /// The summand, in which the element is the body's element letter.
+        summand: Box<Tree>,
+    },
+    /// A canonical form standing as an operand: an expanded summand, a body's reduced part.
+    Poly(VPoly),
+    /// The parts of one body's sum, added: its sums by degree, then their reductions.
+    Parts(Vec<Tree>),
     /// The `order`-th local derivative in `frame`, not yet carried out.
     Deriv {
         /// The frame it is seen from.
@@ -52,21 +67,43 @@ impl Tree {
     /// The tree of an arena expression, as the model writes it: composites named, nested sums
     /// flattened, constant factors written as coefficients.
     pub fn from_arena(model: &Model, id: ExprId) -> Tree {
-        let names: HashMap<ExprId, &str> = model
-            .composites
-            .iter()
-            .rev() // the first of two composites with one definition names it
-            .map(|c| (c.expr, c.name.as_str()))
-            .collect();
+        convert(&model.arena, &composite_names(model), id, true).tidy(model)
+    }
+
+    /// The tree of an arena expression with sums over bodies, as the model writes it; with
+    /// `elements`, the element's position in each summand (its centre plus the element letter)
+    /// named `j`, as `sum j in (…)` names it.
+    pub fn from_arena_sums(model: &Model, id: ExprId, elements: bool) -> Tree {
+        let mut names = composite_names(model);
+        for body in model.bodies.iter().filter(|_| elements) {
+            let r = model.symbols.letter(body.element, 0);
+            let Some(r) = model.arena.find(&Node::Letter(r)) else {
+                continue;
+            };
+            let position = match body.at {
+                Some(at) => model.arena.find(&Node::Sum(vec![at, r])),
+                None => Some(r),
+            };
+            if let Some(p) = position {
+                names.insert(p, "j");
+            }
+        }
         convert(&model.arena, &names, id, true).tidy(model)
     }
+
 
     /// Whether the tree is a vector or a scalar.
     pub fn kind(&self) -> Kind {
         match self {
             Tree::Zero(k) => *k,
-            Tree::Letter(_) | Tree::Composite(..) | Tree::Cross(..) => Kind::Vector,
-            Tree::Scalar(_) | Tree::Const(_) | Tree::Dot(..) => Kind::Scalar,
+            Tree::Letter(_)
+            | Tree::Composite(..)
+            | Tree::Cross(..)
+            | Tree::Apply(..)
+            | Tree::MassSum { .. }
+            | Tree::Parts(_)
+            | Tree::Poly(_) => Kind::Vector,
+            Tree::Scalar(_) | Tree::Const(_) | Tree::Dot(..) | Tree::Recip(_) => Kind::Scalar,
             Tree::Sum(items) => items[0].1.kind(),
             Tree::Mul(_, x) | Tree::Deriv { expr: x, .. } => x.kind(),
         }
@@ -85,9 +122,18 @@ impl Tree {
     /// The operands of the tree's top node.
     pub fn children(&self) -> Vec<&Tree> {
         match self {
-            Tree::Zero(_) | Tree::Letter(_) | Tree::Scalar(_) | Tree::Const(_) => Vec::new(),
-            Tree::Composite(_, t) | Tree::Deriv { expr: t, .. } => vec![t],
+            Tree::Zero(_)
+            | Tree::Letter(_)
+            | Tree::Scalar(_)
+            | Tree::Const(_)
+            | Tree::Recip(_)
+            | Tree::Poly(_) => Vec::new(),
+            Tree::Composite(_, t)
+            | Tree::Deriv { expr: t, .. }
+            | Tree::Apply(_, t)
+            | Tree::MassSum { summand: t, .. } => vec![t],
             Tree::Sum(items) => items.iter().map(|(_, t)| t).collect(),
+            Tree::Parts(items) => items.iter().collect(),
             Tree::Mul(a, b) | Tree::Cross(a, b) | Tree::Dot(a, b) => vec![a, b],
         }
     }
@@ -96,7 +142,18 @@ impl Tree {
     pub fn map_children(&self, f: &mut dyn FnMut(&Tree) -> Tree) -> Tree {
         let mut two = |a: &Tree, b: &Tree| (Box::new(f(a)), Box::new(f(b)));
         match self {
-            Tree::Zero(_) | Tree::Letter(_) | Tree::Scalar(_) | Tree::Const(_) => self.clone(),
+            Tree::Zero(_)
+            | Tree::Letter(_)
+            | Tree::Scalar(_)
+            | Tree::Const(_)
+            | Tree::Recip(_)
+            | Tree::Poly(_) => self.clone(),
+            Tree::Apply(t, x) => Tree::Apply(*t, Box::new(f(x))),
+            Tree::Parts(items) => Tree::Parts(items.iter().map(|t| f(t)).collect()),
+            Tree::MassSum { body, summand } => Tree::MassSum {
+                body: *body,
+                summand: Box::new(f(summand)),
+            },
             Tree::Mul(a, b) => {
                 let (a, b) = two(a, b);
                 Tree::Mul(a, b)
@@ -169,7 +226,7 @@ impl Tree {
     pub fn expand(&self, model: &Model) -> Result<Expanded, DeriveError> {
         let limits = model.limits.fresh();
         let diff = Differentiator::new(&model.symbols, limits.clone());
-        expand(self, &diff, &limits)
+        expand(self, model, &diff, &limits)
     }
 
     /// The tree rendered; `nested` brackets a sum or a product, as an operand needs.
@@ -181,6 +238,32 @@ impl Tree {
             Tree::Composite(name, _) => r.symbol(name, true),
             Tree::Scalar(s) => r.scalar(*s),
             Tree::Const(q) => r.rational(q),
+            Tree::Recip(i) => {
+                let masses = &r.recips()[*i as usize].masses;
+                let names: Vec<Tree> = masses.iter().map(|&m| Tree::Scalar(m)).collect();
+                let sum = Tree::Sum(names.into_iter().map(|m| (Q::one(), m)).collect());
+                format!("1/{}", sum.render(r, true))
+            }
+            Tree::Apply(t, x) => bracket(format!("{} {}", r.tensor_letter(*t), x.render(r, true))),
+            Tree::MassSum { body, summand } => {
+                let inner = match &**summand {
+                    Tree::Sum(_) => true,
+                    Tree::Poly(p) => p.len() > 1,
+                    _ => false,
+                };
+                format!(
+                    "{}{}",
+                    r.sum_over(&r.body_name(*body)),
+                    summand.render(r, inner)
+                )
+            }
+            Tree::Poly(p) if p.len() > 1 => bracket(r.display(p)),
+            Tree::Parts(items) if items.len() == 1 => items[0].render(r, nested),
+            Tree::Parts(items) => {
+                let sum = Tree::Sum(items.iter().map(|t| (Q::one(), t.clone())).collect());
+                r.paren(sum.render_items(r).concat())
+            }
+            Tree::Poly(p) => r.display(p),
             Tree::Sum(_) => bracket(self.render_items(r).concat()),
             Tree::Mul(s, x) => bracket(format!("{} {}", s.render(r, true), x.render(r, true))),
             Tree::Cross(a, b) => bracket(format!(
@@ -215,11 +298,27 @@ impl Tree {
             Tree::Sum(items) => r.signed_items(
                 items
                     .iter()
-                    .map(|(q, t)| (*q, t.render(r, matches!(t, Tree::Sum(_))))),
+                    .map(|(q, t)| {
+                        let nested = match t {
+                            Tree::Sum(_) | Tree::Parts(_) => true,
+                            Tree::Poly(p) => p.len() > 1,
+                            _ => false,
+                        };
+                        (*q, t.render(r, nested))
+                    }),
             ),
             other => vec![other.render(r, false)],
         }
     }
+}
+
+fn composite_names(model: &Model) -> HashMap<ExprId, &str> {
+    model
+        .composites
+        .iter()
+        .rev() // the first of two composites with one definition names it
+        .map(|c| (c.expr, c.name.as_str()))
+        .collect()
 }
 
 /// An arena node as a tree; `top` keeps the equation itself from being named as a composite.
@@ -241,9 +340,12 @@ fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) 
             order: *order,
             expr: sub(*expr),
         },
-        // `explain` refuses equations with sums over bodies or tensors before it builds a tree.
-        Node::Recip(_) => Tree::Zero(Kind::Scalar),
-        Node::MassSum { .. } | Node::Apply { .. } => Tree::Zero(Kind::Vector),
+        Node::Recip(r) => Tree::Recip(*r),
+        Node::Apply { tensor, arg } => Tree::Apply(*tensor, sub(*arg)),
+        Node::MassSum { body, summand } => Tree::MassSum {
+            body: *body,
+            summand: sub(*summand),
+        },
     };
     match names.get(&id) {
         Some(name) if !top => Tree::Composite(name.to_string(), Box::new(tree)),
@@ -251,9 +353,34 @@ fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) 
     }
 }
 
-fn expand(t: &Tree, diff: &Differentiator<'_>, lim: &Limits) -> Result<Expanded, DeriveError> {
-    let go = |x: &Tree| expand(x, diff, lim);
+fn expand(
+    t: &Tree,
+    model: &Model,
+    diff: &Differentiator<'_>,
+    lim: &Limits,
+) -> Result<Expanded, DeriveError> {
+    let go = |x: &Tree| expand(x, model, diff, lim);
+    let vector = |x: &Tree| match go(x)? {
+        Expanded::Vector(v) => Ok(v),
+        Expanded::Scalar(_) => unreachable!("the operand is a vector"),
+    };
     Ok(match t {
+        Tree::Recip(r) => Expanded::Scalar(SPoly::factor(SFactor::Recip(*r))),
+        Tree::Apply(tensor, x) => Expanded::Vector(crate::tensor::apply(*tensor, &vector(x)?, lim)?),
+        Tree::MassSum { body, summand } => Expanded::Vector(crate::bodies::reduce(
+            &model.bodies[*body as usize],
+            &vector(summand)?,
+            &model.symbols,
+            lim,
+        )?),
+        Tree::Poly(p) => Expanded::Vector(p.clone()),
+        Tree::Parts(items) => {
+            let mut acc = VPoly::zero();
+            for item in items {
+                acc.add_scaled(&vector(item)?, &Q::one(), lim)?;
+            }
+            Expanded::Vector(acc)
+        }
         Tree::Zero(Kind::Vector) => Expanded::Vector(VPoly::zero()),
         Tree::Zero(Kind::Scalar) => Expanded::Scalar(SPoly::default()),
         Tree::Letter(l) => Expanded::Vector(VPoly::letter(*l)),
