@@ -1,10 +1,13 @@
 //! `dtilde explain`: every step keeps the value of the one before it (the mode's steps excepted,
 //! which are checked against what the mode assumes), the last step is the form `show` prints,
-//! and the derivation of eq7 is guarded by snapshots in every mode.
+//! and the derivation of eq7 is guarded by snapshots in every mode, that of eq16 (a sum over
+//! bodies) in `fixed`.
 
 use dtilde::cli::{explain, show};
-use dtilde::symbolic::explain::{explain as steps_of, Form, Rule};
+use dtilde::symbolic::bodies;
+use dtilde::symbolic::explain::{explain as steps_of, Form, Rule, Tree};
 use dtilde::symbolic::mode::degree;
+use dtilde::symbolic::recip;
 use dtilde::symbolic::{chain_model, Assignment, Expanded, Format, Model, VPoly, Q};
 use nalgebra::Vector3;
 use rand::rngs::StdRng;
@@ -13,14 +16,19 @@ use rand::{Rng, SeedableRng};
 const EQUATIONS: [&str; 3] = ["eq7", "eq21", "eq31"];
 const MODES: [&str; 3] = ["general", "fixed", "limited"];
 const POINTS: usize = 20;
+/// The quantities with sums over bodies, the last two tensor-valued.
+const SUMS: [&str; 5] = ["eq16", "eq24", "eq32", "inertia_O", "d0_inertia_O"];
 
-/// The value of each step: an intermediate form through the engine's expansion, a canonical
-/// form as it is.
+/// The value of each step: an intermediate form through the engine's expansion (a sum over a
+/// body by the engine's reduction), its reciprocals of masses normalized, a canonical form as
+/// it is.
 fn values(model: &Model, equation: &str, mode: &str) -> Vec<(Rule, VPoly)> {
     let explanation = steps_of(model, equation, mode).unwrap();
     let value = |form: &Form| match form {
         Form::Tree(t) => match t.expand(model).unwrap() {
-            Expanded::Vector(v) => v,
+            Expanded::Vector(v) => {
+                recip::normalize(&v, &model.recips.recips, &model.limits).unwrap()
+            }
             Expanded::Scalar(_) => panic!("{equation}: a step became a scalar"),
         },
         Form::Canonical(p) => p.clone(),
@@ -32,16 +40,22 @@ fn values(model: &Model, equation: &str, mode: &str) -> Vec<(Rule, VPoly)> {
         .collect()
 }
 
-/// Random inputs for every letter of `forms`.
-fn random_point(rng: &mut StdRng, forms: &[&VPoly]) -> Assignment<f64> {
+/// Random inputs for every letter of `forms`, positive masses, and the reciprocals of their
+/// sums.
+fn random_point(model: &Model, rng: &mut StdRng, forms: &[&VPoly]) -> Assignment<f64> {
     let mut a = Assignment::default();
     for form in forms {
         for l in form.letters() {
             let mut c = || rng.random_range(-2.0..2.0);
             a.vectors.entry(l).or_insert(Vector3::new(c(), c(), c()));
         }
-        for s in form.scalar_symbols() {
+        for s in model.input_scalars(form) {
             a.scalars.entry(s).or_insert(rng.random_range(0.5..3.0));
+        }
+        for r in form.recips() {
+            let masses = &model.recips.recips[r as usize].masses;
+            let sum: f64 = masses.iter().map(|m| a.scalars[m]).sum();
+            a.recips.insert(r, 1.0 / sum);
         }
     }
     a
@@ -57,13 +71,13 @@ fn check_values(model: &Model, equation: &str, mode: &str, rng: &mut StdRng) {
     let steps = values(model, equation, mode);
     let collected = steps
         .iter()
-        .position(|(r, _)| *r == Rule::Collect)
+        .position(|(r, _)| matches!(r, Rule::Collect | Rule::Summed { .. }))
         .expect("a collect step");
     // Up to the collected terms, every step is the same value, numerically and exactly.
     for pair in steps[..=collected].windows(2) {
         let ((_, before), (rule, after)) = (&pair[0], &pair[1]);
         for _ in 0..POINTS {
-            let point = random_point(rng, &[before, after]);
+            let point = random_point(model, rng, &[before, after]);
             let what = format!("{equation} [{mode}] at {rule:?}");
             assert_close(point.eval(before), point.eval(after), &what);
         }
@@ -77,7 +91,7 @@ fn check_values(model: &Model, equation: &str, mode: &str, rng: &mut StdRng) {
         match rule {
             Rule::Zero { letters, .. } => {
                 for _ in 0..POINTS {
-                    let mut point = random_point(rng, &[previous]);
+                    let mut point = random_point(model, rng, &[previous]);
                     point.vectors.retain(|l, _| !mode_model.zeroes(*l));
                     assert_close(point.eval(previous), point.eval(form), "zeroes substituted");
                 }
@@ -150,4 +164,122 @@ fn eq7_step_by_step() {
         let text = explain(&model, "eq7", mode, Format::Unicode).unwrap();
         insta::assert_snapshot!(format!("explain_eq7_{mode}_unicode"), text);
     }
+}
+
+#[test]
+fn every_step_of_a_sum_over_bodies_keeps_the_value() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let model = Model::paper();
+    for eq in SUMS {
+        check_values(&model, eq, "fixed", &mut rng);
+    }
+    for mode in ["general", "limited"] {
+        check_values(&model, "eq16", mode, &mut rng);
+        check_values(&model, "eq32", mode, &mut rng);
+    }
+}
+
+/// The sums over bodies of a tree, with their coefficients, where the tree is a linear
+/// combination of them (`None` where a derivative or another operation stands around them).
+fn sums(t: &Tree) -> Option<Vec<(Q, u32, VPoly)>> {
+    match t {
+        Tree::MassSum { body, summand } => match &**summand {
+            Tree::Poly(p) => Some(vec![(Q::from(1), *body, p.clone())]),
+            _ => None,
+        },
+        Tree::Sum(items) => {
+            let mut out = Vec::new();
+            for (q, x) in items {
+                for (r, b, p) in sums(x)? {
+                    out.push((*q * r, b, p));
+                }
+            }
+            Some(out)
+        }
+        _ => None,
+    }
+}
+
+/// Each body's expanded summand is exactly the sum of its parts by degree; where the quantity
+/// is a linear combination of the sums, their reduced parts add up to `derive`'s form.
+#[test]
+fn the_degree_parts_add_up_to_the_summand_and_the_reductions_to_the_derived_form() {
+    let model = Model::paper();
+    for eq in SUMS {
+        let explanation = steps_of(&model, eq, "fixed").unwrap();
+        let expanded = explanation
+            .steps
+            .iter()
+            .find(|s| s.rule == Rule::Expand)
+            .expect("an expansion step");
+        let Form::Tree(t) = &expanded.form else {
+            panic!("{eq}: the expanded summands are a tree")
+        };
+        let mut every = Vec::new();
+        collect_sums(t, &mut every);
+        assert!(!every.is_empty(), "{eq}: sums over bodies");
+        let mut total = VPoly::zero();
+        for (body, summand) in &every {
+            let b = &model.bodies[*body as usize];
+            let split = bodies::split(b, summand, &model.symbols, &model.limits).unwrap();
+            let mut parts = VPoly::zero();
+            for p in &split.by_degree {
+                parts.add_scaled(p, &Q::from(1), &model.limits).unwrap();
+            }
+            assert_eq!(&parts, summand, "{eq}: the degree parts of {}", b.name);
+            assert!(split.reduced[1].is_empty(), "{eq}: degree 1 vanishes");
+            let reduced = bodies::reduce(b, summand, &model.symbols, &model.limits).unwrap();
+            let mut both = split.reduced[0].clone();
+            both.add_scaled(&split.reduced[2], &Q::from(1), &model.limits)
+                .unwrap();
+            assert_eq!(both, reduced, "{eq}: the reduced parts of {}", b.name);
+        }
+        if let Some(linear) = sums(t) {
+            for (q, body, summand) in linear {
+                let b = &model.bodies[body as usize];
+                let reduced = bodies::reduce(b, &summand, &model.symbols, &model.limits).unwrap();
+                total.add_scaled(&reduced, &q, &model.limits).unwrap();
+            }
+            let total = recip::normalize(&total, &model.recips.recips, &model.limits).unwrap();
+            assert_eq!(total, model.derive(eq, "fixed").unwrap().full, "{eq}");
+        } else {
+            assert_eq!(
+                eq, "d0_inertia_O",
+                "only the derivative is not a combination of sums"
+            );
+        }
+    }
+}
+
+fn collect_sums(t: &Tree, out: &mut Vec<(u32, VPoly)>) {
+    match t {
+        Tree::MassSum { body, summand } => {
+            if let Tree::Poly(p) = &**summand {
+                out.push((*body, p.clone()));
+            }
+        }
+        other => other
+            .children()
+            .into_iter()
+            .for_each(|c| collect_sums(c, out)),
+    }
+}
+
+#[test]
+fn a_sum_over_bodies_ends_on_the_form_show_prints() {
+    let model = Model::paper();
+    for eq in SUMS {
+        let shown = show(&model, eq, "fixed", Format::Unicode).unwrap();
+        let explained = explain(&model, eq, "fixed", Format::Unicode).unwrap();
+        let last = explained.lines().last().unwrap().trim_start();
+        let form = shown.lines().find(|l| l.starts_with("= ")).unwrap();
+        assert_eq!(last, form, "{eq}");
+    }
+}
+
+#[test]
+fn eq16_step_by_step() {
+    let model = Model::paper();
+    let text = explain(&model, "eq16", "fixed", Format::Unicode).unwrap();
+    insta::assert_snapshot!("explain_eq16_fixed_unicode", text);
 }

@@ -18,7 +18,12 @@ pub fn explain(
     for (i, step) in explanation.steps.iter().enumerate() {
         let equals = if i == 0 { "" } else { "= " };
         out.push_str(&format!("({}) {}\n", i + 1, step.describe(&r)));
-        out.push_str(&format!("    {equals}{}\n", step.expression(&r)));
+        // A sum over bodies a body a line, aligned under the first.
+        for (k, line) in step.expression_lines(&r).iter().enumerate() {
+            let lead = if k == 0 { equals } else { "  " };
+            let lead = if i == 0 && k > 0 { "" } else { lead };
+            out.push_str(&format!("    {lead}{line}\n"));
+        }
     }
     Ok(out)
 }

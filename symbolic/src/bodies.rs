@@ -107,7 +107,10 @@ pub fn split(
 
 /// The degree of a term in the element letter of `body` and its local derivatives.
 fn term_degree(body: &Body, term: &crate::poly::Term) -> usize {
-    term.word.iter().filter(|l| l.vector() == body.element).count()
+    term.word
+        .iter()
+        .filter(|l| l.vector() == body.element)
+        .count()
         + term
             .scalar
             .iter()

@@ -71,7 +71,12 @@ impl Collector {
 
 impl Collector {
     /// Adds `q · p`, each term to its group.
-    pub(crate) fn add_poly(&mut self, p: &VPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
+    pub(crate) fn add_poly(
+        &mut self,
+        p: &VPoly,
+        q: &Q,
+        limits: &Limits,
+    ) -> Result<(), DeriveError> {
         for (t, c) in &p.terms {
             let c = crate::poly::mul_q(q, c)?;
             self.group(&t.scalar).add(&t.word, c, limits)?;

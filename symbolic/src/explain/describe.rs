@@ -222,6 +222,23 @@ impl Step {
         }
     }
 
+    /// The expression after the step as lines: a form with sums over bodies one body (one
+    /// item of its outermost sum) a line, each line after the first with the sign that joins
+    /// it; any other form one line, as [`Step::expression`].
+    pub fn expression_lines(&self, r: &Renderer<'_>) -> Vec<String> {
+        match &self.form {
+            Form::Tree(t @ Tree::Sum(_))
+                if t.any(&|x| matches!(x, Tree::MassSum { .. } | Tree::Parts(_))) =>
+            {
+                t.render_items(r)
+                    .into_iter()
+                    .map(|s| s.trim_start().to_string())
+                    .collect()
+            }
+            _ => vec![self.expression(r)],
+        }
+    }
+
     /// The expression after the step: an intermediate form as written, a canonical form as
     /// `show` displays it.
     pub fn expression(&self, r: &Renderer<'_>) -> String {

@@ -5,17 +5,22 @@
 
 use super::describe::{equation, var};
 use super::{Form, Rule, Step, Tree};
-use crate::poly::Q;
-use crate::render::Renderer;
-use num_traits::One;
-use crate::bodies::{self, MomentRule, Split};
 use crate::arena::{Expanded, Kind};
+use crate::bodies::{self, MomentRule, Split};
+use crate::error::DeriveError;
 use crate::model::{Derivation, Equation, Error, Model, Shape};
-use crate::poly::VPoly;
+use crate::poly::Q;
+use crate::poly::{Limits, VPoly};
+use crate::render::Renderer;
 use crate::symbols::FrameId;
+use num_traits::One;
 
 /// The steps up to the derived form before the mode: the quantity, then the sums reduced.
-pub(super) fn steps(model: &Model, eq: &Equation, derived: &Derivation) -> Result<Vec<Step>, Error> {
+pub(super) fn steps(
+    model: &Model,
+    eq: &Equation,
+    derived: &Derivation,
+) -> Result<Vec<Step>, Error> {
     let mut steps = Vec::new();
     // A tensor's lowering writes the element's offset from the point itself: no `j` to name.
     let mut t = Tree::from_arena_sums(model, eq.expr, eq.shape != Shape::Tensor);
@@ -49,17 +54,15 @@ pub(super) fn steps(model: &Model, eq: &Equation, derived: &Derivation) -> Resul
         push(Rule::Element(centres), next, &mut t);
     }
     let mut failed = None;
-    let next = t.map_sums(&mut |body, summand| {
-        match summand.expand(model) {
-            Ok(Expanded::Vector(v)) => Tree::MassSum {
-                body,
-                summand: Box::new(Tree::Poly(v)),
-            },
-            Ok(Expanded::Scalar(_)) => unreachable!("a summand is a vector"),
-            Err(e) => {
-                failed.get_or_insert(e);
-                Tree::Zero(Kind::Vector)
-            }
+    let next = t.map_sums(&mut |body, summand| match summand.expand(model) {
+        Ok(Expanded::Vector(v)) => Tree::MassSum {
+            body,
+            summand: Box::new(Tree::Poly(v)),
+        },
+        Ok(Expanded::Scalar(_)) => unreachable!("a summand is a vector"),
+        Err(e) => {
+            failed.get_or_insert(e);
+            Tree::Zero(Kind::Vector)
         }
     });
     if let Some(e) = failed {
@@ -72,8 +75,13 @@ pub(super) fn steps(model: &Model, eq: &Equation, derived: &Derivation) -> Resul
             unreachable!("the summands are expanded")
         };
         // `derive` reduced these very summands before any step was taken.
-        bodies::split(&model.bodies[body as usize], p, &model.symbols, &model.limits)
-            .expect("the derivation reduced this summand")
+        bodies::split(
+            &model.bodies[body as usize],
+            p,
+            &model.symbols,
+            &model.limits,
+        )
+        .expect("the derivation reduced this summand")
     };
     let next = t.map_sums(&mut |body, summand| {
         let parts = split(body, summand)
@@ -128,7 +136,7 @@ pub(super) fn steps(model: &Model, eq: &Equation, derived: &Derivation) -> Resul
         push(Rule::Moments(rules), drop_zero_parts(&next), &mut t);
     }
 
-    let next = merge_parts(&t);
+    let next = merge_parts(&t, &model.limits.fresh())?;
     if next != t {
         push(Rule::BodyParts, next, &mut t);
     }
@@ -206,22 +214,33 @@ fn drop_zero_parts(t: &Tree) -> Tree {
 }
 
 /// Each body's reduced parts added into one canonical form (a body of one part stays as it is).
-fn merge_parts(t: &Tree) -> Tree {
-    match t {
-        Tree::Parts(items) if items.len() > 1 && items.iter().all(|x| matches!(x, Tree::Poly(_))) => {
+fn merge_parts(t: &Tree, limits: &Limits) -> Result<Tree, DeriveError> {
+    Ok(match t {
+        Tree::Parts(items)
+            if items.len() > 1 && items.iter().all(|x| matches!(x, Tree::Poly(_))) =>
+        {
             let mut acc = VPoly::zero();
             for x in items {
-                let Tree::Poly(p) = x else { unreachable!("matched above") };
-                for (term, q) in &p.terms {
-                    let entry = acc.terms.entry(term.clone()).or_insert_with(|| crate::poly::Q::from(0));
-                    *entry += *q;
+                if let Tree::Poly(p) = x {
+                    acc.add_scaled(p, &Q::one(), limits)?;
                 }
             }
-            acc.terms.retain(|_, q| *q != crate::poly::Q::from(0));
             Tree::Poly(acc)
         }
-        other => other.map_children(&mut merge_parts),
-    }
+        other => {
+            let mut failed = None;
+            let out = other.map_children(&mut |c| {
+                merge_parts(c, limits).unwrap_or_else(|e| {
+                    failed.get_or_insert(e);
+                    c.clone()
+                })
+            });
+            if let Some(e) = failed {
+                return Err(e);
+            }
+            out
+        }
+    })
 }
 
 impl Tree {
@@ -285,7 +304,9 @@ pub(super) fn describe(rule: &Rule, form: &Form, r: &Renderer<'_>) -> String {
         Rule::LowDegrees { zeroth, first } => {
             let mut parts = Vec::new();
             if *zeroth {
-                parts.push("degree 0: Σ m[j] f₀ = m_B f₀, the body's mass at its centre".to_string());
+                parts.push(
+                    "degree 0: Σ m[j] f₀ = m_B f₀, the body's mass at its centre".to_string(),
+                );
             }
             if *first {
                 parts.push(
@@ -337,25 +358,5 @@ pub(super) fn describe(rule: &Rule, form: &Form, r: &Renderer<'_>) -> String {
             format!("{}, like terms collected: {n} terms", what.join(", "))
         }
         _ => unreachable!("only the rules of sums over bodies are described here"),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use crate::explain::explain;
-    use crate::{Format, Model, Renderer};
-
-    #[test]
-    fn print_eq16() {
-        let model = Model::paper();
-        let r = Renderer::new(&model, Format::Unicode);
-        for eq in ["eq16", "eq32", "inertia_O", "d0_inertia_O", "eq24"] {
-            let e = explain(&model, eq, "fixed").unwrap();
-            for (i, s) in e.steps.iter().enumerate() {
-                let text = s.expression(&r);
-                let short: String = text.chars().take(700).collect();
-                println!("({}) {}\n    = {short}", i + 1, s.describe(&r));
-            }
-        }
     }
 }

@@ -91,7 +91,6 @@ impl Tree {
         convert(&model.arena, &names, id, true).tidy(model)
     }
 
-
     /// Whether the tree is a vector or a scalar.
     pub fn kind(&self) -> Kind {
         match self {
@@ -295,18 +294,14 @@ impl Tree {
         match self {
             // An item needs no brackets unless it is a sum (as in the canonical display,
             // `2 Ω × (w₁ × p)`); tidy trees have none, the rules' statements may.
-            Tree::Sum(items) => r.signed_items(
-                items
-                    .iter()
-                    .map(|(q, t)| {
-                        let nested = match t {
-                            Tree::Sum(_) | Tree::Parts(_) => true,
-                            Tree::Poly(p) => p.len() > 1,
-                            _ => false,
-                        };
-                        (*q, t.render(r, nested))
-                    }),
-            ),
+            Tree::Sum(items) => r.signed_items(items.iter().map(|(q, t)| {
+                let nested = match t {
+                    Tree::Sum(_) | Tree::Parts(_) => true,
+                    Tree::Poly(p) => p.len() > 1,
+                    _ => false,
+                };
+                (*q, t.render(r, nested))
+            })),
             other => vec![other.render(r, false)],
         }
     }
@@ -366,7 +361,9 @@ fn expand(
     };
     Ok(match t {
         Tree::Recip(r) => Expanded::Scalar(SPoly::factor(SFactor::Recip(*r))),
-        Tree::Apply(tensor, x) => Expanded::Vector(crate::tensor::apply(*tensor, &vector(x)?, lim)?),
+        Tree::Apply(tensor, x) => {
+            Expanded::Vector(crate::tensor::apply(*tensor, &vector(x)?, lim)?)
+        }
         Tree::MassSum { body, summand } => Expanded::Vector(crate::bodies::reduce(
             &model.bodies[*body as usize],
             &vector(summand)?,
