@@ -53,38 +53,28 @@ pub(super) fn steps(
     if !centres.is_empty() {
         push(Rule::Element(centres), next, &mut t);
     }
-    let mut failed = None;
-    let next = t.map_sums(&mut |body, summand| match summand.expand(model) {
-        Ok(Expanded::Vector(v)) => Tree::MassSum {
+    let next = t.map_sums(&mut |body, summand| match summand.expand(model)? {
+        Expanded::Vector(v) => Ok(Tree::MassSum {
             body,
             summand: Box::new(Tree::Poly(v)),
-        },
-        Ok(Expanded::Scalar(_)) => unreachable!("a summand is a vector"),
-        Err(e) => {
-            failed.get_or_insert(e);
-            Tree::Zero(Kind::Vector)
-        }
-    });
-    if let Some(e) = failed {
-        return Err(e.into());
-    }
+        }),
+        Expanded::Scalar(_) => unreachable!("a summand is a vector"),
+    })?;
     push(Rule::Expand, next, &mut t);
 
-    let split = |body: u32, summand: &Tree| -> Split {
+    let split = |body: u32, summand: &Tree| -> Result<Split, DeriveError> {
         let Tree::Poly(p) = summand else {
             unreachable!("the summands are expanded")
         };
-        // `derive` reduced these very summands before any step was taken.
         bodies::split(
             &model.bodies[body as usize],
             p,
             &model.symbols,
-            &model.limits,
+            &model.limits.fresh(),
         )
-        .expect("the derivation reduced this summand")
     };
     let next = t.map_sums(&mut |body, summand| {
-        let parts = split(body, summand)
+        let parts = split(body, summand)?
             .by_degree
             .into_iter()
             .filter(|p| !p.is_empty())
@@ -93,28 +83,28 @@ pub(super) fn steps(
                 summand: Box::new(Tree::Poly(p)),
             })
             .collect();
-        Tree::Parts(parts)
-    });
+        Ok(Tree::Parts(parts))
+    })?;
     push(Rule::Degrees, next, &mut t);
 
     // Degrees 0 and 1: the body's mass at its centre, and Σ m r = 0.
     let (mut zeroth, mut first) = (false, false);
     let next = t.map_sums(&mut |body, summand| {
-        let s = split(body, summand);
+        let s = split(body, summand)?;
         if !s.by_degree[2].is_empty() {
-            return Tree::MassSum {
+            return Ok(Tree::MassSum {
                 body,
                 summand: Box::new(summand.clone()),
-            };
+            });
         }
-        if s.by_degree[0].is_empty() {
+        Ok(if s.by_degree[0].is_empty() {
             first = true;
             Tree::Zero(Kind::Vector)
         } else {
             zeroth = true;
             Tree::Poly(s.reduced[0].clone())
-        }
-    });
+        })
+    })?;
     let next = drop_zero_parts(&next);
     push(Rule::LowDegrees { zeroth, first }, next, &mut t);
 
@@ -123,14 +113,14 @@ pub(super) fn steps(
     let mut any = false;
     let next = t.map_sums(&mut |body, summand| {
         any = true;
-        let s = split(body, summand);
+        let s = split(body, summand)?;
         for r in s.rules {
             if !rules.contains(&r) {
                 rules.push(r);
             }
         }
-        Tree::Poly(s.reduced[2].clone())
-    });
+        Ok(Tree::Poly(s.reduced[2].clone()))
+    })?;
     if any {
         rules.sort();
         push(Rule::Moments(rules), drop_zero_parts(&next), &mut t);
@@ -244,12 +234,23 @@ fn merge_parts(t: &Tree, limits: &Limits) -> Result<Tree, DeriveError> {
 }
 
 impl Tree {
-    /// The tree with every sum over a body rewritten by `f(body, summand)`.
-    fn map_sums(&self, f: &mut dyn FnMut(u32, &Tree) -> Tree) -> Tree {
-        match self {
-            Tree::MassSum { body, summand } => f(*body, summand),
-            other => other.map_children(&mut |c| c.map_sums(f)),
+    /// The tree with every sum over a body rewritten by `f(body, summand)`, the first error
+    /// ending it.
+    fn map_sums(
+        &self,
+        f: &mut dyn FnMut(u32, &Tree) -> Result<Tree, DeriveError>,
+    ) -> Result<Tree, DeriveError> {
+        if let Tree::MassSum { body, summand } = self {
+            return f(*body, summand);
         }
+        let mut failed = None;
+        let out = self.map_children(&mut |c| {
+            c.map_sums(f).unwrap_or_else(|e| {
+                failed.get_or_insert(e);
+                c.clone()
+            })
+        });
+        failed.map_or(Ok(out), Err)
     }
 }
 

@@ -148,7 +148,7 @@ impl Tree {
             | Tree::Recip(_)
             | Tree::Poly(_) => self.clone(),
             Tree::Apply(t, x) => Tree::Apply(*t, Box::new(f(x))),
-            Tree::Parts(items) => Tree::Parts(items.iter().map(|t| f(t)).collect()),
+            Tree::Parts(items) => Tree::Parts(items.iter().map(&mut *f).collect()),
             Tree::MassSum { body, summand } => Tree::MassSum {
                 body: *body,
                 summand: Box::new(f(summand)),
