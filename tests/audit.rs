@@ -332,7 +332,7 @@ fn diff_sees_physics_not_declaration_order() {
     ));
     let new = scratch("swapped.dtl", &swapped);
     let text = cli(&["diff", "symbolic/models/paper.dtl", new.to_str().unwrap()]).unwrap();
-    assert!(text.ends_with("0 of 18 forms changed\n"), "{text}");
+    assert!(text.ends_with("0 of 24 forms changed\n"), "{text}");
     // p_O1M moved to the platform frame: its derivatives are other atoms now.
     let new = scratch(
         "o1m_in_0.dtl",
