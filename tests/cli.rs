@@ -41,6 +41,8 @@ use truth::{paper_scenario, rel_err, FrameSpec, Scenario, VectorSpec};
 const EQUATIONS: [&str; 3] = ["eq7", "eq21", "eq31"];
 /// The dynamics equations, whose inputs are bodies: tests/dynamics.rs runs them.
 const DYNAMICS: [&str; 3] = ["eq16", "eq24", "eq32"];
+/// The tensor-valued quantities of the paper's model.
+const TENSORS: [&str; 2] = ["inertia_O", "d0_inertia_O"];
 const MODES: [&str; 3] = ["general", "fixed", "limited"];
 /// Random states per equation × mode.
 const STATES: usize = 5;
@@ -595,7 +597,11 @@ fn list_names_every_equation_with_its_modes() {
     let out = Subject::paper().ok(&["list"], "");
     let rows: Vec<Vec<&str>> = out.lines().map(|l| l.split('\t').collect()).collect();
     let names: Vec<&str> = rows.iter().map(|r| r[0]).collect();
-    assert_eq!(names, [EQUATIONS, DYNAMICS].concat(), "{out}");
+    assert_eq!(
+        names,
+        [&EQUATIONS[..], &DYNAMICS[..], &TENSORS[..]].concat(),
+        "{out}"
+    );
     for row in &rows {
         assert_eq!(row.get(1), Some(&"general,fixed,limited"), "{out}");
         assert!(row.get(2).is_some_and(|title| !title.is_empty()), "{out}");
