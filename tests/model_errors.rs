@@ -254,7 +254,7 @@ fn bodies_and_sums_are_checked() {
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in P { j };"), "expected `(` and the bodies after `sum j in`", 10, 21),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j (P) { j };"), "expected `in` after `sum j`", 10, 18),
         (with_bodies!("body P in B { mass m; }\nderive e = centre(P);"), "every one of these bodies is at the reference point", 10, 12),
-        (with_bodies!("body P in B { mass m; at p; }\nderive e = I;"), "`I` is a tensor", 10, 12),
+        (with_bodies!("body P in B { mass m; at p; }\nderive e = I ^ p;"), "`I` is a tensor: apply it to a vector", 10, 12),
         (with_bodies!("body P in B { mass m; at p; }\nbody R in B { mass m; at p; }"), "body `R` has the mass `m` of body `P`", 10, 20),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (P) { m_j * (sum k in (P) { m_k * k } ^ j) };"), "a `sum` over bodies inside another `sum`", 10, 34),
         (&format!("{}{body}body R in B {{ mass k; at p; }}\nlet a = centre(P, R);\nlet b = centre(P);\nderive e = a + b;", with_bodies!("")), "begin with the same body", 12, 9),

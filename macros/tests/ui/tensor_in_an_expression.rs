@@ -1,4 +1,4 @@
-// A tensor used directly in an expression, not through a sum over bodies: the error points at it.
+// A tensor where a vector must be (crossed, not applied to a vector): the error points at it.
 dtilde_macros::kernels! {
     frame A;
     frame B in A turns w;
@@ -6,7 +6,7 @@ dtilde_macros::kernels! {
     tensor I fixed in B;
     vector p fixed in B;
     body P in B { mass m; at p; inertia I; }
-    derive e = I;
+    derive e = I ^ p;
 }
 
 fn main() {}
