@@ -26,6 +26,7 @@ pub mod equiv;
 pub mod error;
 pub mod eval;
 pub mod explain;
+pub mod joints;
 pub mod mode;
 pub mod model;
 pub mod parse;
@@ -35,6 +36,7 @@ pub mod render;
 pub mod symbols;
 pub mod syntax;
 pub mod tensor;
+pub mod urdf;
 
 pub use arena::{Arena, Expanded, ExprId};
 pub use chain::chain_model;

@@ -108,6 +108,8 @@ pub struct Model {
     pub recips: recip::Table,
     /// The limits every derivation of this model stops at.
     pub limits: Limits,
+    /// A jointed model's joints, coordinates and constants (SPEC section 9).
+    pub joints: Option<crate::joints::Joints>,
 }
 
 /// An error of a lookup or a derivation.
@@ -204,7 +206,35 @@ impl Model {
 
     /// Lowers a syntax tree.
     pub fn from_ast(ast: &ModelAst) -> Result<Model, ModelError> {
-        Lowering::default().run(ast)
+        let (ast, plan) = crate::joints::desugar(ast)?;
+        let mut model = Lowering::default().run(&ast)?;
+        let constants = crate::joints::constants(&ast, &model)?;
+        if let Some(plan) = plan {
+            model.joints = Some(crate::joints::resolve(plan, &model, constants)?);
+            // A joint at rest has no acceleration either: `zero qd_J` zeroes `qdd_J`.
+            for mode in &mut model.modes {
+                let rates: Vec<ScalarId> = mode.zero_scalars.iter().copied().collect();
+                for r in rates {
+                    let name = &model.symbols.scalars[r.0 as usize].name;
+                    if let Some(acc) = crate::joints::acceleration_of(name) {
+                        if let Some(a) = model.symbols.scalar_by_name(&acc) {
+                            mode.zero_scalars.insert(a);
+                        }
+                    }
+                }
+            }
+        } else if !constants.vectors.is_empty() || !constants.scalars.is_empty() || !constants.tensors.is_empty() {
+            let first = ast.items.iter().find_map(|i| match i {
+                Item::Vector(v) | Item::Tensor(v) if v.value.is_some() => Some(v.names[0].span),
+                Item::Scalar(v) if v.value.is_some() => Some(v.names[0].span),
+                _ => None,
+            });
+            return Err(ModelError::new(
+                first.unwrap_or_else(Span::call_site),
+                "a constant's value belongs to a jointed model, whose kernels take joint coordinates: join the frames with joints, or declare the symbol without a value",
+            ));
+        }
+        Ok(model)
     }
 
     /// The same model with another term limit.
@@ -258,11 +288,20 @@ impl Model {
         recip::normalize(&v, &self.recips.recips, &self.limits)
     }
 
+    /// An equation's full expansion; in a jointed model, in joint coordinates.
+    fn expand_equation(&self, eq: &Equation) -> Result<VPoly, Error> {
+        let full = self.expand(eq.expr)?;
+        match &self.joints {
+            Some(j) => j.substitute(&full, self),
+            None => Ok(full),
+        }
+    }
+
     /// Derives equation `equation` under mode `mode`.
     pub fn derive(&self, equation: &str, mode: &str) -> Result<Derivation, Error> {
         let eq = self.equation(equation)?;
         let m = self.mode(mode)?;
-        let full = self.expand(eq.expr)?;
+        let full = self.expand_equation(eq)?;
         Ok(Derivation {
             equation: eq.name.clone(),
             mode: m.name.clone(),
@@ -279,7 +318,7 @@ impl Model {
             .iter()
             .map(|m| self.mode(m))
             .collect::<Result<Vec<_>, _>>()?;
-        let full = self.expand(eq.expr)?;
+        let full = self.expand_equation(eq)?;
         Ok(modes
             .into_iter()
             .map(|m| Derivation {
@@ -431,7 +470,7 @@ impl Lowering {
         self.frames(ast)?;
         for item in &ast.items {
             match item {
-                Item::Frame(_) => {}
+                Item::Frame(_) | Item::Gravity(_) => {}
                 Item::Vector(v) => {
                     let home = self.frame(&v.frame)?;
                     for n in &v.names {
@@ -572,6 +611,7 @@ impl Lowering {
             bodies: self.bodies,
             recips: self.recips,
             limits: self.limits,
+            joints: None,
         })
     }
 
@@ -959,7 +999,11 @@ impl Lowering {
                     }
                     root = Some(&f.name);
                 }
-                Some((parent, omega)) => {
+                Some((parent, None)) => {
+                    let p = self.frame(parent)?;
+                    self.symbols.frames[i].parent = Some(p);
+                }
+                Some((parent, Some(omega))) => {
                     let p = self.frame(parent)?;
                     self.declare(omega, "angular velocity")?;
                     let id = VectorId(self.symbols.vectors.len() as u32);

@@ -21,6 +21,9 @@ use syn::parse::{Parse, ParseStream, Parser};
 use syn::token::{self, Token};
 use syn::{Error, Ident, Lit, Token};
 
+mod constants;
+pub use constants::decimal;
+
 /// How deeply brackets and expressions (parentheses, calls, derivatives, unary minus) may nest.
 const MAX_DEPTH: usize = 64;
 
@@ -32,7 +35,7 @@ const TOO_DEEP: &str = "expression nested too deeply (limit 64)";
 const TOO_LONG: &str = "expression too long (limit 1000 operators): split it with `let`";
 // The items of the mechanism first, then the one that states a paper's printed form.
 const ITEM_EXPECTED: &str = "expected `frame`, `vector`, `scalar`, `tensor`, `body`, `let`, \
-     `mode` or `derive`, or a `printed` form";
+     `mode`, `derive` or `gravity`, or a `printed` form";
 const BAD_ATTRIBUTE: &str = "unexpected attribute, only `///` doc comments are allowed";
 const FRAME_EXPECTED: &str = "expected a frame name (an identifier or an integer)";
 const FLOAT: &str = "only integer literals are allowed (write 1/2, not 0.5)";
@@ -203,9 +206,10 @@ fn item(input: ParseStream, end: End) -> syn::Result<Item> {
     let keyword = input.call(Ident::parse_any)?;
     Ok(match keyword.to_string().as_str() {
         "frame" => Item::Frame(frame(input, end, doc)?),
-        "vector" => Item::Vector(vector(input, end, doc)?),
+        "vector" => Item::Vector(vector(input, end, doc, "vector")?),
         "scalar" => Item::Scalar(scalar(input, end, doc)?),
-        "tensor" => Item::Tensor(vector(input, end, doc)?),
+        "tensor" => Item::Tensor(vector(input, end, doc, "tensor")?),
+        "gravity" => Item::Gravity(constants::gravity(input, end, keyword.span())?),
         "body" => Item::Body(body(input, end, doc)?),
         "let" => {
             let (name, value) = definition(input, end, "let")?;
@@ -279,12 +283,25 @@ fn frame(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<FrameDec
             doc,
             name,
             parent: None,
+            joint: None,
         });
     }
     input.call(Ident::parse_any)?;
     let parent = frame_name(input, end)?;
+    if constants::JOINT_KINDS
+        .iter()
+        .any(|(k, _)| peek_keyword(input, k))
+    {
+        let joint = constants::joint(input, end, &name)?;
+        return Ok(FrameDecl {
+            doc,
+            name,
+            parent: Some((parent, None)),
+            joint: Some(joint),
+        });
+    }
     let message = format!(
-        "expected `turns` after `frame {} in {}`",
+        "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `planar`, `floating`) after `frame {} in {}`",
         name.text, parent.text
     );
     keyword(input, end, "turns", &message)?;
@@ -301,13 +318,15 @@ fn frame(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<FrameDec
     Ok(FrameDecl {
         doc,
         name,
-        parent: Some((parent, omega)),
+        parent: Some((parent, Some(omega))),
+        joint: None,
     })
 }
 
 /// `vector IDENT ("," IDENT)* ("fixed" | "moves") "in" NAME ";"`, after the keyword.
-fn vector(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<VectorDecl> {
-    let names = name_list(input, end, "expected a vector name")?;
+fn vector(input: ParseStream, end: End, doc: Vec<String>, what: &str) -> syn::Result<VectorDecl> {
+    let names = name_list(input, end, &format!("expected a {what} name"))?;
+    let value = constant_of(input, end, what, &names)?;
     let motion = if peek_keyword(input, "fixed") {
         Motion::Fixed
     } else if peek_keyword(input, "moves") {
@@ -328,17 +347,27 @@ fn vector(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<VectorD
     )?;
     let frame = frame_name(input, end)?;
     let message = format!(
-        "expected `;` after `vector {} {motion_keyword} in {}`",
+        "expected `;` after `{what} {} {motion_keyword} in {}`",
         list(&names),
         frame.text
     );
     punct::<Token![;]>(input, end, &message)?;
+    if value.is_some() && motion == Motion::Moves {
+        return Err(Error::new(
+            motion_keyword.span(),
+            format!(
+                "a constant is fixed in its frame: write `{what} {} = ... fixed in {}`",
+                names[0].text, frame.text
+            ),
+        ));
+    }
     Ok(VectorDecl {
         doc,
         names,
         motion,
         motion_span: motion_keyword.span(),
         frame,
+        value,
     })
 }
 
@@ -419,9 +448,29 @@ fn body(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<BodyDecl>
 /// `scalar IDENT ("," IDENT)* ";"`, after the keyword.
 fn scalar(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<ScalarDecl> {
     let names = name_list(input, end, "expected a scalar name")?;
+    let value = constant_of(input, end, "scalar", &names)?;
     let message = format!("expected `,` or `;` after `scalar {}`", list(&names));
     punct::<Token![;]>(input, end, &message)?;
-    Ok(ScalarDecl { doc, names })
+    Ok(ScalarDecl { doc, names, value })
+}
+
+/// The value of a constant, `= ...`, if one is given; only one name can have a value.
+fn constant_of(
+    input: ParseStream,
+    end: End,
+    what: &str,
+    names: &[Name],
+) -> syn::Result<Option<crate::syntax::Constant>> {
+    if input.peek(Token![=]) && names.len() > 1 {
+        return Err(Error::new(
+            input.span(),
+            format!(
+                "a value belongs to one {what}: declare `{}` on its own to give it one",
+                names[names.len() - 1].text
+            ),
+        ));
+    }
+    constants::constant(input, end, what, &names[0].text)
 }
 
 /// `IDENT "=" expr ";"`, the rest of a `let` or `derive` item.
@@ -1104,7 +1153,7 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             .map(|item| match item {
                 Item::Frame(FrameDecl {
                     name,
-                    parent: Some((parent, omega)),
+                    parent: Some((parent, Some(omega))),
                     ..
                 }) => (
                     name.text.as_str(),
@@ -1287,7 +1336,7 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ("frame", "expected a frame name (an identifier or an integer), found end of input", 1, 1),
             ("frame A", "expected `in` or `;` after `frame A`, found end of input", 1, 7),
             ("frame A\nframe B;", "expected `in` or `;` after `frame A`, found `frame`", 2, 1),
-            ("frame 1 in 0 w1;", "expected `turns` after `frame 1 in 0`, found `w1`", 1, 14),
+            ("frame 1 in 0 w1;", "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `planar`, `floating`) after `frame 1 in 0`, found `w1`", 1, 14),
             ("frame 1 in 0 turns;", "expected the name of the angular velocity after `turns`, found `;`", 1, 19),
             ("frame 1 in 0 turns w1 frame", "expected `;` after `frame 1 in 0 turns w1`, found `frame`", 1, 23),
             ("frame 0.5;", FLOAT, 1, 7),

@@ -327,16 +327,16 @@ impl Symbols {
         let mut out = Vec::new();
         let mut down_b = Vec::new();
         while self.frame(a).depth > self.frame(b).depth {
-            out.push(self.frame_omega(a, 1));
+            out.extend(self.frame_omega(a, 1));
             a = self.parent(a);
         }
         while self.frame(b).depth > self.frame(a).depth {
-            down_b.push(self.frame_omega(b, -1));
+            down_b.extend(self.frame_omega(b, -1));
             b = self.parent(b);
         }
         while a != b {
-            out.push(self.frame_omega(a, 1));
-            down_b.push(self.frame_omega(b, -1));
+            out.extend(self.frame_omega(a, 1));
+            down_b.extend(self.frame_omega(b, -1));
             a = self.parent(a);
             b = self.parent(b);
         }
@@ -351,12 +351,11 @@ impl Symbols {
             .expect("a non-root frame deeper than another has a parent")
     }
 
-    fn frame_omega(&self, f: FrameId, sign: i64) -> (Letter, i64) {
-        let omega = self
-            .frame(f)
-            .omega
-            .expect("every non-root frame has an angular velocity");
-        (self.letter(omega, 0), sign)
+    /// The angular velocity of frame `f` relative to its parent, signed; `None` for a frame that
+    /// does not turn relative to its parent (a fixed or prismatic joint's).
+    fn frame_omega(&self, f: FrameId, sign: i64) -> Option<(Letter, i64)> {
+        let omega = self.frame(f).omega?;
+        Some((self.letter(omega, 0), sign))
     }
 
     /// The input name of a letter: `p_O1M`, `d1_p_O1M`, `d1d1_p_O1M`, `dA_v0`; an application

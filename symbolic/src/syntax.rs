@@ -42,17 +42,88 @@ pub enum Item {
     Derive(DeriveDecl),
     /// `printed "(7)" of eq7 in general = EXPR;`: a form as a paper prints it, to be audited.
     Printed(PrintedDecl),
+    /// `gravity [0, 0, -9.81] in A;`
+    Gravity(GravityDecl),
 }
 
-/// `frame NAME;` (a root) or `frame NAME in PARENT turns OMEGA;`.
+/// `frame NAME;` (a root), `frame NAME in PARENT turns OMEGA;`, or a frame joined to its parent
+/// (`frame link1 in 0 revolute j1 { origin o_j1; axis a_j1; }`, `frame 0 in A planar;`).
 #[derive(Debug, Clone)]
 pub struct FrameDecl {
     /// Doc comment lines (`///`), trimmed.
     pub doc: Vec<String>,
     /// The frame's name.
     pub name: Name,
-    /// The parent frame and the angular velocity of this frame relative to it; `None` for a root.
-    pub parent: Option<(Name, Name)>,
+    /// The parent frame and the angular velocity of this frame relative to it (`None` for a frame
+    /// that does not turn relative to its parent); `None` for a root.
+    pub parent: Option<(Name, Option<Name>)>,
+    /// The joint to the parent, for a frame of a jointed model.
+    pub joint: Option<JointDecl>,
+}
+
+/// The kinds of joint (SPEC section 9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// About an axis fixed in both frames: w = q̇ a.
+    Revolute,
+    /// Along an axis: the child's origin moves by q a.
+    Prismatic,
+    /// Rigidly joined.
+    Fixed,
+    /// A mobile base on the root's x-y plane: `base_x`, `base_y`, `base_yaw`.
+    Planar,
+    /// A base with six degrees of freedom.
+    Floating,
+    /// A base rigidly the root's, with the same origin.
+    FixedBase,
+}
+
+/// A decimal number as written, read exactly.
+#[derive(Debug, Clone)]
+pub struct Number {
+    /// Its exact value.
+    pub value: crate::poly::Q,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// The joint of a frame to its parent: `revolute j1 { origin o; rpy [r, p, y]; axis a; }`.
+#[derive(Debug, Clone)]
+pub struct JointDecl {
+    /// What kind of joint.
+    pub kind: JointKind,
+    /// The kind keyword's span.
+    pub kind_span: Span,
+    /// The joint's name (a base has none: its joints are `base_x`, `base_y`, `base_yaw`).
+    pub name: Option<Name>,
+    /// From the parent's origin to the child's, a vector fixed in the parent (zero if absent).
+    pub origin: Option<Name>,
+    /// The child's orientation relative to the parent at q = 0, roll, pitch, yaw (R = Rz Ry Rx).
+    pub rpy: Option<[Number; 3]>,
+    /// The axis, a vector fixed in the child (revolute and prismatic joints).
+    pub axis: Option<Name>,
+}
+
+/// The numbers of a constant: `= [x, y, z]` or `= [[..], [..], [..]]` or `= x`.
+#[derive(Debug, Clone)]
+pub enum Constant {
+    /// A scalar's value.
+    Scalar(Number),
+    /// A vector's components in its home frame.
+    Vector([Number; 3]),
+    /// A tensor's rows in its home frame.
+    Tensor([[Number; 3]; 3]),
+}
+
+/// `gravity [x, y, z] in F;`
+#[derive(Debug, Clone)]
+pub struct GravityDecl {
+    /// The acceleration of gravity's components.
+    pub value: [Number; 3],
+    /// The frame they are in (the root).
+    pub frame: Name,
+    /// The item's span.
+    pub span: Span,
 }
 
 /// How a declared vector behaves in its home frame.
@@ -77,6 +148,8 @@ pub struct VectorDecl {
     pub motion_span: Span,
     /// The home frame.
     pub frame: Name,
+    /// Its value, for a constant declared with one (`vector o_j1 = [0, 0, 0.1] fixed in 0;`).
+    pub value: Option<Constant>,
 }
 
 /// `body NAME in FRAME { mass M; (at EXPR;)? (inertia T;)? (spin H;)? }`: a rigid body attached
@@ -109,6 +182,8 @@ pub struct ScalarDecl {
     pub doc: Vec<String>,
     /// The declared names.
     pub names: Vec<Name>,
+    /// Its value, for a constant declared with one (`scalar m_1 = 1.5;`).
+    pub value: Option<Constant>,
 }
 
 /// `let NAME = EXPR;` a named composite, expanded in derivations and folded back for display.

@@ -1,0 +1,1122 @@
+//! URDF import: a URDF robot written as a jointed model (docs/joints-language.md, SPEC section 9).
+//!
+//! [`model_text`] reads a URDF with `urdf-rs` (no XML parser of our own), checks that its links
+//! form one tree that the jointed model language can hold, and writes the model text:
+//!
+//! - `frame A;`, the world, and the root link as frame `0` on the chosen [`Base`];
+//! - one frame per link below the root, in tree order (depth first, children in the URDF's order
+//!   of joints), with its joint clause: `origin`, `rpy` where the joint's is nonzero, and `axis`
+//!   for a moving joint (a `continuous` joint is `revolute`);
+//! - the link constants as numbers, each with a doc comment saying what it is: the joint's origin
+//!   `o_JOINT` (in the parent's frame) and axis `a_JOINT` (normalised, in the child's), the link's
+//!   mass `m_LINK`, centre `c_LINK` (from the link's origin, in its frame) and inertia `I_LINK`
+//!   (about the centre, in the link frame);
+//! - one `body` per link with a mass (a link without `<inertial>`, or of mass zero, is massless
+//!   and has none), whose `at` is the sum of the joint origins (and the slides `s_JOINT` of
+//!   prismatic joints) from the root down to the link, plus its centre;
+//! - the modes `fixed` (every joint of the manipulator still) and `limited` (the angular rates
+//!   small, kept to degree one), where the model has a moving joint.
+//!
+//! Names become identifiers by SPEC section 9: every character that is not an ASCII letter, digit
+//! or underscore becomes `_`, and two names that then collide are an error naming both.
+//!
+//! The numbers the URDF gives are written as it gives them (Rust's shortest round-trip form of
+//! the `f64` it reads). The numbers computed here, a normalised axis and an inertia tensor turned
+//! into the link frame by its inertial origin's rpy (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are
+//! rounded to 15 significant digits, and entries below 1e-12 of their largest are written as
+//! zero, so that the noise of floating point does not show as `0.09999999999999999` or `6e-17`.
+//!
+//! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
+//! problem (the joint or links at fault).
+
+use std::collections::HashMap;
+use std::fmt::{self, Write as _};
+use std::str::FromStr;
+
+use urdf_rs::{Joint, JointType, Link, Robot};
+
+/// How the root link is attached to the world frame `A`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Base {
+    /// Rigidly `A`'s, with the same origin: no degrees of freedom.
+    Fixed,
+    /// Moves in `A`'s x-y plane: the joints `base_x`, `base_y` and `base_yaw` (about `A`'s z).
+    Planar,
+    /// Free in space: `base_p`, `base_R`, `base_v`, `dA_base_v`, `Omega`, `d0_Omega`.
+    Floating,
+}
+
+impl Base {
+    /// The keyword of the base in the model language.
+    fn keyword(self) -> &'static str {
+        match self {
+            Base::Fixed => "fixed",
+            Base::Planar => "planar",
+            Base::Floating => "floating",
+        }
+    }
+}
+
+impl FromStr for Base {
+    type Err = UrdfError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "fixed" => Ok(Base::Fixed),
+            "planar" => Ok(Base::Planar),
+            "floating" => Ok(Base::Floating),
+            other => Err(UrdfError::new(format!(
+                "unknown base `{}`: expected fixed, planar or floating",
+                shown(other)
+            ))),
+        }
+    }
+}
+
+impl fmt::Display for Base {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.keyword())
+    }
+}
+
+/// Why a URDF cannot be imported: one line that names the problem.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UrdfError {
+    message: String,
+}
+
+impl UrdfError {
+    fn new(message: impl Into<String>) -> Self {
+        // One line, whatever the message it wraps (urdf-rs's may span several).
+        let message: String = message.into();
+        UrdfError {
+            message: message.split_whitespace().collect::<Vec<_>>().join(" "),
+        }
+    }
+
+    /// The message.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+}
+
+impl fmt::Display for UrdfError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for UrdfError {}
+
+/// The joints of a planar base, whose names a joint of the URDF must not take.
+const PLANAR_JOINTS: [&str; 3] = ["base_x", "base_y", "base_yaw"];
+
+/// The model text of a URDF robot on the given base (see the module's documentation).
+pub fn model_text(urdf: &str, base: Base) -> Result<String, UrdfError> {
+    let robot = urdf_rs::read_from_string(urdf)
+        .map_err(|e| UrdfError::new(format!("malformed URDF: {e}")))?;
+    let tree = Tree::new(&robot, base)?;
+    Ok(tree.write(&robot, base))
+}
+
+/// A name made an identifier (SPEC section 9): every character that is not an ASCII letter,
+/// digit or underscore becomes `_`.
+pub fn identifier(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// A URDF name as a message or a comment shows it: control characters (a newline would end a
+/// comment) escaped.
+fn shown(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// The links as one tree: checked, with the identifiers of every link and joint.
+struct Tree {
+    /// The root link's index in `robot.links`.
+    root: usize,
+    /// The links below the root in tree order, each with the index of the joint above it.
+    order: Vec<(usize, usize)>,
+    /// Each link's parent link and the joint between them (`None` for the root).
+    parent: Vec<Option<(usize, usize)>>,
+    /// Each link's identifier.
+    link_ids: Vec<String>,
+    /// Each joint's identifier.
+    joint_ids: Vec<String>,
+}
+
+impl Tree {
+    fn new(robot: &Robot, base: Base) -> Result<Tree, UrdfError> {
+        if robot.links.is_empty() {
+            return Err(UrdfError::new("the URDF has no links"));
+        }
+        let link_ids = identifiers(robot.links.iter().map(|l| l.name.as_str()), "links")?;
+        let joint_ids = identifiers(robot.joints.iter().map(|j| j.name.as_str()), "joints")?;
+        for (link, id) in robot.links.iter().zip(&link_ids) {
+            check_link(link, id)?;
+        }
+        let index: HashMap<&str, usize> = robot
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
+
+        // Every joint: supported, between links that exist, each link with one parent at most.
+        let mut parent: Vec<Option<(usize, usize)>> = vec![None; robot.links.len()];
+        let mut children: Vec<Vec<(usize, usize)>> = vec![Vec::new(); robot.links.len()];
+        for (j, joint) in robot.joints.iter().enumerate() {
+            check_joint(joint, &joint_ids[j], base)?;
+            let find = |role: &str, link: &str| {
+                index.get(link).copied().ok_or_else(|| {
+                    UrdfError::new(format!(
+                        "joint `{}`: its {role} link `{}` does not exist",
+                        shown(&joint.name),
+                        shown(link)
+                    ))
+                })
+            };
+            let p = find("parent", &joint.parent.link)?;
+            let c = find("child", &joint.child.link)?;
+            if p == c {
+                return Err(UrdfError::new(format!(
+                    "closed loop: joint `{}` joins link `{}` to itself",
+                    shown(&joint.name),
+                    shown(&joint.child.link)
+                )));
+            }
+            if let Some((q, k)) = parent[c] {
+                return Err(UrdfError::new(format!(
+                    "link `{}` has two parents, `{}` (joint `{}`) and `{}` (joint `{}`): a closed \
+                     loop, which a tree of links cannot hold",
+                    shown(&robot.links[c].name),
+                    shown(&robot.links[q].name),
+                    shown(&robot.joints[k].name),
+                    shown(&robot.links[p].name),
+                    shown(&joint.name)
+                )));
+            }
+            parent[c] = Some((p, j));
+            children[p].push((c, j));
+        }
+
+        // One root, from which every link is reached.
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&l| parent[l].is_none())
+            .collect();
+        let root = match roots.as_slice() {
+            [root] => *root,
+            [] => return Err(loop_error(robot, &parent, 0)),
+            many => {
+                let names: Vec<String> = many
+                    .iter()
+                    .map(|&l| format!("`{}`", shown(&robot.links[l].name)))
+                    .collect();
+                return Err(UrdfError::new(format!(
+                    "more than one root link: {} (a URDF's links must form one tree)",
+                    names.join(", ")
+                )));
+            }
+        };
+        let mut order = Vec::with_capacity(robot.links.len() - 1);
+        let mut stack: Vec<(usize, usize)> = children[root].iter().rev().copied().collect();
+        while let Some((link, joint)) = stack.pop() {
+            order.push((link, joint));
+            stack.extend(children[link].iter().rev().copied());
+        }
+        if order.len() + 1 < robot.links.len() {
+            let mut reached = vec![false; robot.links.len()];
+            reached[root] = true;
+            for &(l, _) in &order {
+                reached[l] = true;
+            }
+            let stray = reached.iter().position(|r| !r).unwrap_or(0);
+            return Err(loop_error(robot, &parent, stray));
+        }
+        Ok(Tree {
+            root,
+            order,
+            parent,
+            link_ids,
+            joint_ids,
+        })
+    }
+
+    /// The frame name of a link: the root is `0`.
+    fn frame(&self, link: usize) -> &str {
+        if link == self.root {
+            "0"
+        } else {
+            &self.link_ids[link]
+        }
+    }
+
+    /// The joints from the root down to a link, root first.
+    fn path(&self, mut link: usize) -> Vec<usize> {
+        let mut joints = Vec::new();
+        while let Some((p, j)) = self.parent[link] {
+            joints.push(j);
+            link = p;
+        }
+        joints.reverse();
+        joints
+    }
+
+    /// The model text.
+    fn write(&self, robot: &Robot, base: Base) -> String {
+        let mut out = String::new();
+        let root = &robot.links[self.root];
+        let _ = writeln!(
+            out,
+            "// The URDF robot `{}` on a {base} base, as a jointed model: written by `dtilde import`.",
+            shown(&robot.name)
+        );
+        out.push_str(
+            "// The link constants are the URDF's numbers; each moving joint J has the inputs q_J, qd_J, qdd_J.\n\n",
+        );
+
+        // Frames.
+        out.push_str("/// The world frame.\nframe A;\n");
+        let base_doc = match base {
+            Base::Fixed => "fixed in A, with the same origin".to_string(),
+            Base::Planar => "on a planar base: the joints base_x, base_y, base_yaw".to_string(),
+            Base::Floating => {
+                "on a floating base: base_p, base_R, base_v, dA_base_v, Omega, d0_Omega".to_string()
+            }
+        };
+        let _ = writeln!(
+            out,
+            "/// The root link `{}`, {base_doc}.\nframe 0 in A {base};",
+            shown(&root.name)
+        );
+        for &(link, j) in &self.order {
+            let joint = &robot.joints[j];
+            let (kind, moving) = kind(&joint.joint_type);
+            let jid = &self.joint_ids[j];
+            let _ = writeln!(
+                out,
+                "/// The link `{}`, on the {} joint `{}` from `{}`.",
+                shown(&robot.links[link].name),
+                urdf_type(&joint.joint_type),
+                shown(&joint.name),
+                shown(&joint.parent.link)
+            );
+            let parent = self.parent[link].map_or(self.root, |(p, _)| p);
+            let _ = write!(
+                out,
+                "frame {} in {} {kind} {jid} {{ origin o_{jid}; ",
+                self.frame(link),
+                self.frame(parent)
+            );
+            if joint.origin.rpy.iter().any(|&x| x != 0.0) {
+                let _ = write!(out, "rpy {}; ", vector(&joint.origin.rpy.0));
+            }
+            if moving {
+                let _ = write!(out, "axis a_{jid}; ");
+            }
+            out.push_str("}\n");
+        }
+
+        // Constants, link by link in tree order: the joint above it, then its inertial.
+        for link in std::iter::once(self.root).chain(self.order.iter().map(|&(l, _)| l)) {
+            let mut block = String::new();
+            let name = shown(&robot.links[link].name);
+            if let Some((p, j)) = self.parent[link] {
+                let joint = &robot.joints[j];
+                let jid = &self.joint_ids[j];
+                let parent_name = shown(&robot.links[p].name);
+                let _ = writeln!(
+                    block,
+                    "/// The origin of joint `{}`: from `{parent_name}`'s origin to `{name}`'s, in \
+                     `{parent_name}`'s frame.\nvector o_{jid} = {} fixed in {};",
+                    shown(&joint.name),
+                    vector(&joint.origin.xyz.0),
+                    self.frame(p)
+                );
+                if kind(&joint.joint_type).1 {
+                    let _ = writeln!(
+                        block,
+                        "/// The axis of joint `{}`, a unit vector in `{name}`'s frame.\nvector \
+                         a_{jid} = {} fixed in {};",
+                        shown(&joint.name),
+                        vector(&unit(&joint.axis.xyz.0)),
+                        self.frame(link)
+                    );
+                }
+            }
+            let inertial = &robot.links[link].inertial;
+            if inertial.mass.value != 0.0 {
+                let lid = &self.link_ids[link];
+                let frame = self.frame(link);
+                let rpy = inertial.origin.rpy.0;
+                let turned = if rpy.iter().any(|&x| x != 0.0) {
+                    format!(
+                        " (the URDF's, about axes turned by its inertial rpy {}: R I R^T)",
+                        vector(&rpy)
+                    )
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(
+                    block,
+                    "/// `{name}`'s mass.\nscalar m_{lid} = {};\n/// `{name}`'s centre of mass: \
+                     from its origin, in its frame.\nvector c_{lid} = {} fixed in {frame};\n/// \
+                     `{name}`'s inertia about its centre of mass, in its frame{turned}.\ntensor \
+                     I_{lid} = {} fixed in {frame};",
+                    number(inertial.mass.value),
+                    vector(&inertial.origin.xyz.0),
+                    tensor(&inertia(robot, link))
+                );
+            }
+            if !block.is_empty() {
+                out.push('\n');
+                out.push_str(&block);
+            }
+        }
+
+        // Bodies.
+        let massive = |l: &usize| robot.links[*l].inertial.mass.value != 0.0;
+        let bodies: Vec<usize> = std::iter::once(self.root)
+            .chain(self.order.iter().map(|&(l, _)| l))
+            .filter(massive)
+            .collect();
+        if !bodies.is_empty() {
+            out.push('\n');
+        }
+        for link in bodies {
+            let lid = &self.link_ids[link];
+            let mut at: Vec<String> = Vec::new();
+            for j in self.path(link) {
+                let jid = &self.joint_ids[j];
+                at.push(format!("o_{jid}"));
+                if robot.joints[j].joint_type == JointType::Prismatic {
+                    at.push(format!("s_{jid}"));
+                }
+            }
+            at.push(format!("c_{lid}"));
+            let _ = writeln!(
+                out,
+                "/// The link `{}` as a body: `at` is its centre from the root link's origin.\n\
+                 body {lid} in {} {{ mass m_{lid}; at {}; inertia I_{lid}; }}",
+                shown(&robot.links[link].name),
+                self.frame(link),
+                at.join(" + ")
+            );
+        }
+
+        // Modes.
+        let moving: Vec<usize> = self
+            .order
+            .iter()
+            .map(|&(_, j)| j)
+            .filter(|&j| kind(&robot.joints[j].joint_type).1)
+            .collect();
+        if !moving.is_empty() {
+            let rates: Vec<String> = moving
+                .iter()
+                .map(|&j| format!("qd_{}", self.joint_ids[j]))
+                .collect();
+            let _ = writeln!(
+                out,
+                "\n/// The manipulator is fixed relative to the base: every joint's rate is zero.\n\
+                 mode fixed {{ zero {}; }}",
+                rates.join(", ")
+            );
+            let mut small: Vec<String> = Vec::new();
+            if base == Base::Planar {
+                small.push("qd_base_yaw".into());
+            }
+            small.extend(
+                moving
+                    .iter()
+                    .filter(|&&j| robot.joints[j].joint_type != JointType::Prismatic)
+                    .map(|&j| format!("qd_{}", self.joint_ids[j])),
+            );
+            if !small.is_empty() {
+                let whose = if base == Base::Planar {
+                    "the revolute joints' rates and the base's yaw rate"
+                } else {
+                    "the revolute joints' rates"
+                };
+                let _ = writeln!(
+                    out,
+                    "/// Angular rates are small ({whose}): terms of degree two or more in them \
+                     drop.\nmode limited {{ small {} degree 2; }}",
+                    small.join(", ")
+                );
+            }
+        }
+        out
+    }
+}
+
+/// The identifiers of the links or the joints, checked to be distinct.
+fn identifiers<'a>(
+    names: impl Iterator<Item = &'a str>,
+    what: &str,
+) -> Result<Vec<String>, UrdfError> {
+    let mut seen: HashMap<String, &str> = HashMap::new();
+    let mut ids = Vec::new();
+    for name in names {
+        let id = identifier(name);
+        if let Some(first) = seen.get(&id) {
+            return Err(UrdfError::new(if *first == name {
+                format!("two {what} are named `{}`", shown(name))
+            } else {
+                format!(
+                    "the {what} `{}` and `{}` collide: both become the identifier `{id}`",
+                    shown(first),
+                    shown(name)
+                )
+            }));
+        }
+        seen.insert(id.clone(), name);
+        ids.push(id);
+    }
+    Ok(ids)
+}
+
+/// A link's name can name a frame and a body, and its numbers are finite.
+fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
+    let name = shown(&link.name);
+    if id.is_empty() {
+        return Err(UrdfError::new("a link has an empty name"));
+    }
+    if id.starts_with(|c: char| c.is_ascii_digit()) {
+        return Err(UrdfError::new(format!(
+            "link `{name}`: its identifier `{id}` starts with a digit, so it cannot name a frame"
+        )));
+    }
+    if id == "A" {
+        return Err(UrdfError::new(format!(
+            "link `{name}` collides with the world frame `A`"
+        )));
+    }
+    let i = &link.inertial;
+    let numbers = [i.mass.value, i.inertia.ixx, i.inertia.ixy, i.inertia.ixz]
+        .into_iter()
+        .chain([i.inertia.iyy, i.inertia.iyz, i.inertia.izz])
+        .chain(i.origin.xyz.0)
+        .chain(i.origin.rpy.0);
+    if numbers.into_iter().any(|x| !x.is_finite()) {
+        return Err(UrdfError::new(format!(
+            "link `{name}`: its inertial has a number that is not finite"
+        )));
+    }
+    if i.mass.value < 0.0 {
+        return Err(UrdfError::new(format!(
+            "link `{name}`: its mass {} is negative",
+            number(i.mass.value)
+        )));
+    }
+    Ok(())
+}
+
+/// A joint is one the language has, and its numbers are finite; a moving joint's axis is not zero.
+fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
+    let name = shown(&joint.name);
+    if joint.mimic.is_some() {
+        return Err(UrdfError::new(format!(
+            "joint `{name}` is a mimic joint, which a jointed model cannot hold (each joint has \
+             coordinates of its own)"
+        )));
+    }
+    let unsupported = match joint.joint_type {
+        JointType::Floating => Some("floating"),
+        JointType::Planar => Some("planar"),
+        JointType::Spherical => Some("spherical"),
+        _ => None,
+    };
+    if let Some(t) = unsupported {
+        return Err(UrdfError::new(format!(
+            "joint `{name}` is of type {t}, which is not supported inside the tree (only \
+             revolute, continuous, prismatic and fixed; a floating or planar root is `--base`)"
+        )));
+    }
+    if base == Base::Planar && PLANAR_JOINTS.contains(&id) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}` collides with the planar base's joint `{id}`"
+        )));
+    }
+    let numbers = joint.origin.xyz.0.into_iter().chain(joint.origin.rpy.0);
+    if numbers.into_iter().any(|x| !x.is_finite()) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}`: its origin has a number that is not finite"
+        )));
+    }
+    if kind(&joint.joint_type).1 {
+        let a = joint.axis.xyz.0;
+        if a.iter().any(|x| !x.is_finite()) {
+            return Err(UrdfError::new(format!(
+                "joint `{name}`: its axis has a number that is not finite"
+            )));
+        }
+        if a.iter().all(|&x| x == 0.0) {
+            return Err(UrdfError::new(format!("joint `{name}` has a zero axis")));
+        }
+    }
+    Ok(())
+}
+
+/// The error of a closed loop through `start`: the links met following the parents from it,
+/// until one repeats.
+fn loop_error(robot: &Robot, parent: &[Option<(usize, usize)>], start: usize) -> UrdfError {
+    let mut seen = vec![false; robot.links.len()];
+    let mut path = Vec::new();
+    let mut link = start;
+    while !seen[link] {
+        seen[link] = true;
+        path.push(link);
+        match parent[link] {
+            Some((p, _)) => link = p,
+            None => break,
+        }
+    }
+    // The loop itself: from the first visit of the repeated link on.
+    let from = path.iter().position(|&l| l == link).unwrap_or(0);
+    let mut names: Vec<String> = path[from..]
+        .iter()
+        .rev()
+        .map(|&l| format!("`{}`", shown(&robot.links[l].name)))
+        .collect();
+    if let Some(first) = names.first().cloned() {
+        names.push(first);
+    }
+    UrdfError::new(format!(
+        "closed loop: the links {} have no root (a URDF's links must form one tree)",
+        names.join(" -> ")
+    ))
+}
+
+/// A joint type as the URDF names it.
+fn urdf_type(t: &JointType) -> &'static str {
+    match t {
+        JointType::Revolute => "revolute",
+        JointType::Continuous => "continuous",
+        JointType::Prismatic => "prismatic",
+        JointType::Fixed => "fixed",
+        JointType::Floating => "floating",
+        JointType::Planar => "planar",
+        JointType::Spherical => "spherical",
+    }
+}
+
+/// A joint type's keyword in the model language, and whether it moves.
+fn kind(t: &JointType) -> (&'static str, bool) {
+    match t {
+        JointType::Revolute | JointType::Continuous => ("revolute", true),
+        JointType::Prismatic => ("prismatic", true),
+        // The rest were rejected by `check_joint`.
+        _ => ("fixed", false),
+    }
+}
+
+/// A link's inertia tensor about its centre, in the link frame: the URDF's (in the inertial
+/// origin's frame) turned by its rpy, R I Rᵀ.
+fn inertia(robot: &Robot, link: usize) -> [[f64; 3]; 3] {
+    let i = &robot.links[link].inertial;
+    let t = &i.inertia;
+    let given = [
+        [t.ixx, t.ixy, t.ixz],
+        [t.ixy, t.iyy, t.iyz],
+        [t.ixz, t.iyz, t.izz],
+    ];
+    let rpy = i.origin.rpy.0;
+    if rpy.iter().all(|&x| x == 0.0) {
+        return given;
+    }
+    let r = rotation(rpy);
+    let mut turned = [[0.0; 3]; 3];
+    for (a, row) in turned.iter_mut().enumerate() {
+        for (b, entry) in row.iter_mut().enumerate() {
+            // Only the upper triangle is computed, and mirrored: the result is exactly symmetric.
+            let (a, b) = (a.min(b), a.max(b));
+            *entry = (0..3)
+                .flat_map(|k| (0..3).map(move |l| (k, l)))
+                .map(|(k, l)| r[a][k] * given[k][l] * r[b][l])
+                .sum();
+        }
+    }
+    let scale = turned.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    turned.map(|row| row.map(|x| tidy(x, scale)))
+}
+
+/// R = Rz(y) Ry(p) Rx(r), URDF's convention.
+pub fn rotation([r, p, y]: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr) = r.sin_cos();
+    let (sp, cp) = p.sin_cos();
+    let (sy, cy) = y.sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// A nonzero axis made a unit vector.
+fn unit(a: &[f64; 3]) -> [f64; 3] {
+    // Scaled by its largest component first, so that the squares neither overflow nor vanish.
+    let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let s = a.map(|x| x / big);
+    let norm = s.iter().map(|x| x * x).sum::<f64>().sqrt();
+    s.map(|x| tidy(x / norm, 1.0))
+}
+
+/// A computed number rounded to 15 significant digits, zero where it is below 1e-12 of `scale`.
+fn tidy(x: f64, scale: f64) -> f64 {
+    if x.abs() <= 1e-12 * scale {
+        return 0.0;
+    }
+    format!("{x:.14e}").parse().unwrap_or(x)
+}
+
+/// A number as the model language reads it: Rust's shortest round-trip form, `-0` as `0`.
+fn number(x: f64) -> String {
+    if x == 0.0 {
+        "0.0".into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+fn vector(v: &[f64; 3]) -> String {
+    format!("[{}, {}, {}]", number(v[0]), number(v[1]), number(v[2]))
+}
+
+fn tensor(t: &[[f64; 3]; 3]) -> String {
+    format!("[{}, {}, {}]", vector(&t[0]), vector(&t[1]), vector(&t[2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A URDF of the given links and joints (each given as its XML).
+    fn urdf(body: &str) -> String {
+        format!("<?xml version=\"1.0\"?>\n<robot name=\"test\">\n{body}\n</robot>\n")
+    }
+
+    fn link(name: &str) -> String {
+        format!(
+            "<link name=\"{name}\"><inertial><mass value=\"1\"/>\
+             <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>"
+        )
+    }
+
+    fn joint(name: &str, kind: &str, parent: &str, child: &str) -> String {
+        format!(
+            "<joint name=\"{name}\" type=\"{kind}\"><parent link=\"{parent}\"/>\
+             <child link=\"{child}\"/><origin xyz=\"0 0 0.1\"/><axis xyz=\"0 0 1\"/></joint>"
+        )
+    }
+
+    fn error(text: &str) -> String {
+        match model_text(text, Base::Planar) {
+            Ok(model) => panic!("accepted:\n{model}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    fn assert_names(message: &str, words: &[&str]) {
+        assert!(!message.contains('\n'), "{message}");
+        for w in words {
+            assert!(message.contains(w), "`{message}` does not name {w}");
+        }
+    }
+
+    #[test]
+    fn base_from_str() {
+        assert_eq!("fixed".parse::<Base>(), Ok(Base::Fixed));
+        assert_eq!("planar".parse::<Base>(), Ok(Base::Planar));
+        assert_eq!("floating".parse::<Base>(), Ok(Base::Floating));
+        let e = "wheeled".parse::<Base>().unwrap_err();
+        assert_names(e.message(), &["`wheeled`", "fixed, planar or floating"]);
+    }
+
+    #[test]
+    fn identifiers_replace_every_other_character() {
+        assert_eq!(identifier("arm/link-1.b"), "arm_link_1_b");
+        assert_eq!(identifier("élan"), "_lan");
+        assert_eq!(identifier("ok_9"), "ok_9");
+    }
+
+    #[test]
+    fn writes_a_two_link_arm() {
+        let text = urdf(&format!(
+            "{}{}{}{}{}",
+            link("base"),
+            link("l1"),
+            link("l2"),
+            joint("j1", "continuous", "base", "l1"),
+            joint("j2", "prismatic", "l1", "l2")
+        ));
+        let model = model_text(&text, Base::Planar).unwrap();
+        for line in [
+            "frame A;",
+            "frame 0 in A planar;",
+            "frame l1 in 0 revolute j1 { origin o_j1; axis a_j1; }",
+            "frame l2 in l1 prismatic j2 { origin o_j2; axis a_j2; }",
+            "vector o_j1 = [0.0, 0.0, 0.1] fixed in 0;",
+            "vector a_j2 = [0.0, 0.0, 1.0] fixed in l2;",
+            "scalar m_l1 = 1.0;",
+            "vector c_l1 = [0.0, 0.0, 0.0] fixed in l1;",
+            "tensor I_l2 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] fixed in l2;",
+            "body base in 0 { mass m_base; at c_base; inertia I_base; }",
+            "body l1 in l1 { mass m_l1; at o_j1 + c_l1; inertia I_l1; }",
+            "body l2 in l2 { mass m_l2; at o_j1 + o_j2 + s_j2 + c_l2; inertia I_l2; }",
+            "mode fixed { zero qd_j1, qd_j2; }",
+            "mode limited { small qd_base_yaw, qd_j1 degree 2; }",
+        ] {
+            assert!(model.lines().any(|l| l == line), "no `{line}` in\n{model}");
+        }
+        assert!(model.starts_with("// The URDF robot `test` on a planar base"));
+        let fixed = model_text(&text, Base::Fixed).unwrap();
+        assert!(fixed.contains("frame 0 in A fixed;"));
+        assert!(fixed.contains("mode limited { small qd_j1 degree 2; }"));
+        let floating = model_text(&text, Base::Floating).unwrap();
+        assert!(floating.contains("frame 0 in A floating;"));
+    }
+
+    #[test]
+    fn tree_order_is_depth_first_in_the_order_of_joints() {
+        // base -> a -> a2, base -> b; the joints listed out of tree order.
+        let text = urdf(&format!(
+            "{}{}{}{}{}{}{}",
+            link("base"),
+            link("a"),
+            link("a2"),
+            link("b"),
+            joint("ja2", "revolute", "a", "a2"),
+            joint("ja", "revolute", "base", "a"),
+            joint("jb", "revolute", "base", "b")
+        ));
+        let model = model_text(&text, Base::Fixed).unwrap();
+        let frames: Vec<&str> = model.lines().filter(|l| l.starts_with("frame ")).collect();
+        assert_eq!(frames.len(), 5);
+        assert!(frames[2].starts_with("frame a in 0 "), "{frames:?}");
+        assert!(frames[3].starts_with("frame a2 in a "), "{frames:?}");
+        assert!(frames[4].starts_with("frame b in 0 "), "{frames:?}");
+        assert!(model.contains("body a2 in a2 { mass m_a2; at o_ja + o_ja2 + c_a2;"));
+    }
+
+    #[test]
+    fn massless_links_have_no_body_and_a_still_model_no_modes() {
+        let text = urdf(
+            "<link name=\"world\"/><link name=\"tool\"><inertial><mass value=\"0\"/>\
+             <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>\
+             <joint name=\"weld\" type=\"fixed\"><parent link=\"world\"/><child link=\"tool\"/>\
+             <origin xyz=\"1 2 3\" rpy=\"0 0 0.5\"/></joint>",
+        );
+        let model = model_text(&text, Base::Planar).unwrap();
+        assert!(!model.contains("body "), "{model}");
+        assert!(!model.contains("mode "), "{model}");
+        assert!(!model.contains("m_"), "{model}");
+        assert!(
+            model.contains("frame tool in 0 fixed weld { origin o_weld; rpy [0.0, 0.0, 0.5]; }"),
+            "{model}"
+        );
+        assert!(!model.contains("a_weld"), "{model}");
+    }
+
+    #[test]
+    fn axes_are_normalised_and_inertias_turned() {
+        let text = urdf(
+            "<link name=\"b\"/><link name=\"c\"><inertial><origin xyz=\"0.1 0 0\" \
+             rpy=\"0 0 1.5707963267948966\"/><mass value=\"2\"/>\
+             <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"3\"/></inertial></link>\
+             <joint name=\"j\" type=\"revolute\"><parent link=\"b\"/><child link=\"c\"/>\
+             <axis xyz=\"0 3 4\"/></joint>",
+        );
+        let model = model_text(&text, Base::Fixed).unwrap();
+        assert!(
+            model.contains("vector a_j = [0.0, 0.6, 0.8] fixed in c;"),
+            "{model}"
+        );
+        // Turned a quarter about z, the x and y moments swap.
+        assert!(
+            model.contains("tensor I_c = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]]"),
+            "{model}"
+        );
+        assert!(
+            model.contains("vector c_c = [0.1, 0.0, 0.0] fixed in c;"),
+            "{model}"
+        );
+        // A joint without an origin still has its (zero) origin constant.
+        assert!(
+            model.contains("vector o_j = [0.0, 0.0, 0.0] fixed in 0;"),
+            "{model}"
+        );
+        assert!(model.contains("body c in c { mass m_c; at o_j + c_c; inertia I_c; }"));
+    }
+
+    #[test]
+    fn turned_inertia_is_r_i_rt() {
+        // A general rotation against an independent product, on a full tensor.
+        let rpy = [0.1, 0.2, -0.3];
+        let r = rotation(rpy);
+        // R is orthonormal with determinant one.
+        for a in 0..3 {
+            for b in 0..3 {
+                let dot: f64 = (0..3).map(|k| r[a][k] * r[b][k]).sum();
+                assert!((dot - f64::from(u8::from(a == b))).abs() < 1e-15);
+            }
+        }
+        // Rx(r) alone turns y into z by r.
+        let rx = rotation([0.5, 0.0, 0.0]);
+        assert!((rx[2][1] - 0.5f64.sin()).abs() < 1e-16 && (rx[1][1] - 0.5f64.cos()).abs() < 1e-16);
+    }
+
+    #[test]
+    fn negative_zero_and_numbers() {
+        assert_eq!(number(-0.0), "0.0");
+        assert_eq!(number(1e-7), "1e-7");
+        assert_eq!(number(-2.0), "-2.0");
+        assert_eq!(tidy(0.09999999999999999, 1.0), 0.1);
+        assert_eq!(tidy(6e-17, 1.0), 0.0);
+    }
+
+    #[test]
+    fn rejects_malformed_xml() {
+        let e = error("<robot name=\"x\"><link name=\"a\"></robot>");
+        assert_names(&e, &["malformed URDF"]);
+    }
+
+    #[test]
+    fn rejects_a_mimic_joint() {
+        let text = urdf(&format!(
+            "{}{}{}{}<joint name=\"follower\" type=\"revolute\"><parent link=\"a\"/>\
+             <child link=\"c\"/><mimic joint=\"j\"/></joint>",
+            link("a"),
+            link("b"),
+            link("c"),
+            joint("j", "revolute", "a", "b")
+        ));
+        assert_names(&error(&text), &["`follower`", "mimic"]);
+    }
+
+    #[test]
+    fn rejects_a_link_with_two_parents() {
+        let text = urdf(&format!(
+            "{}{}{}{}{}{}",
+            link("a"),
+            link("b"),
+            link("c"),
+            joint("j1", "revolute", "a", "b"),
+            joint("j2", "revolute", "b", "c"),
+            joint("j3", "revolute", "a", "c")
+        ));
+        assert_names(
+            &error(&text),
+            &["`c`", "two parents", "`b`", "`a`", "`j2`", "`j3`"],
+        );
+    }
+
+    #[test]
+    fn rejects_a_closed_loop() {
+        // A root `r` and a loop b -> c -> b that hangs from nothing.
+        let text = urdf(&format!(
+            "{}{}{}{}{}",
+            link("r"),
+            link("b"),
+            link("c"),
+            joint("j1", "revolute", "b", "c"),
+            joint("j2", "revolute", "c", "b")
+        ));
+        assert_names(&error(&text), &["closed loop", "`b`", "`c`"]);
+        // Every link with a parent: no root at all.
+        let text = urdf(&format!(
+            "{}{}{}{}",
+            link("b"),
+            link("c"),
+            joint("j1", "revolute", "b", "c"),
+            joint("j2", "revolute", "c", "b")
+        ));
+        assert_names(&error(&text), &["closed loop", "`b`", "`c`"]);
+        let text = urdf(&format!(
+            "{}{}",
+            link("b"),
+            joint("j", "revolute", "b", "b")
+        ));
+        assert_names(&error(&text), &["closed loop", "`j`", "`b`"]);
+    }
+
+    #[test]
+    fn rejects_more_than_one_root() {
+        let text = urdf(&format!("{}{}{}", link("a"), link("b"), link("c")));
+        assert_names(&error(&text), &["more than one root", "`a`", "`b`", "`c`"]);
+    }
+
+    #[test]
+    fn rejects_unsupported_joint_types() {
+        for t in ["floating", "planar", "spherical"] {
+            let text = urdf(&format!(
+                "{}{}{}",
+                link("a"),
+                link("b"),
+                joint("free", t, "a", "b")
+            ));
+            assert_names(&error(&text), &["`free`", t]);
+        }
+    }
+
+    #[test]
+    fn rejects_colliding_names() {
+        let text = urdf(&format!(
+            "{}{}{}{}{}",
+            link("a"),
+            link("arm-1"),
+            link("arm_1"),
+            joint("j1", "revolute", "a", "arm-1"),
+            joint("j2", "revolute", "a", "arm_1")
+        ));
+        assert_names(&error(&text), &["`arm-1`", "`arm_1`", "collide"]);
+        let text = urdf(&format!(
+            "{}{}{}{}{}",
+            link("a"),
+            link("b"),
+            link("c"),
+            joint("j.1", "revolute", "a", "b"),
+            joint("j 1", "revolute", "a", "c")
+        ));
+        assert_names(&error(&text), &["`j.1`", "`j 1`", "`j_1`"]);
+        let text = urdf(&format!("{}{}", link("a"), link("a")));
+        assert_names(&error(&text), &["two links", "`a`"]);
+        let text = urdf(&format!(
+            "{}{}{}",
+            link("a"),
+            link("b"),
+            joint("base-yaw", "revolute", "a", "b")
+        ));
+        assert_names(&error(&text), &["`base-yaw`", "planar base"]);
+        let text = urdf(&format!(
+            "{}{}{}",
+            link("r"),
+            link("A"),
+            joint("j", "revolute", "r", "A")
+        ));
+        assert_names(&error(&text), &["`A`", "world frame"]);
+        let text = urdf(&format!(
+            "{}{}{}",
+            link("r"),
+            link("1st"),
+            joint("j", "revolute", "r", "1st")
+        ));
+        assert_names(&error(&text), &["`1st`", "digit"]);
+    }
+
+    #[test]
+    fn rejects_missing_links() {
+        let text = urdf(&format!(
+            "{}{}",
+            link("a"),
+            joint("j", "revolute", "a", "ghost")
+        ));
+        assert_names(&error(&text), &["`j`", "child link `ghost` does not exist"]);
+        let text = urdf(&format!(
+            "{}{}",
+            link("a"),
+            joint("j", "revolute", "ghost", "a")
+        ));
+        assert_names(
+            &error(&text),
+            &["`j`", "parent link `ghost` does not exist"],
+        );
+        assert_names(&error(&urdf("")), &["no links"]);
+    }
+
+    #[test]
+    fn rejects_a_zero_axis_and_bad_numbers() {
+        let text = urdf(&format!(
+            "{}{}<joint name=\"j\" type=\"prismatic\"><parent link=\"a\"/><child link=\"b\"/>\
+             <axis xyz=\"0 0 0\"/></joint>",
+            link("a"),
+            link("b")
+        ));
+        assert_names(&error(&text), &["`j`", "zero axis"]);
+        let text = urdf(&format!(
+            "{}{}<joint name=\"j\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/>\
+             <origin xyz=\"0 nan 0\"/></joint>",
+            link("a"),
+            link("b")
+        ));
+        assert_names(&error(&text), &["`j`", "not finite"]);
+        let text = urdf(
+            "<link name=\"a\"><inertial><mass value=\"-1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" \
+             iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>",
+        );
+        assert_names(&error(&text), &["`a`", "negative"]);
+    }
+
+    #[test]
+    fn names_in_comments_cannot_end_the_comment() {
+        let text = urdf(&format!(
+            "{}<link name=\"b&#10;frame evil;\"/>{}",
+            link("a"),
+            joint("j", "fixed", "a", "b&#10;frame evil;")
+        ));
+        if let Ok(model) = model_text(&text, Base::Fixed) {
+            assert!(
+                !model.lines().any(|l| l.starts_with("frame evil")),
+                "{model}"
+            );
+        }
+    }
+
+    #[test]
+    fn never_panics_on_garbage_or_truncated_files() {
+        let whole = urdf(&format!(
+            "{}{}{}{}{}",
+            link("base"),
+            link("l1"),
+            link("l2"),
+            joint("j1", "revolute", "base", "l1"),
+            joint("j2", "prismatic", "l1", "l2")
+        ));
+        for cut in 0..whole.len() {
+            if whole.is_char_boundary(cut) {
+                let _ = model_text(&whole[..cut], Base::Planar);
+            }
+        }
+        // Bytes of a simple generator, kept printable and XML-ish.
+        let alphabet = b"<>/=\" robtlinkjoagmsxyz0.1-&;#";
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..2000 {
+            let len = (state % 60) as usize;
+            let mut s = String::from("<robot name=\"g\">");
+            for _ in 0..len {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                s.push(alphabet[(state >> 33) as usize % alphabet.len()] as char);
+            }
+            let _ = model_text(&s, Base::Floating);
+        }
+        for junk in [
+            "",
+            "\0",
+            "<",
+            "<robot>",
+            "<robot/>",
+            "<?xml?>",
+            "\u{feff}<robot/>",
+        ] {
+            let _ = model_text(junk, Base::Fixed);
+        }
+    }
+}
