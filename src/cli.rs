@@ -10,9 +10,12 @@ use std::io::Read;
 use std::path::PathBuf;
 
 mod explain;
+mod import;
+pub mod joints;
 pub mod plots;
 mod report;
 pub use explain::explain;
+pub use import::import;
 pub use report::{page as report_page, report};
 
 /// Symbolic dynamics of a mobile robot with a manipulator: inspect and evaluate derived terms.
@@ -117,6 +120,14 @@ pub enum Command {
         #[arg(long)]
         mode: Option<String>,
     },
+    /// A URDF robot written as a jointed model file (docs/joints-language.md).
+    Import {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// How the root link is attached to the world: fixed, planar or floating.
+        #[arg(long, default_value = "planar")]
+        base: String,
+    },
 }
 
 /// An error of a command: one line that names the problem.
@@ -157,7 +168,15 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             equation,
             mode,
             format,
+        } if model.is_joint_space(equation) => joints::show(&model, equation, mode, *format),
+        Command::Show {
+            equation,
+            mode,
+            format,
         } => show(&model, equation, mode, *format),
+        Command::Inputs { equation, mode } if model.is_joint_space(equation) => {
+            joints::inputs(&model, equation, mode)
+        }
         Command::Inputs { equation, mode } => inputs(&model, equation, mode),
         Command::Eval {
             equation,
@@ -176,6 +195,12 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
                     s
                 }
             };
+            if model.is_joint_space(equation) {
+                // A jointed model file's kernels are generated at build time
+                // (`kernels!(urdf = ...)`); here its forms are evaluated by the interpreter.
+                let v = joints::eval(&model, equation, mode, &text)?;
+                return Ok(format!("{}\n", v.json()));
+            }
             let v = if *interpret {
                 eval_interpreted(&model, equation, mode, &text)?
             } else if cli.model.is_some() {
@@ -202,6 +227,7 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             equation,
             mode,
         } => diff::run(old, new, equation.as_deref(), mode.as_deref()),
+        Command::Import { urdf, base } => import(urdf, base),
     }
 }
 
@@ -212,6 +238,21 @@ pub fn list(model: &Model) -> String {
     for eq in &model.equations {
         let title = eq.doc.first().map(String::as_str).unwrap_or("");
         out.push_str(&format!("{}\t{}\t{}\n", eq.name, modes.join(","), title));
+    }
+    if model.joints.is_some() {
+        for (name, title) in [
+            (
+                "tau",
+                "the generalised forces: the base's first, then one per moving joint",
+            ),
+            (
+                "mass_matrix",
+                "M(q): the coefficients of the accelerations in tau",
+            ),
+            ("bias", "h(q, q̇): tau with every acceleration zero"),
+        ] {
+            out.push_str(&format!("{name}\t{}\t{title}\n", modes.join(",")));
+        }
     }
     out
 }
@@ -261,6 +302,15 @@ pub fn inputs(model: &Model, equation: &str, mode: &str) -> Result<String, CliEr
 
 /// Parses `eval`'s input object: vectors as `[x, y, z]`, scalars as numbers, all finite.
 pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
+    parse_inputs_with(text, &[])
+}
+
+/// Parses `eval`'s input object, with `rotations` the names of matrices that are rotations, not
+/// symmetric tensors (a floating base's `base_R`).
+pub fn parse_inputs_with(
+    text: &str,
+    rotations: &[&str],
+) -> Result<BTreeMap<String, Value>, CliError> {
     let json: serde_json::Value =
         serde_json::from_str(text).map_err(|e| CliError(format!("malformed JSON input: {e}")))?;
     let serde_json::Value::Object(map) = json else {
@@ -284,7 +334,12 @@ pub fn parse_inputs(text: &str) -> Result<BTreeMap<String, Value>, CliError> {
     for (name, v) in &map {
         let value = match v {
             serde_json::Value::Array(items) if items.first().is_some_and(|r| r.is_array()) => {
-                Value::Tensor(tensor(name, items, &number)?)
+                Value::Tensor(tensor(
+                    name,
+                    items,
+                    &number,
+                    !rotations.contains(&name.as_str()),
+                )?)
             }
             serde_json::Value::Array(items) => {
                 if items.len() != 3 {
@@ -311,6 +366,7 @@ fn tensor(
     name: &str,
     rows: &[serde_json::Value],
     number: &dyn Fn(&str, &serde_json::Value) -> Result<f64, CliError>,
+    symmetric: bool,
 ) -> Result<[[f64; 3]; 3], CliError> {
     let shape = || {
         CliError(format!(
@@ -331,7 +387,7 @@ fn tensor(
         }
     }
     let largest = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
-    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+    for (i, j) in [(0, 1), (0, 2), (1, 2)].into_iter().filter(|_| symmetric) {
         if (m[i][j] - m[j][i]).abs() > 1e-9 * largest {
             return Err(CliError(format!(
                 "input `{name}`: a tensor must be symmetric, but entries ({i}, {j}) and ({j}, {i}) are {} and {}",

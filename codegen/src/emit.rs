@@ -47,6 +47,30 @@ fn operand(
     }
 }
 
+/// The expression of one scalar operation, with the leaves read as `args` says (a jointed
+/// kernel's state fields); constants in place, others by name.
+pub(crate) fn operand_of(
+    p: &SDag,
+    id: SId,
+    args: &HashMap<SOp, TokenStream>,
+    names: &HashMap<SId, usize>,
+) -> TokenStream {
+    let op = &p.ops[id.0 as usize];
+    if let Some(read) = args.get(op) {
+        return read.clone();
+    }
+    match op {
+        SOp::Const(q) => {
+            let v = q.numer().to_f64().unwrap_or(f64::NAN) / q.denom().to_f64().unwrap_or(f64::NAN);
+            quote!(::nalgebra::convert::<f64, T>(#v))
+        }
+        _ => {
+            let t = format_ident!("t{}", names[&id]);
+            quote!(#t)
+        }
+    }
+}
+
 /// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
 /// `Matrix3` from each three outputs, its columns.
 fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
@@ -240,6 +264,13 @@ pub struct EquationError {
 /// Every kernel of a model, its companions, optionally naive variants, and a dispatch table; a
 /// kernel that cannot be emitted is an error at its equation.
 pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, EquationError> {
+    if model.joints.is_some() {
+        // A jointed model's kernels are its joint-space quantities, over its joint coordinates.
+        return crate::joints::joint_kernels(model).map_err(|error| EquationError {
+            span: proc_macro2::Span::call_site(),
+            error,
+        });
+    }
     let mut items = Vec::new();
     let mut table = Vec::new();
     let mut arms = Vec::new();

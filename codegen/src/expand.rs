@@ -1,5 +1,6 @@
 //! The proc macro's expansion, as an ordinary function over `proc_macro2` tokens so that it is
-//! tested without a compiler: `kernels!(file = "model.dtl")`, `kernels!(file = "...", naive)`, or
+//! tested without a compiler: `kernels!(file = "model.dtl")`, `kernels!(file = "...", naive)`,
+//! `kernels!(urdf = "robot.urdf", base = "planar")` (a URDF imported as `dtilde import` does), or
 //! `kernels! { frame A; ... }` with the model inline.
 
 use crate::emit::model_kernels;
@@ -11,39 +12,62 @@ use syn::{LitStr, Token};
 
 /// Where the model comes from.
 enum Source {
-    File { path: LitStr, naive: bool },
+    File {
+        path: LitStr,
+        naive: bool,
+        /// For a URDF, its base (`fixed`, `planar`, `floating`) and where that was written.
+        urdf: Option<(String, proc_macro2::Span)>,
+    },
     Inline(TokenStream),
 }
 
 impl Parse for Source {
     fn parse(input: ParseStream) -> syn::Result<Self> {
         let fork = input.fork();
-        let is_file = fork.parse::<syn::Ident>().is_ok_and(|i| i == "file") && fork.peek(Token![=]);
-        if !is_file {
+        let key = fork
+            .parse::<syn::Ident>()
+            .ok()
+            .filter(|_| fork.peek(Token![=]));
+        let Some(key) = key.filter(|k| k == "file" || k == "urdf") else {
             return Ok(Source::Inline(input.parse()?));
-        }
+        };
         input.parse::<syn::Ident>()?;
         input.parse::<Token![=]>()?;
         let path: LitStr = input.parse()?;
+        let is_urdf = key == "urdf";
         let mut naive = false;
+        let mut base = ("planar".to_owned(), path.span());
         while input.parse::<Option<Token![,]>>()?.is_some() {
             if input.is_empty() {
                 break;
             }
             let opt: syn::Ident = input.parse()?;
-            if opt == "naive" {
+            if opt == "naive" && !is_urdf {
                 naive = true;
+            } else if opt == "base" && is_urdf {
+                input.parse::<Token![=]>()?;
+                let value: LitStr = input.parse()?;
+                base = (value.value(), value.span());
             } else {
+                let only = if is_urdf {
+                    "`base = \"fixed\" | \"planar\" | \"floating\"`"
+                } else {
+                    "`naive`"
+                };
                 return Err(syn::Error::new(
                     opt.span(),
-                    format!("unknown option `{opt}`: the only option is `naive`"),
+                    format!("unknown option `{opt}`: the only option is {only}"),
                 ));
             }
         }
         if !input.is_empty() {
             return Err(input.error("expected `,` and an option, or the end of the macro input"));
         }
-        Ok(Source::File { path, naive })
+        Ok(Source::File {
+            path,
+            naive,
+            urdf: is_urdf.then_some(base),
+        })
     }
 }
 
@@ -64,7 +88,7 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
             // A kernel that cannot be emitted is an error at its equation's name.
             model_kernels(&model, false).map_err(|e| syn::Error::new(e.span, e.error.to_string()))
         }
-        Source::File { path, naive } => {
+        Source::File { path, naive, urdf } => {
             let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
             let full = std::path::Path::new(&dir).join(path.value());
             let text = std::fs::read_to_string(&full).map_err(|e| {
@@ -73,6 +97,16 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
                     format!("cannot read model `{}`: {e}", full.display()),
                 )
             })?;
+            let text = match urdf {
+                None => text,
+                Some((base, span)) => {
+                    let base: dtilde_symbolic::urdf::Base =
+                        base.parse().map_err(|e| syn::Error::new(span, e))?;
+                    dtilde_symbolic::urdf::model_text(&text, base).map_err(|e| {
+                        syn::Error::new(path.span(), format!("{}: {e}", path.value()))
+                    })?
+                }
+            };
             let model = Model::parse(&text)
                 .map_err(|e| syn::Error::new(path.span(), format!("{}:{e}", path.value())))?;
             let kernels = model_kernels(&model, naive)

@@ -11,6 +11,7 @@
 pub mod batch;
 pub mod emit;
 pub mod expand;
+pub mod joints;
 pub mod kernel;
 pub mod scalar;
 pub mod state;

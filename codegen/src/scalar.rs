@@ -4,7 +4,7 @@
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
 use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
-use num_traits::{One, Signed, Zero};
+use num_traits::{CheckedAdd, CheckedMul, CheckedSub, One, Signed, ToPrimitive, Zero};
 use std::collections::HashMap;
 
 /// A scalar operation's id.
@@ -32,6 +32,12 @@ pub enum SOp {
     Neg(SId),
     /// `a / b` (the reciprocal of a sum of masses; counted as a multiplication)
     Div(SId, SId),
+    /// `sin a` (a joint angle's)
+    Sin(SId),
+    /// `cos a`
+    Cos(SId),
+    /// Entry (i, j) of a floating base's orientation input `base_R`.
+    Rotation(u8, u8),
 }
 
 /// Operation counts, each kind apart (a subtraction counts as an add).
@@ -43,6 +49,8 @@ pub struct OpCount {
     pub add: usize,
     /// Negations.
     pub neg: usize,
+    /// Sines and cosines (of joint angles).
+    pub trig: usize,
 }
 
 impl OpCount {
@@ -65,6 +73,17 @@ pub struct SDag {
     /// The probe of a tensor-valued form and the column being lowered: the probe's components
     /// are the constants of eⱼ, which folding then drops.
     probe: Option<(VectorId, usize)>,
+    /// Letters, tensors and scalars whose values are computed in the program (a jointed model's,
+    /// from the joint coordinates) rather than read from inputs.
+    pub(crate) bound: Bound,
+}
+
+/// The values a jointed kernel computes for its forms' letters ([`crate::joints`]).
+#[derive(Debug, Default)]
+pub(crate) struct Bound {
+    pub vectors: HashMap<Letter, [SId; 3]>,
+    pub tensors: HashMap<TensorLetter, [[SId; 3]; 3]>,
+    pub scalars: HashMap<ScalarId, SId>,
 }
 
 impl SDag {
@@ -87,7 +106,11 @@ impl SDag {
         // Leaves are always shared: reading an input or naming a constant costs nothing.
         let leaf = matches!(
             op,
-            SOp::Component(..) | SOp::Scalar(_) | SOp::Const(_) | SOp::TensorComponent(..)
+            SOp::Component(..)
+                | SOp::Scalar(_)
+                | SOp::Const(_)
+                | SOp::TensorComponent(..)
+                | SOp::Rotation(..)
         );
         if self.intern || leaf {
             if let Some(&id) = self.memo.get(&op) {
@@ -114,7 +137,30 @@ impl SDag {
         self.constant(id) == Some(Q::from(value as i128))
     }
 
-    fn add(&mut self, a: SId, b: SId) -> SId {
+    /// The operation on two constants, as a constant: exact where the rational fits, else the
+    /// nearest within 2⁻⁶² (a jointed model's rotations of its constants).
+    fn folded(
+        &mut self,
+        a: SId,
+        b: SId,
+        f: impl Fn(&Q, &Q) -> Option<Q>,
+        g: impl Fn(f64, f64) -> f64,
+    ) -> Option<SId> {
+        let (x, y) = (self.constant(a)?, self.constant(b)?);
+        let q = f(&x, &y).unwrap_or_else(|| {
+            let v = |q: &Q| {
+                q.numer().to_f64().unwrap_or(f64::NAN) / q.denom().to_f64().unwrap_or(f64::NAN)
+            };
+            const SCALE: i128 = 1 << 62;
+            Q::new((g(v(&x), v(&y)) * SCALE as f64).round() as i128, SCALE)
+        });
+        Some(self.push(SOp::Const(q)))
+    }
+
+    pub(crate) fn add(&mut self, a: SId, b: SId) -> SId {
+        if let Some(c) = self.folded(a, b, |x, y| x.checked_add(y), |x, y| x + y) {
+            return c;
+        }
         // Zeros come only from a probe's components (tensor-valued forms), and go at once.
         if self.is(a, 0) {
             return b;
@@ -130,7 +176,10 @@ impl SDag {
         self.push(SOp::Add(a, b))
     }
 
-    fn sub(&mut self, a: SId, b: SId) -> SId {
+    pub(crate) fn sub(&mut self, a: SId, b: SId) -> SId {
+        if let Some(c) = self.folded(a, b, |x, y| x.checked_sub(y), |x, y| x - y) {
+            return c;
+        }
         if self.is(b, 0) {
             return a;
         }
@@ -140,7 +189,10 @@ impl SDag {
         self.push(SOp::Sub(a, b))
     }
 
-    fn mul(&mut self, a: SId, b: SId) -> SId {
+    pub(crate) fn mul(&mut self, a: SId, b: SId) -> SId {
+        if let Some(c) = self.folded(a, b, |x, y| x.checked_mul(y), |x, y| x * y) {
+            return c;
+        }
         if self.is(a, 0) || self.is(b, 1) {
             return a;
         }
@@ -242,7 +294,15 @@ impl SDag {
         [c(1, 2), c(2, 0), c(0, 1)]
     }
 
+    /// Pushes an operation (a jointed kernel's sines, cosines and inputs).
+    pub(crate) fn op(&mut self, op: SOp) -> SId {
+        self.push(op)
+    }
+
     fn input(&mut self, l: Letter) -> [SId; 3] {
+        if let Some(v) = self.bound.vectors.get(&l) {
+            return *v;
+        }
         if let Some((t, v)) = l.application() {
             let v = self.input(v);
             return [0u8, 1, 2].map(|i| {
@@ -262,12 +322,18 @@ impl SDag {
     }
 
     fn tensor(&mut self, t: TensorLetter, i: u8, j: u8) -> SId {
+        if let Some(m) = self.bound.tensors.get(&t) {
+            return m[i as usize][j as usize];
+        }
         self.push(SOp::TensorComponent(t, i.min(j), i.max(j)))
     }
 
     fn factor(&mut self, f: &SFactor) -> SId {
         match *f {
-            SFactor::Sym(s) => self.push(SOp::Scalar(s)),
+            SFactor::Sym(s) => match self.bound.scalars.get(&s) {
+                Some(&v) => v,
+                None => self.push(SOp::Scalar(s)),
+            },
             SFactor::Dot(a, b) => {
                 let (a, b) = (self.input(a), self.input(b));
                 self.dot(a, b)
@@ -337,7 +403,7 @@ impl SDag {
                 SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => {
                     stack.extend([a, b])
                 }
-                SOp::Neg(a) => stack.push(a),
+                SOp::Neg(a) | SOp::Sin(a) | SOp::Cos(a) => stack.push(a),
                 _ => {}
             }
         }
@@ -355,6 +421,7 @@ impl SDag {
                 SOp::Add(..) | SOp::Sub(..) => c.add += 1,
                 SOp::Mul(..) | SOp::Div(..) => c.mul += 1,
                 SOp::Neg(_) => c.neg += 1,
+                SOp::Sin(_) | SOp::Cos(_) => c.trig += 1,
                 _ => {}
             }
         }

@@ -187,13 +187,18 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
         return Ok((ast.clone(), None));
     }
     let Some(root) = frames.iter().find(|f| f.parent.is_none()) else {
-        return Err(error(frames[0].name.span, "no root frame: every frame has a parent"));
+        return Err(error(
+            frames[0].name.span,
+            "no root frame: every frame has a parent",
+        ));
     };
     let root_name = root.name.text.clone();
     let mut base: Option<(BaseKind, String)> = None;
     let mut joints = Vec::new();
     for f in &frames {
-        let Some((parent, _)) = &f.parent else { continue };
+        let Some((parent, _)) = &f.parent else {
+            continue;
+        };
         let Some(joint) = &f.joint else {
             return Err(error(
                 f.name.span,
@@ -273,7 +278,9 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
                 let mut f = f.clone();
                 if let (Some((parent, omega)), Some(joint)) = (&mut f.parent, &f.joint) {
                     let turns = match joint.kind {
-                        JointKind::Revolute => Some(format!("w_{}", joint.name.as_ref().unwrap().text)),
+                        JointKind::Revolute => {
+                            Some(format!("w_{}", joint.name.as_ref().unwrap().text))
+                        }
                         JointKind::Planar => Some("w_base_yaw".to_owned()),
                         JointKind::Floating => Some("Omega".to_owned()),
                         _ => None,
@@ -394,7 +401,12 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
         parts
     };
     let acc = format!("{base_origin_acc}dd[{root_name}](j){gravity_term}");
-    let equation = |text: &mut String, name: &str, doc: &str, outboard: &[String], about: &[String], moment: bool| {
+    let equation = |text: &mut String,
+                    name: &str,
+                    doc: &str,
+                    outboard: &[String],
+                    about: &[String],
+                    moment: bool| {
         if outboard.is_empty() {
             return None;
         }
@@ -432,17 +444,36 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
                 true,
             );
             if base_kind == BaseKind::Planar {
-                for (label, eq, c) in [("base_x", &force, 0), ("base_y", &force, 1), ("base_yaw", &moment, 2)] {
-                    entries.push((label.to_owned(), eq.clone(), unit(c).to_owned(), PlannedAcc::Scalar(format!("qdd_{label}"))));
+                for (label, eq, c) in [
+                    ("base_x", &force, 0),
+                    ("base_y", &force, 1),
+                    ("base_yaw", &moment, 2),
+                ] {
+                    entries.push((
+                        label.to_owned(),
+                        eq.clone(),
+                        unit(c).to_owned(),
+                        PlannedAcc::Scalar(format!("qdd_{label}")),
+                    ));
                 }
             } else {
                 for c in 0..3u8 {
                     let l = format!("base_force_{}", ["x", "y", "z"][c as usize]);
-                    entries.push((l, force.clone(), unit(c as usize).to_owned(), PlannedAcc::Component(format!("d{root_name}_base_v"), c)));
+                    entries.push((
+                        l,
+                        force.clone(),
+                        unit(c as usize).to_owned(),
+                        PlannedAcc::Component(format!("d{root_name}_base_v"), c),
+                    ));
                 }
                 for c in 0..3u8 {
                     let l = format!("base_moment_{}", ["x", "y", "z"][c as usize]);
-                    entries.push((l, moment.clone(), unit(c as usize).to_owned(), PlannedAcc::Component(format!("d{base_frame}_Omega"), c)));
+                    entries.push((
+                        l,
+                        moment.clone(),
+                        unit(c as usize).to_owned(),
+                        PlannedAcc::Component(format!("d{base_frame}_Omega"), c),
+                    ));
                 }
             }
         }
@@ -458,19 +489,45 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             .collect();
         let moment = j.kind == JointKind::Revolute;
         let doc = if moment {
-            format!("The moment about joint {}'s centre on everything outboard of it.", j.name)
+            format!(
+                "The moment about joint {}'s centre on everything outboard of it.",
+                j.name
+            )
         } else {
             format!("The force on everything outboard of joint {}.", j.name)
         };
-        let eq = equation(&mut text, &format!("tau_{}", j.name), &doc, &outboard, &origin_of(&j.child), moment);
-        let axis = j.axis.as_ref().expect("a moving joint has an axis").text.clone();
-        entries.push((j.name.clone(), eq, axis, PlannedAcc::Scalar(format!("qdd_{}", j.name))));
+        let eq = equation(
+            &mut text,
+            &format!("tau_{}", j.name),
+            &doc,
+            &outboard,
+            &origin_of(&j.child),
+            moment,
+        );
+        let axis = j
+            .axis
+            .as_ref()
+            .expect("a moving joint has an axis")
+            .text
+            .clone();
+        entries.push((
+            j.name.clone(),
+            eq,
+            axis,
+            PlannedAcc::Scalar(format!("qdd_{}", j.name)),
+        ));
     }
-    let generated = crate::parse::parse_model(&text)
-        .map_err(|e| error(Span::call_site(), format!("the joints' generated model is invalid: {e}")))?;
+    let generated = crate::parse::parse_model(&text).map_err(|e| {
+        error(
+            Span::call_site(),
+            format!("the joints' generated model is invalid: {e}"),
+        )
+    })?;
     // Declarations first (before the user's bodies and equations use them), equations last.
-    let (decls, derives): (Vec<Item>, Vec<Item>) =
-        generated.items.into_iter().partition(|i| !matches!(i, Item::Derive(_)));
+    let (decls, derives): (Vec<Item>, Vec<Item>) = generated
+        .items
+        .into_iter()
+        .partition(|i| !matches!(i, Item::Derive(_)));
     let first_use = items
         .iter()
         .position(|i| !matches!(i, Item::Frame(_)))
@@ -512,7 +569,13 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
             let mut scalar = t.scalar.clone();
             scalar.push(SFactor::Sym(by));
             scalar.sort();
-            out.terms.insert(Term { scalar, word: t.word }, q);
+            out.terms.insert(
+                Term {
+                    scalar,
+                    word: t.word,
+                },
+                q,
+            );
         }
         out
     };
@@ -520,10 +583,19 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
     let mut joints = Vec::new();
     for j in plan.joints {
         let child = frame(&j.child);
-        let look = |n: &Option<Name>, home: FrameId, what: &str| -> Result<Option<VectorId>, ModelError> {
+        let look = |n: &Option<Name>,
+                    home: FrameId,
+                    what: &str|
+         -> Result<Option<VectorId>, ModelError> {
             let Some(n) = n else { return Ok(None) };
             let Some(v) = s.vector_by_name(&n.text) else {
-                return Err(error(n.span, format!("the {what} of joint `{}`, `{}`, is not a vector of the model", j.name, n.text)));
+                return Err(error(
+                    n.span,
+                    format!(
+                        "the {what} of joint `{}`, `{}`, is not a vector of the model",
+                        j.name, n.text
+                    ),
+                ));
             };
             let sym = s.vector(v);
             if sym.home != home || sym.motion != crate::syntax::Motion::Fixed {
@@ -550,7 +622,10 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
         if let (Some(a), Some(c)) = (axis, coordinates) {
             if let Some(value) = constants.vectors.get(&a) {
                 if value.iter().all(|x| x.is_zero()) {
-                    return Err(error(j.axis.as_ref().unwrap().span, format!("the axis of joint `{}` is zero", j.name)));
+                    return Err(error(
+                        j.axis.as_ref().unwrap().span,
+                        format!("the axis of joint `{}` is zero", j.name),
+                    ));
                 }
             }
             let a = VPoly::letter(s.letter(a, 0));
@@ -641,28 +716,44 @@ impl Joints {
                     model.symbols.letter_name(atom)
                 )));
             };
-            let Some(t) = tensor else { return Ok(Some(p.clone())) };
+            let Some(t) = tensor else {
+                return Ok(Some(p.clone()));
+            };
             let mut out = VPoly::zero();
             for (term, q) in &p.terms {
-                let [v] = term.word[..] else { unreachable!("a substitution is of single letters") };
+                let [v] = term.word[..] else {
+                    unreachable!("a substitution is of single letters")
+                };
                 let applied = Letter::applied(t, v).expect("an axis can carry a tensor");
-                out.terms.insert(Term { scalar: term.scalar.clone(), word: vec![applied] }, *q);
+                out.terms.insert(
+                    Term {
+                        scalar: term.scalar.clone(),
+                        word: vec![applied],
+                    },
+                    *q,
+                );
             }
             Ok(Some(out))
         };
         let mut out = VPoly::zero();
         for (term, q) in &form.terms {
-            let touched = term.word.iter().any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
+            let touched = term
+                .word
+                .iter()
+                .any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
                 || term.scalar.iter().any(|f| {
                     let mut ls = BTreeSet::new();
                     crate::poly::factor_letters(f, &mut ls);
-                    ls.iter().any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
+                    ls.iter()
+                        .any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
                 });
             if !touched {
                 out.terms.insert(term.clone(), *q);
                 continue;
             }
-            let as_poly = |l: Letter| -> Result<VPoly, Error> { Ok(letter(l)?.unwrap_or_else(|| VPoly::letter(l))) };
+            let as_poly = |l: Letter| -> Result<VPoly, Error> {
+                Ok(letter(l)?.unwrap_or_else(|| VPoly::letter(l)))
+            };
             let mut it = term.word.iter().rev();
             let mut v = as_poly(*it.next().expect("a term has a word"))?;
             for &l in it {
@@ -672,7 +763,9 @@ impl Joints {
             for f in &term.scalar {
                 let factor = match *f {
                     SFactor::Dot(a, b) => as_poly(a)?.dot(&as_poly(b)?, limits)?,
-                    SFactor::Triple(a, b, c) => as_poly(a)?.dot(&as_poly(b)?.cross(&as_poly(c)?, limits)?, limits)?,
+                    SFactor::Triple(a, b, c) => {
+                        as_poly(a)?.dot(&as_poly(b)?.cross(&as_poly(c)?, limits)?, limits)?
+                    }
                     other => SPoly::factor(other),
                 };
                 s = s.mul(&factor, limits)?;
@@ -721,7 +814,12 @@ impl Joints {
     /// The coefficient of acceleration `acc` in `form` (which is affine in the accelerations):
     /// for a scalar, its terms with the factor taken out; for a component of a vector, the terms
     /// in that vector with it replaced by the unit vector.
-    pub fn coefficient(&self, form: &VPoly, acc: Acceleration, model: &Model) -> Result<VPoly, Error> {
+    pub fn coefficient(
+        &self,
+        form: &VPoly,
+        acc: Acceleration,
+        model: &Model,
+    ) -> Result<VPoly, Error> {
         match acc {
             Acceleration::Scalar(s) => {
                 let mut out = VPoly::zero();
@@ -729,14 +827,23 @@ impl Joints {
                     if let Some(i) = t.scalar.iter().position(|f| *f == SFactor::Sym(s)) {
                         let mut scalar = t.scalar.clone();
                         scalar.remove(i);
-                        out.terms.insert(Term { scalar, word: t.word.clone() }, *q);
+                        out.terms.insert(
+                            Term {
+                                scalar,
+                                word: t.word.clone(),
+                            },
+                            *q,
+                        );
                     }
                 }
                 Ok(out)
             }
             Acceleration::Component(l, c) => {
                 let unit = model.symbols.letter(self.units[c as usize], 0);
-                let mut table = Joints { substitutions: BTreeMap::new(), ..self.clone() };
+                let mut table = Joints {
+                    substitutions: BTreeMap::new(),
+                    ..self.clone()
+                };
                 table.substitutions.insert(l, VPoly::letter(unit));
                 let only: VPoly = VPoly {
                     terms: form
@@ -780,7 +887,10 @@ pub fn constants(ast: &ModelAst, model: &Model) -> Result<Constants, ModelError>
             }
             Item::Scalar(d) => {
                 if let Some(Constant::Scalar(x)) = &d.value {
-                    out.scalars.insert(s.scalar_by_name(&d.names[0].text).expect("declared"), x.value);
+                    out.scalars.insert(
+                        s.scalar_by_name(&d.names[0].text).expect("declared"),
+                        x.value,
+                    );
                 }
             }
             Item::Tensor(t) => {
@@ -801,7 +911,8 @@ pub fn constants(ast: &ModelAst, model: &Model) -> Result<Constants, ModelError>
                             ));
                         }
                     }
-                    out.tensors.insert(s.tensor_by_name(&t.names[0].text).expect("declared"), m);
+                    out.tensors
+                        .insert(s.tensor_by_name(&t.names[0].text).expect("declared"), m);
                 }
             }
             _ => {}
@@ -866,8 +977,16 @@ impl Model {
                 }
             }
         }
-        let form_of = |e: &Entry| e.equation.as_ref().map_or_else(VPoly::zero, |q| derived[q.as_str()].clone());
-        let tau: Vec<(Letter, VPoly)> = joints.entries.iter().map(|e| (e.axis, form_of(e))).collect();
+        let form_of = |e: &Entry| {
+            e.equation
+                .as_ref()
+                .map_or_else(VPoly::zero, |q| derived[q.as_str()].clone())
+        };
+        let tau: Vec<(Letter, VPoly)> = joints
+            .entries
+            .iter()
+            .map(|e| (e.axis, form_of(e)))
+            .collect();
         let bias = tau
             .iter()
             .map(|(a, f)| (*a, joints.without_accelerations(f)))
@@ -878,13 +997,17 @@ impl Model {
             tau.iter().map(|(_, f)| f.clone()).collect()
         } else {
             let mut general: BTreeMap<&str, VPoly> = BTreeMap::new();
-            for (eq, _) in &derived {
+            for eq in derived.keys() {
                 general.insert(eq, self.derive(eq, "general")?.form().clone());
             }
             joints
                 .entries
                 .iter()
-                .map(|e| e.equation.as_ref().map_or_else(VPoly::zero, |q| general[q.as_str()].clone()))
+                .map(|e| {
+                    e.equation
+                        .as_ref()
+                        .map_or_else(VPoly::zero, |q| general[q.as_str()].clone())
+                })
                 .collect()
         };
         let mut mass_matrix = Vec::with_capacity(tau.len());

@@ -223,7 +223,10 @@ impl Model {
                     }
                 }
             }
-        } else if !constants.vectors.is_empty() || !constants.scalars.is_empty() || !constants.tensors.is_empty() {
+        } else if !constants.vectors.is_empty()
+            || !constants.scalars.is_empty()
+            || !constants.tensors.is_empty()
+        {
             let first = ast.items.iter().find_map(|i| match i {
                 Item::Vector(v) | Item::Tensor(v) if v.value.is_some() => Some(v.names[0].span),
                 Item::Scalar(v) if v.value.is_some() => Some(v.names[0].span),

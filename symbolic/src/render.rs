@@ -121,6 +121,8 @@ pub struct Renderer<'a> {
     bodies: Vec<String>,
     format: Format,
     composites: Vec<(String, Vec<(Letter, Q)>)>,
+    /// Whether the model is jointed, so that `q_J`, `qd_J`, `qdd_J` are joint coordinates.
+    jointed: bool,
 }
 
 impl<'a> Renderer<'a> {
@@ -132,6 +134,7 @@ impl<'a> Renderer<'a> {
             bodies: model.bodies.iter().map(|b| b.name.clone()).collect(),
             format,
             composites: model.linear_composites(),
+            jointed: model.joints.is_some(),
         }
     }
 
@@ -409,7 +412,27 @@ impl<'a> Renderer<'a> {
 
     /// A scalar symbol (a mass).
     pub(crate) fn scalar(&self, s: ScalarId) -> String {
-        self.symbol(&self.symbols.scalars[s.0 as usize].name, false)
+        let name = &self.symbols.scalars[s.0 as usize].name;
+        if self.jointed && self.format != Format::Ascii {
+            // A joint coordinate: q, q̇, q̈ with the joint's name below.
+            for (prefix, dots) in [("qdd_", 2), ("qd_", 1), ("q_", 0)] {
+                let Some(joint) = name.strip_prefix(prefix) else {
+                    continue;
+                };
+                return match self.format {
+                    Format::Latex => {
+                        let q = ["q", "\\dot{q}", "\\ddot{q}"][dots];
+                        format!("{q}{}", latex_sub(&joint.replace('_', "\\_")))
+                    }
+                    Format::MathMl => {
+                        let q = mathml::ident(["q", "q\u{307}", "q\u{308}"][dots]);
+                        mathml::scripts(&q, Some(&mathml::subscript(joint)), None)
+                    }
+                    _ => format!("{}_{joint}", ["q", "q\u{307}", "q\u{308}"][dots]),
+                };
+            }
+        }
+        self.symbol(name, false)
     }
 
     /// Math within text: as it is in plain notations, delimited in LaTeX and MathML.

@@ -112,7 +112,7 @@ pub enum Constant {
     /// A vector's components in its home frame.
     Vector([Number; 3]),
     /// A tensor's rows in its home frame.
-    Tensor([[Number; 3]; 3]),
+    Tensor(Box<[[Number; 3]; 3]>),
 }
 
 /// `gravity [x, y, z] in F;`

@@ -4,8 +4,8 @@
 //! form one tree that the jointed model language can hold, and writes the model text:
 //!
 //! - `frame A;`, the world, and the root link as frame `0` on the chosen [`Base`];
-//! - one frame per link below the root, in tree order (depth first, children in the URDF's order
-//!   of joints), with its joint clause: `origin`, `rpy` where the joint's is nonzero, and `axis`
+//! - one frame per link below the root, in the URDF's order of joints (the order of `tau`), but a
+//!   parent's always before its children's, with its joint clause: `origin`, `rpy` where the joint's is nonzero, and `axis`
 //!   for a moving joint (a `continuous` joint is `revolute`);
 //! - the link constants as numbers, each with a doc comment saying what it is: the joint's origin
 //!   `o_JOINT` (in the parent's frame) and axis `a_JOINT` (normalised, in the child's), the link's
@@ -29,7 +29,8 @@
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
 
-use std::collections::HashMap;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
 use std::fmt::{self, Write as _};
 use std::str::FromStr;
 
@@ -151,7 +152,8 @@ fn shown(name: &str) -> String {
 struct Tree {
     /// The root link's index in `robot.links`.
     root: usize,
-    /// The links below the root in tree order, each with the index of the joint above it.
+    /// The links below the root, parents first and otherwise in the URDF's order of joints, each
+    /// with the index of the joint above it.
     order: Vec<(usize, usize)>,
     /// Each link's parent link and the joint between them (`None` for the root).
     parent: Vec<Option<(usize, usize)>>,
@@ -234,11 +236,16 @@ impl Tree {
                 )));
             }
         };
+        // Parents before children, and otherwise the URDF's order of joints (the order of `tau`,
+        // SPEC section 9): the first joint in that order whose parent is placed comes next.
         let mut order = Vec::with_capacity(robot.links.len() - 1);
-        let mut stack: Vec<(usize, usize)> = children[root].iter().rev().copied().collect();
-        while let Some((link, joint)) = stack.pop() {
+        let mut ready: BinaryHeap<Reverse<(usize, usize)>> = children[root]
+            .iter()
+            .map(|&(l, j)| Reverse((j, l)))
+            .collect();
+        while let Some(Reverse((joint, link))) = ready.pop() {
             order.push((link, joint));
-            stack.extend(children[link].iter().rev().copied());
+            ready.extend(children[link].iter().map(|&(l, j)| Reverse((j, l))));
         }
         if order.len() + 1 < robot.links.len() {
             let mut reached = vec![false; robot.links.len()];
@@ -793,26 +800,79 @@ mod tests {
         assert!(floating.contains("frame 0 in A floating;"));
     }
 
+    /// The engine reads what the writer writes: prismatic slides, branches, massless links, fixed
+    /// joints with rpy, every base.
     #[test]
-    fn tree_order_is_depth_first_in_the_order_of_joints() {
-        // base -> a -> a2, base -> b; the joints listed out of tree order.
-        let text = urdf(&format!(
-            "{}{}{}{}{}{}{}",
+    fn written_models_parse() {
+        let arm = urdf(&format!(
+            "{}{}{}<link name=\"tool\"/>{}{}{}{}<joint name=\"weld\" type=\"fixed\">\
+             <parent link=\"l1\"/><child link=\"tool\"/><origin xyz=\"0.1 0 0\" rpy=\"0.3 0 0\"/>\
+             </joint>",
             link("base"),
-            link("a"),
-            link("a2"),
-            link("b"),
-            joint("ja2", "revolute", "a", "a2"),
-            joint("ja", "revolute", "base", "a"),
-            joint("jb", "revolute", "base", "b")
+            link("l1"),
+            link("l2"),
+            link("side"),
+            joint("j1", "continuous", "base", "l1"),
+            joint("j2", "prismatic", "l1", "l2"),
+            joint("j3", "revolute", "base", "side")
         ));
-        let model = model_text(&text, Base::Fixed).unwrap();
-        let frames: Vec<&str> = model.lines().filter(|l| l.starts_with("frame ")).collect();
-        assert_eq!(frames.len(), 5);
-        assert!(frames[2].starts_with("frame a in 0 "), "{frames:?}");
-        assert!(frames[3].starts_with("frame a2 in a "), "{frames:?}");
-        assert!(frames[4].starts_with("frame b in 0 "), "{frames:?}");
-        assert!(model.contains("body a2 in a2 { mass m_a2; at o_ja + o_ja2 + c_a2;"));
+        let still = urdf(&format!(
+            "{}<link name=\"tool\"/>{}",
+            link("base"),
+            joint("weld", "fixed", "base", "tool")
+        ));
+        let slide = urdf(&format!(
+            "<link name=\"rail\"/>{}{}",
+            link("cart"),
+            joint("s", "prismatic", "rail", "cart")
+        ));
+        for text in [&arm, &still, &slide] {
+            for base in [Base::Fixed, Base::Planar, Base::Floating] {
+                let model = model_text(text, base).unwrap();
+                if let Err(e) = crate::Model::parse(&model) {
+                    panic!("{base}: {e}\n{model}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn frames_follow_the_urdf_order_of_joints_parents_first() {
+        let frames = |joints: &str| {
+            let text = urdf(&format!(
+                "{}{}{}{}{joints}",
+                link("base"),
+                link("a"),
+                link("a2"),
+                link("b")
+            ));
+            let model = model_text(&text, Base::Fixed).unwrap();
+            assert!(model.contains("body a2 in a2 { mass m_a2; at o_ja + o_ja2 + c_a2;"));
+            model
+                .lines()
+                .filter_map(|l| l.strip_prefix("frame "))
+                .map(|l| l.split(' ').next().unwrap_or("").to_string())
+                .collect::<Vec<_>>()
+        };
+        let (ja, ja2, jb) = (
+            joint("ja", "revolute", "base", "a"),
+            joint("ja2", "revolute", "a", "a2"),
+            joint("jb", "revolute", "base", "b"),
+        );
+        // base -> a -> a2 and base -> b: the URDF's order where it puts parents first ...
+        assert_eq!(
+            frames(&format!("{ja}{jb}{ja2}")),
+            ["A;", "0", "a", "b", "a2"]
+        );
+        assert_eq!(
+            frames(&format!("{ja}{ja2}{jb}")),
+            ["A;", "0", "a", "a2", "b"]
+        );
+        // ... and a child after its parent where the URDF lists it first.
+        assert_eq!(
+            frames(&format!("{ja2}{jb}{ja}")),
+            ["A;", "0", "b", "a", "a2"]
+        );
     }
 
     #[test]
@@ -1070,12 +1130,16 @@ mod tests {
             link("a"),
             joint("j", "fixed", "a", "b&#10;frame evil;")
         ));
-        if let Ok(model) = model_text(&text, Base::Fixed) {
-            assert!(
-                !model.lines().any(|l| l.starts_with("frame evil")),
-                "{model}"
-            );
-        }
+        let model = model_text(&text, Base::Fixed).unwrap();
+        assert!(
+            model.contains("frame b_frame_evil_ in 0 fixed j"),
+            "{model}"
+        );
+        assert!(
+            !model.lines().any(|l| l.starts_with("frame evil")),
+            "{model}"
+        );
+        assert!(crate::Model::parse(&model).is_ok(), "{model}");
     }
 
     #[test]

@@ -130,9 +130,7 @@ impl<A: Arith> Frames<'_, A> {
 
     fn compute(&mut self, ar: &mut A, f: FrameId) -> Option<Mat<A::S>> {
         let s = &self.model.symbols;
-        if s.frame(f).parent.is_none() {
-            return None;
-        }
+        s.frame(f).parent?;
         if f == self.joints.base_frame {
             return match self.joints.base {
                 BaseKind::Fixed => None,
@@ -144,7 +142,9 @@ impl<A: Arith> Frames<'_, A> {
                     let minus = ar.sub(zero, sn);
                     Some([[c, minus, zero], [sn, c, zero], [zero, zero, one]])
                 }
-                BaseKind::Floating => Some([0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.base_rotation(i, j)))),
+                BaseKind::Floating => {
+                    Some([0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.base_rotation(i, j))))
+                }
             };
         }
         let joint = self
@@ -215,7 +215,10 @@ fn about_axis<A: Arith>(ar: &mut A, a: &[A::S; 3], q: A::S) -> Mat<A::S> {
 }
 
 /// The letters, tensor letters and scalars that `forms` and the `axes` need.
-pub fn needs(forms: &[&VPoly], axes: &[Letter]) -> (BTreeSet<Letter>, BTreeSet<TensorLetter>, BTreeSet<ScalarId>) {
+pub fn needs(
+    forms: &[&VPoly],
+    axes: &[Letter],
+) -> (BTreeSet<Letter>, BTreeSet<TensorLetter>, BTreeSet<ScalarId>) {
     let mut letters: BTreeSet<Letter> = axes.iter().copied().collect();
     let mut tensors = BTreeSet::new();
     let mut scalars = BTreeSet::new();
@@ -232,7 +235,7 @@ pub fn needs(forms: &[&VPoly], axes: &[Letter]) -> (BTreeSet<Letter>, BTreeSet<T
             }
         }
         tensors.extend(f.tensor_letters());
-        for (t, _) in &f.terms {
+        for t in f.terms.keys() {
             for factor in &t.scalar {
                 if let SFactor::Sym(s) = factor {
                     scalars.insert(*s);
@@ -291,7 +294,9 @@ pub fn values<A: Arith>(
         let sym = s.tensor(t.tensor());
         let local: Mat<A::S> = match joints.constants.tensors.get(&t.tensor()) {
             Some(m) => constant_mat(ar, m),
-            None => [0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.tensor(t.tensor(), i.min(j), i.max(j)))),
+            None => {
+                [0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.tensor(t.tensor(), i.min(j), i.max(j))))
+            }
         };
         let value = match frames.rotation(ar, sym.home) {
             None => local,
@@ -320,7 +325,12 @@ pub fn values<A: Arith>(
 /// The inputs of a jointed form, by name, and what shape each is: the joint coordinates it
 /// takes (the angles every rotation it needs turns by among them), the constants the model keeps
 /// as symbols, and the floating base's motion.
-pub fn input_names(model: &Model, joints: &Joints, forms: &[&VPoly], axes: &[Letter]) -> Vec<(String, Shape)> {
+pub fn input_names(
+    model: &Model,
+    joints: &Joints,
+    forms: &[&VPoly],
+    axes: &[Letter],
+) -> Vec<(String, Shape)> {
     let mut rec = Recorder::default();
     values(&mut rec, model, joints, forms, axes);
     let s = &model.symbols;

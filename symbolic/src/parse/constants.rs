@@ -61,7 +61,9 @@ pub fn decimal(text: &str) -> Option<Q> {
     let (whole, fraction) = mantissa.split_once('.').unwrap_or((mantissa, ""));
     let mut numer: i128 = 0;
     for c in whole.chars().chain(fraction.chars()) {
-        numer = numer.checked_mul(10)?.checked_add(c.to_digit(10)? as i128)?;
+        numer = numer
+            .checked_mul(10)?
+            .checked_add(c.to_digit(10)? as i128)?;
     }
     let shift = exponent.checked_sub(fraction.len() as i32)?;
     let power = 10i128.checked_pow(shift.unsigned_abs())?;
@@ -75,7 +77,11 @@ pub fn decimal(text: &str) -> Option<Q> {
 /// `[n, n, n]`.
 fn triple(input: ParseStream, end: End, what: &str) -> syn::Result<[Number; 3]> {
     if !input.peek(token::Bracket) {
-        return Err(mismatch(input, end, &format!("expected `[x, y, z]` for {what}")));
+        return Err(mismatch(
+            input,
+            end,
+            &format!("expected `[x, y, z]` for {what}"),
+        ));
     }
     let content;
     let brackets = syn::bracketed!(content in input);
@@ -128,16 +134,24 @@ pub(super) fn constant(
             };
             let row = |content: ParseStream| triple(content, inner, &format!("a row of {of}"));
             let a = row(&content)?;
-            punct::<Token![,]>(&content, inner, &format!("expected `,` between the rows of {of}"))?;
+            punct::<Token![,]>(
+                &content,
+                inner,
+                &format!("expected `,` between the rows of {of}"),
+            )?;
             let b = row(&content)?;
-            punct::<Token![,]>(&content, inner, &format!("expected `,` between the rows of {of}"))?;
+            punct::<Token![,]>(
+                &content,
+                inner,
+                &format!("expected `,` between the rows of {of}"),
+            )?;
             let c = row(&content)?;
             let _: Option<Token![,]> = content.parse()?;
             if !content.is_empty() {
                 let message = format!("expected `]` after three rows in {of}");
                 return Err(mismatch(&content, inner, &message));
             }
-            Constant::Tensor([a, b, c])
+            Constant::Tensor(Box::new([a, b, c]))
         }
     }))
 }
@@ -173,7 +187,11 @@ pub(super) fn joint(input: ParseStream, end: End, frame: &Name) -> syn::Result<J
         punct::<Token![;]>(input, end, &message)?;
         return Ok(decl);
     }
-    let name = ident_name(input, end, &format!("expected the joint's name after `{word}`"))?;
+    let name = ident_name(
+        input,
+        end,
+        &format!("expected the joint's name after `{word}`"),
+    )?;
     if !input.peek(token::Brace) {
         let message = format!("expected `{{` after `{word} {}`", name.text);
         return Err(mismatch(input, end, &message));
@@ -181,7 +199,10 @@ pub(super) fn joint(input: ParseStream, end: End, frame: &Name) -> syn::Result<J
     let content;
     let braces = syn::braced!(content in input);
     let inner = End::of_group(&braces.span, "`}`");
-    let expected = format!("expected `origin`, `rpy` or `axis` in joint `{}`", name.text);
+    let expected = format!(
+        "expected `origin`, `rpy` or `axis` in joint `{}`",
+        name.text
+    );
     while !content.is_empty() {
         if content.cursor().ident().is_none() {
             return Err(mismatch(&content, inner, &expected));
@@ -240,9 +261,18 @@ pub(super) fn joint(input: ParseStream, end: End, frame: &Name) -> syn::Result<J
 /// `gravity [x, y, z] in F;`, after the keyword.
 pub(super) fn gravity(input: ParseStream, end: End, start: Span) -> syn::Result<GravityDecl> {
     let value = triple(input, end, "`gravity`")?;
-    keyword(input, end, "in", "expected `in FRAME` after `gravity [x, y, z]`")?;
+    keyword(
+        input,
+        end,
+        "in",
+        "expected `in FRAME` after `gravity [x, y, z]`",
+    )?;
     let frame = super::frame_name(input, end)?;
-    punct::<Token![;]>(input, end, "expected `;` after `gravity [x, y, z] in FRAME`")?;
+    punct::<Token![;]>(
+        input,
+        end,
+        "expected `;` after `gravity [x, y, z] in FRAME`",
+    )?;
     Ok(GravityDecl {
         value,
         frame,
@@ -261,7 +291,10 @@ mod tests {
         assert_eq!(decimal("2"), Some(Q::from(2)));
         assert_eq!(decimal("1e-3"), Some(Q::new(1, 1000)));
         assert_eq!(decimal("1.5E2"), Some(Q::from(150)));
-        assert_eq!(decimal("0.30000000000000004"), Some(Q::new(30000000000000004, 100000000000000000)));
+        assert_eq!(
+            decimal("0.30000000000000004"),
+            Some(Q::new(30000000000000004, 100000000000000000))
+        );
         assert_eq!(decimal("1e400"), None);
     }
 }

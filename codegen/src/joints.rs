@@ -1,0 +1,425 @@
+//! The kernels of a jointed model (SPEC section 9): `tau` and `bias` under every mode and the
+//! `mass_matrix`, each a function of a [`JointState`]-like struct of joint coordinates.
+//!
+//! The program of a kernel starts with the coordinates: the rotations of the link frames from
+//! the joint angles and the common-basis components of every link constant, computed by
+//! [`dtilde_symbolic::joints::coordinates`] over the scalar program itself ([`Program`]), so
+//! that the sine and cosine of each angle are taken once and the rotations of the constants fold
+//! where they are numbers. The forms are then lowered as any kernel's are, their letters bound
+//! to those components, and each entry is its axis · its form.
+
+use crate::emit::{doc_attrs, operand_of};
+use crate::kernel::{rust_name, KernelError, Options};
+use crate::scalar::{Bound, OpCount, SDag, SId, SOp};
+use crate::vector::VDag;
+use dtilde_symbolic::joints::coordinates::{self, Arith, Shape};
+use dtilde_symbolic::joints::JointForms;
+use dtilde_symbolic::poly::{VPoly, Q};
+use dtilde_symbolic::symbols::{Letter, ScalarId, TensorId, TensorLetter};
+use dtilde_symbolic::Model;
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+/// The scalar program as the coordinates' arithmetic.
+struct Program<'a> {
+    dag: &'a mut SDag,
+}
+
+impl Arith for Program<'_> {
+    type S = SId;
+    fn constant(&mut self, q: Q) -> SId {
+        self.dag.op(SOp::Const(q))
+    }
+    fn add(&mut self, a: SId, b: SId) -> SId {
+        self.dag.add(a, b)
+    }
+    fn sub(&mut self, a: SId, b: SId) -> SId {
+        self.dag.sub(a, b)
+    }
+    fn mul(&mut self, a: SId, b: SId) -> SId {
+        self.dag.mul(a, b)
+    }
+    fn sin(&mut self, a: SId) -> SId {
+        self.dag.op(SOp::Sin(a))
+    }
+    fn cos(&mut self, a: SId) -> SId {
+        self.dag.op(SOp::Cos(a))
+    }
+    fn scalar(&mut self, s: ScalarId) -> SId {
+        self.dag.op(SOp::Scalar(s))
+    }
+    fn vector(&mut self, l: Letter, i: u8) -> SId {
+        self.dag.op(SOp::Component(l, i))
+    }
+    fn tensor(&mut self, t: TensorId, i: u8, j: u8) -> SId {
+        self.dag
+            .op(SOp::TensorComponent(TensorLetter::new(t, 0), i, j))
+    }
+    fn base_rotation(&mut self, i: u8, j: u8) -> SId {
+        self.dag.op(SOp::Rotation(i, j))
+    }
+}
+
+/// One joint-space kernel: a quantity under a mode.
+pub struct JointKernel<'m> {
+    /// The model.
+    pub model: &'m Model,
+    /// `tau`, `bias` or `mass_matrix`.
+    pub quantity: &'static str,
+    /// The mode (`general` for the mass matrix, the same in every mode).
+    pub mode: String,
+    /// The function's name.
+    pub name: String,
+    /// Each output's axis and form: the entries, or the upper triangle row by row.
+    pub parts: Vec<(Letter, VPoly)>,
+    /// The number of generalised coordinates.
+    pub dof: usize,
+}
+
+impl<'m> JointKernel<'m> {
+    /// The kernels of a mode's forms: `tau` and `bias`, and with `mass_matrix` the mass matrix.
+    pub fn of_forms(
+        model: &'m Model,
+        forms: JointForms,
+        mass_matrix: bool,
+    ) -> Vec<JointKernel<'m>> {
+        let dof = forms.tau.len();
+        let mode = forms.mode.clone();
+        let mut out = vec![
+            JointKernel {
+                model,
+                quantity: "tau",
+                name: format!("tau_{mode}"),
+                mode: mode.clone(),
+                parts: forms.tau,
+                dof,
+            },
+            JointKernel {
+                model,
+                quantity: "bias",
+                name: format!("bias_{mode}"),
+                mode: mode.clone(),
+                parts: forms.bias,
+                dof,
+            },
+        ];
+        if mass_matrix {
+            out.push(JointKernel {
+                model,
+                quantity: "mass_matrix",
+                name: "mass_matrix".into(),
+                mode,
+                parts: forms.mass_matrix.into_iter().flatten().collect(),
+                dof,
+            });
+        }
+        out
+    }
+
+    /// The program: the coordinates, then the forms, then one output per part.
+    pub fn program(&self, options: Options) -> (SDag, Vec<SId>) {
+        let joints = self
+            .model
+            .joints()
+            .expect("a joint kernel's model is jointed");
+        let mut dag = SDag::new(options.component_cse, options.fold);
+        let forms: Vec<&VPoly> = self.parts.iter().map(|(_, f)| f).collect();
+        let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
+        let values = coordinates::values(
+            &mut Program { dag: &mut dag },
+            self.model,
+            joints,
+            &forms,
+            &axes,
+        );
+        dag.bound = Bound {
+            vectors: values.vectors.iter().map(|(l, v)| (*l, *v)).collect(),
+            tensors: values.tensors.iter().map(|(t, m)| (*t, *m)).collect(),
+            scalars: values.scalars.iter().map(|(s, v)| (*s, *v)).collect(),
+        };
+        let mut vdag = VDag::new(options.vector_cse);
+        let roots: Vec<_> = forms
+            .iter()
+            .map(|f| vdag.build(f, options.factor))
+            .collect();
+        let comps = dag.lower(&vdag, &roots);
+        let outs = roots
+            .iter()
+            .zip(&axes)
+            .map(|(r, a)| {
+                let v = comps[r.0 as usize];
+                let a = values.vectors[a];
+                let p0 = dag.mul(a[0], v[0]);
+                let p1 = dag.mul(a[1], v[1]);
+                let p2 = dag.mul(a[2], v[2]);
+                let s = dag.add(p0, p1);
+                dag.add(s, p2)
+            })
+            .collect();
+        (dag, outs)
+    }
+
+    /// The operation count under `options`.
+    pub fn count(&self, options: Options) -> OpCount {
+        let (p, outs) = self.program(options);
+        p.count(&outs)
+    }
+
+    /// The function's tokens, over `state`, the model's state struct.
+    fn function(&self, inputs: &[(String, Shape)]) -> TokenStream {
+        let (p, outs) = self.program(Options::OPTIMISED);
+        let count = p.count(&outs);
+        let live = p.live(&outs);
+        let s = &self.model.symbols;
+        // Each input read: a field of the state.
+        let mut args: HashMap<SOp, TokenStream> = HashMap::new();
+        for (i, op) in p.ops.iter().enumerate() {
+            if !live[i] {
+                continue;
+            }
+            let field = |name: &str| format_ident!("{}", field_name(name));
+            let read = match op {
+                SOp::Scalar(sc) => {
+                    let f = field(&s.scalars[sc.0 as usize].name);
+                    quote!(state.#f)
+                }
+                SOp::Component(l, c) => {
+                    let f = field(&s.letter_name(*l));
+                    let c = Ident::new(["x", "y", "z"][*c as usize], Span::call_site());
+                    quote!(state.#f.#c)
+                }
+                SOp::TensorComponent(t, a, b) => {
+                    let f = field(&s.tensor(t.tensor()).name);
+                    let (a, b) = (*a as usize, *b as usize);
+                    quote!(state.#f[(#a, #b)])
+                }
+                SOp::Rotation(a, b) => {
+                    let (a, b) = (*a as usize, *b as usize);
+                    quote!(state.base_r[(#a, #b)])
+                }
+                _ => continue,
+            };
+            args.insert(op.clone(), read);
+        }
+        let mut names: HashMap<SId, usize> = HashMap::new();
+        let mut lets = Vec::new();
+        for (i, op) in p.ops.iter().enumerate() {
+            if !live[i] {
+                continue;
+            }
+            let o = |id: &SId| operand_of(&p, *id, &args, &names);
+            let e = match op {
+                SOp::Add(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a + #b)
+                }
+                SOp::Sub(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a - #b)
+                }
+                SOp::Mul(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a * #b)
+                }
+                SOp::Neg(a) => {
+                    let a = o(a);
+                    quote!(-#a)
+                }
+                SOp::Div(a, b) => {
+                    let (a, b) = (o(a), o(b));
+                    quote!(#a / #b)
+                }
+                SOp::Sin(a) => {
+                    let a = o(a);
+                    quote!(::nalgebra::SimdComplexField::simd_sin(#a))
+                }
+                SOp::Cos(a) => {
+                    let a = o(a);
+                    quote!(::nalgebra::SimdComplexField::simd_cos(#a))
+                }
+                _ => continue,
+            };
+            let n = names.len();
+            names.insert(SId(i as u32), n);
+            let t = format_ident!("t{}", n);
+            lets.push(quote!(let #t: T = #e;));
+        }
+        let values: Vec<TokenStream> = outs
+            .iter()
+            .map(|o| operand_of(&p, *o, &args, &names))
+            .collect();
+        let dof = self.dof;
+        let (output, result) = if self.quantity == "mass_matrix" {
+            // The upper triangle, mirrored: symmetric by construction.
+            let mut entries = vec![quote!(); dof * dof];
+            let mut it = values.iter();
+            for i in 0..dof {
+                for j in i..dof {
+                    let v = it
+                        .next()
+                        .expect("one value per entry of the upper triangle");
+                    entries[i * dof + j] = v.clone();
+                    entries[j * dof + i] = v.clone();
+                }
+            }
+            (
+                quote!(::nalgebra::SMatrix<T, #dof, #dof>),
+                quote!(::nalgebra::SMatrix::<T, #dof, #dof>::from_row_slice(&[#(#entries),*])),
+            )
+        } else {
+            (
+                quote!(::nalgebra::SVector<T, #dof>),
+                quote!(::nalgebra::SVector::<T, #dof>::from([#(#values),*])),
+            )
+        };
+        let name = format_ident!("{}", self.name);
+        let what = match self.quantity {
+            "tau" => "the generalised forces τ: the base's first, then one per moving joint".to_owned(),
+            "bias" => "the bias forces h(q, q̇) = τ at q̈ = 0".to_owned(),
+            _ => "the mass matrix M(q), the coefficients of the accelerations in τ: its upper triangle is computed and mirrored, so it is symmetric by construction; the same in every mode".to_owned(),
+        };
+        let terms: usize = self.parts.iter().map(|(_, f)| f.len()).sum();
+        let doc = format!(
+            "`{}` [{}]: {what}.\n\nFrom {} terms of the derived forms. Operation count: {} mul, {} add, {} neg, {} sin/cos.",
+            self.quantity, self.mode, terms, count.mul, count.add, count.neg, count.trig
+        );
+        let doc = doc_attrs(&doc);
+        let _ = inputs;
+        quote! {
+            #doc
+            #[allow(clippy::let_and_return, unused_parens, clippy::excessive_precision)]
+            #[inline]
+            pub fn #name<T: ::nalgebra::SimdRealField + Copy>(state: &JointState<T>) -> #output {
+                #(#lets)*
+                #result
+            }
+        }
+    }
+}
+
+/// A state field's name: the input's, lowercased as Rust wants.
+fn field_name(input: &str) -> String {
+    rust_name(input).unwrap_or_else(|_| input.to_lowercase())
+}
+
+/// The kernels of a jointed model: its state struct, `tau_MODE` and `bias_MODE` for every mode,
+/// and `mass_matrix`.
+pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
+    let joints = model.joints().map_err(|e| KernelError(e.to_string()))?;
+    let mut kernels = Vec::new();
+    for (i, mode) in model.modes.iter().enumerate() {
+        let forms = model
+            .joint_forms(&mode.name)
+            .map_err(|e| KernelError(e.to_string()))?;
+        kernels.extend(JointKernel::of_forms(model, forms, i == 0));
+    }
+    // Every input any kernel reads, in the order of the first kernel that reads it.
+    let mut inputs: Vec<(String, Shape)> = Vec::new();
+    for k in &kernels {
+        let forms: Vec<&VPoly> = k.parts.iter().map(|(_, f)| f).collect();
+        let axes: Vec<Letter> = k.parts.iter().map(|(a, _)| *a).collect();
+        for input in coordinates::input_names(model, joints, &forms, &axes) {
+            if !inputs.iter().any(|(n, _)| *n == input.0) {
+                inputs.push(input);
+            }
+        }
+    }
+    // Coordinates first, in the order of tau: q, then qd, then qdd of each.
+    let labels: Vec<String> = joints.entries.iter().map(|e| e.label.clone()).collect();
+    let rank = |name: &str| {
+        for (k, prefix) in ["q_", "qd_", "qdd_"].iter().enumerate() {
+            if let Some(j) = name.strip_prefix(prefix) {
+                if let Some(i) = labels.iter().position(|l| l == j) {
+                    return (0, i, k);
+                }
+            }
+        }
+        (1, 0, 0)
+    };
+    inputs.sort_by_key(|(n, _)| rank(n));
+    let functions: Vec<TokenStream> = kernels.iter().map(|k| k.function(&inputs)).collect();
+    let dof = joints.entries.len();
+    let fields: Vec<TokenStream> = inputs
+        .iter()
+        .map(|(name, shape)| {
+            let f = format_ident!(
+                "{}",
+                if name == "base_R" {
+                    "base_r".into()
+                } else {
+                    field_name(name)
+                }
+            );
+            let doc = doc_attrs(&input_doc(model, name));
+            let ty = match shape {
+                Shape::Scalar => quote!(T),
+                Shape::Vector => quote!(::nalgebra::Vector3<T>),
+                Shape::Matrix => quote!(::nalgebra::Matrix3<T>),
+            };
+            quote!(#doc pub #f: #ty,)
+        })
+        .collect();
+    let scalar_only = inputs.iter().all(|(_, s)| *s == Shape::Scalar);
+    // q, qd, qdd by coordinate, when every input is a coordinate: the slices a controller holds.
+    let from = if scalar_only && inputs.iter().all(|(n, _)| rank(n).0 == 0) {
+        let sets: Vec<TokenStream> = inputs
+            .iter()
+            .map(|(name, _)| {
+                let (_, i, k) = rank(name);
+                let f = format_ident!("{}", field_name(name));
+                let slice = format_ident!("{}", ["q", "qd", "qdd"][k]);
+                quote!(#f: #slice[#i],)
+            })
+            .collect();
+        quote! {
+            impl<T: Copy> JointState<T> {
+                /// The state from the positions, rates and accelerations of the coordinates, in the
+                /// order of [`COORDINATES`].
+                pub fn from_coordinates(q: &[T; DOF], qd: &[T; DOF], qdd: &[T; DOF]) -> Self {
+                    let _ = (q, qd, qdd);
+                    JointState { #(#sets)* }
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let labels = labels.iter();
+    Ok(quote! {
+        /// The number of generalised coordinates: the base's, then one per moving joint.
+        pub const DOF: usize = #dof;
+        /// The generalised coordinates, in the order of `tau` and of the mass matrix's rows.
+        pub const COORDINATES: [&str; #dof] = [#(#labels),*];
+        /// The state the kernels read: one field per input, named as `dtilde inputs` names it.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct JointState<T> {
+            #(#fields)*
+        }
+        #from
+        #(#functions)*
+    })
+}
+
+fn input_doc(model: &Model, name: &str) -> String {
+    if name == "base_R" {
+        return "The floating base's orientation: the rotation from its frame to the common basis."
+            .into();
+    }
+    let s = &model.symbols;
+    if let Some(sc) = s.scalar_by_name(name) {
+        return s.scalars[sc.0 as usize].doc.join(" ");
+    }
+    if let Some(Ok(l)) = s.letter_by_name(name) {
+        let doc = s.vector(l.vector()).doc.join(" ");
+        return if l.order() == 0 {
+            doc
+        } else {
+            format!("A local derivative of: {doc}")
+        };
+    }
+    if let Some(t) = s.tensor_by_name(name) {
+        return s.tensor(t).doc.join(" ");
+    }
+    name.to_owned()
+}

@@ -1,0 +1,137 @@
+//! `dtilde import ROBOT.urdf [--base fixed|planar|floating]`, run as a user runs it
+//! (`CARGO_BIN_EXE_dtilde`).
+//!
+//! What it proves: both URDF fixtures import on every base, printing on standard output what
+//! `dtilde_symbolic::urdf::model_text` writes (planar by default) and nothing on standard error;
+//! a malformed file, a URDF the writer rejects, a missing file and an unknown `--base` each end
+//! with exit status 2, nothing on standard output and one line on standard error that names the
+//! problem, and no panic.
+
+use dtilde_symbolic::urdf::{model_text, Base};
+use std::path::PathBuf;
+use std::process::Command;
+
+/// What one run of the binary did.
+#[derive(Debug)]
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn dtilde(args: &[&str]) -> Run {
+    let out = Command::new(env!("CARGO_BIN_EXE_dtilde"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    Run {
+        code: out.status.code(),
+        stdout: String::from_utf8(out.stdout).expect("standard output is UTF-8"),
+        stderr: String::from_utf8(out.stderr).expect("standard error is UTF-8"),
+    }
+}
+
+fn fixture(name: &str) -> String {
+    format!("{}/tests/fixtures/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A file of the given text under the temporary directory, removed when dropped.
+struct TempFile(PathBuf);
+
+impl TempFile {
+    fn new(name: &str, text: &str) -> TempFile {
+        let path =
+            std::env::temp_dir().join(format!("dtilde-cli-import-{}-{name}", std::process::id()));
+        std::fs::write(&path, text).expect("the temporary file is written");
+        TempFile(path)
+    }
+
+    fn path(&self) -> &str {
+        self.0.to_str().expect("a UTF-8 temporary path")
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// The run failed as bad input must: status 2, one line naming every word, nothing printed.
+fn assert_bad_input(run: &Run, words: &[&str]) {
+    assert_eq!(run.code, Some(2), "{run:?}");
+    assert!(run.stdout.is_empty(), "{run:?}");
+    assert!(!run.stderr.contains("panicked"), "{run:?}");
+    assert_eq!(run.stderr.lines().count(), 1, "{run:?}");
+    assert!(run.stderr.ends_with('\n'), "{run:?}");
+    for w in words {
+        assert!(run.stderr.contains(w), "{w} not named: {run:?}");
+    }
+}
+
+#[test]
+fn imports_both_fixtures_on_every_base() {
+    for name in ["paper_robot.urdf", "arm7.urdf"] {
+        let path = fixture(name);
+        let urdf = std::fs::read_to_string(&path).unwrap();
+        let default = dtilde(&["import", &path]);
+        assert_eq!(default.code, Some(0), "{default:?}");
+        assert!(default.stderr.is_empty(), "{default:?}");
+        assert_eq!(default.stdout, model_text(&urdf, Base::Planar).unwrap());
+        for (flag, base) in [
+            ("fixed", Base::Fixed),
+            ("planar", Base::Planar),
+            ("floating", Base::Floating),
+        ] {
+            let run = dtilde(&["import", &path, "--base", flag]);
+            assert_eq!(run.code, Some(0), "{run:?}");
+            assert_eq!(
+                run.stdout,
+                model_text(&urdf, base).unwrap(),
+                "{name} --base {flag}"
+            );
+            assert!(run.stdout.contains(&format!("frame 0 in A {flag};")));
+        }
+    }
+}
+
+#[test]
+fn malformed_urdf_exits_2_naming_the_problem() {
+    let text = std::fs::read_to_string(fixture("arm7.urdf")).unwrap();
+    let truncated = TempFile::new("truncated.urdf", &text[..text.len() / 2]);
+    assert_bad_input(
+        &dtilde(&["import", truncated.path()]),
+        &["malformed URDF", "truncated.urdf"],
+    );
+    let garbage = TempFile::new("garbage.urdf", "this is not XML <<<");
+    assert_bad_input(&dtilde(&["import", garbage.path()]), &["malformed URDF"]);
+}
+
+#[test]
+fn rejected_urdf_exits_2_naming_the_joint() {
+    let text = r#"<robot name="r">
+  <link name="a"/><link name="b"/>
+  <joint name="free_joint" type="floating"><parent link="a"/><child link="b"/></joint>
+</robot>"#;
+    let file = TempFile::new("floating.urdf", text);
+    assert_bad_input(
+        &dtilde(&["import", file.path()]),
+        &["`free_joint`", "floating"],
+    );
+}
+
+#[test]
+fn missing_file_exits_2() {
+    assert_bad_input(
+        &dtilde(&["import", "/nonexistent/robot.urdf"]),
+        &["cannot read URDF", "/nonexistent/robot.urdf"],
+    );
+}
+
+#[test]
+fn unknown_base_exits_2() {
+    assert_bad_input(
+        &dtilde(&["import", &fixture("arm7.urdf"), "--base", "wheeled"]),
+        &["`wheeled`", "fixed, planar or floating"],
+    );
+}
