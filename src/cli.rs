@@ -559,6 +559,17 @@ pub fn emit(
     naive: bool,
     counts: bool,
 ) -> Result<String, CliError> {
+    if model.is_joint_space(equation) {
+        let (tokens, c) =
+            dtilde_codegen::joints::joint_kernel(model, equation, mode).map_err(CliError::new)?;
+        if counts {
+            return Ok(format!(
+                "{}\n",
+                serde_json::json!({"mul": c.mul, "add": c.add, "neg": c.neg, "trig": c.trig})
+            ));
+        }
+        return dtilde_codegen::pretty(tokens).map_err(CliError::new);
+    }
     use dtilde_codegen::{emit, Kernel, Options};
     let k = Kernel::new(model, equation, mode).map_err(CliError::new)?;
     let options = if naive {

@@ -167,7 +167,7 @@ impl<'m> JointKernel<'m> {
     }
 
     /// The function's tokens, over `state`, the model's state struct.
-    fn function(&self, inputs: &[(String, Shape)]) -> TokenStream {
+    fn function(&self) -> TokenStream {
         let (p, outs) = self.program(Options::OPTIMISED);
         let count = p.count(&outs);
         let live = p.live(&outs);
@@ -285,7 +285,6 @@ impl<'m> JointKernel<'m> {
             self.quantity, self.mode, terms, count.mul, count.add, count.neg, count.trig
         );
         let doc = doc_attrs(&doc);
-        let _ = inputs;
         quote! {
             #doc
             #[allow(clippy::let_and_return, unused_parens, clippy::excessive_precision)]
@@ -306,6 +305,37 @@ fn field_name(input: &str) -> String {
 /// The kernels of a jointed model: its state struct, `tau_MODE` and `bias_MODE` for every mode,
 /// and `mass_matrix`.
 pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
+    joint_kernels_of(model, |_| true)
+}
+
+/// The state struct and the one kernel of `quantity` under `mode` (`dtilde emit tau`), and its
+/// operation count.
+pub fn joint_kernel(
+    model: &Model,
+    quantity: &str,
+    mode: &str,
+) -> Result<(TokenStream, OpCount), KernelError> {
+    model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
+    let name = if quantity == "mass_matrix" {
+        "mass_matrix".to_owned()
+    } else {
+        format!("{quantity}_{mode}")
+    };
+    let forms = model
+        .joint_forms(mode)
+        .map_err(|e| KernelError(e.to_string()))?;
+    let count = JointKernel::of_forms(model, forms, true)
+        .into_iter()
+        .find(|k| k.name == name)
+        .map(|k| k.count(Options::OPTIMISED))
+        .ok_or_else(|| KernelError(format!("no joint-space quantity `{quantity}`")))?;
+    Ok((joint_kernels_of(model, |k| k.name == name)?, count))
+}
+
+fn joint_kernels_of(
+    model: &Model,
+    keep: impl Fn(&JointKernel<'_>) -> bool,
+) -> Result<TokenStream, KernelError> {
     let joints = model.joints().map_err(|e| KernelError(e.to_string()))?;
     let mut kernels = Vec::new();
     for (i, mode) in model.modes.iter().enumerate() {
@@ -338,7 +368,11 @@ pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
         (1, 0, 0)
     };
     inputs.sort_by_key(|(n, _)| rank(n));
-    let functions: Vec<TokenStream> = kernels.iter().map(|k| k.function(&inputs)).collect();
+    let functions: Vec<TokenStream> = kernels
+        .iter()
+        .filter(|k| keep(k))
+        .map(|k| k.function())
+        .collect();
     let dof = joints.entries.len();
     let fields: Vec<TokenStream> = inputs
         .iter()
@@ -407,19 +441,35 @@ fn input_doc(model: &Model, name: &str) -> String {
             .into();
     }
     let s = &model.symbols;
+    let or_name = |doc: Vec<String>| {
+        if doc.is_empty() {
+            format!("`{name}`.")
+        } else {
+            doc.join(" ")
+        }
+    };
     if let Some(sc) = s.scalar_by_name(name) {
-        return s.scalars[sc.0 as usize].doc.join(" ");
+        return or_name(s.scalars[sc.0 as usize].doc.clone());
     }
     if let Some(Ok(l)) = s.letter_by_name(name) {
-        let doc = s.vector(l.vector()).doc.join(" ");
+        let v = s.vector(l.vector());
+        let doc = or_name(v.doc.clone());
+        if v.motion == dtilde_symbolic::syntax::Motion::Fixed {
+            let frame = &s.frame(v.home).name;
+            return format!("{doc} Components in frame {frame}'s basis.");
+        }
         return if l.order() == 0 {
-            doc
+            format!("{doc} Components in the common basis.")
         } else {
-            format!("A local derivative of: {doc}")
+            format!("A local derivative of: {doc} Components in the common basis.")
         };
     }
     if let Some(t) = s.tensor_by_name(name) {
-        return s.tensor(t).doc.join(" ");
+        let frame = &s.frame(s.tensor(t).home).name;
+        return format!(
+            "{} Components in frame {frame}'s basis.",
+            or_name(s.tensor(t).doc.clone())
+        );
     }
-    name.to_owned()
+    format!("`{name}`.")
 }

@@ -90,6 +90,8 @@ pub enum Rule {
     SelfCross(Vec<Tree>),
     /// Terms collected into the canonical form: antisymmetry, the Jacobi identity, like terms.
     Collect,
+    /// A jointed model's joint letters written in joint coordinates (w_J = q̇_J a_J, ...).
+    JointCoordinates(Vec<(Letter, VPoly)>),
     /// A mode's zero assumptions substituted.
     Zero {
         /// The mode.
@@ -164,6 +166,28 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
     } else {
         derivatives(model, eq, &derived)
     };
+    if let Some(joints) = &model.joints {
+        // The steps end at the expansion in the joint letters; one more writes them in joint
+        // coordinates, giving `derive`'s form.
+        let raw = model.expand(eq.expr)?;
+        let used = raw.letters();
+        let subs: Vec<(Letter, VPoly)> = joints
+            .substitutions
+            .iter()
+            .filter(|(l, _)| {
+                used.iter()
+                    .any(|u| u.application().map_or(*u, |(_, v)| v) == **l)
+            })
+            .map(|(l, p)| (*l, p.clone()))
+            .collect();
+        if let Some(last) = steps.last_mut() {
+            last.form = Form::Canonical(raw);
+        }
+        steps.push(Step {
+            rule: Rule::JointCoordinates(subs),
+            form: Form::Canonical(derived.full.clone()),
+        });
+    }
     mode_steps(m, &derived, &mut steps);
     Ok(Explanation {
         equation: derived.equation,

@@ -182,6 +182,20 @@ impl Step {
                     p.len()
                 )
             }
+            Rule::JointCoordinates(subs) => {
+                let n = match &self.form {
+                    Form::Canonical(p) => p.len(),
+                    Form::Tree(_) => 0,
+                };
+                let each: Vec<String> = subs
+                    .iter()
+                    .map(|(l, p)| format!("{} = {}", r.letter(*l), r.display(p)))
+                    .collect();
+                format!(
+                    "the joints' motion in joint coordinates ({}), like terms collected: {n} terms",
+                    each.join(", ")
+                )
+            }
             Rule::Zero {
                 mode,
                 letters,
