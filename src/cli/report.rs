@@ -123,6 +123,13 @@ pub fn page(model: &Model) -> Result<String, CliError> {
         }
         body.push_str("</section>\n");
     }
+    if model.joints.is_some() {
+        let _ = writeln!(
+            nav,
+            "<li><a href=\"#joint-space\">tau, mass_matrix, bias</a></li>"
+        );
+        body.push_str(&joint_space(model, &r)?);
+    }
     let mut out = String::new();
     out.push_str("<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n");
     out.push_str("<head>\n<meta charset=\"utf-8\"/>\n<title>dtilde report</title>\n");
@@ -137,6 +144,63 @@ pub fn page(model: &Model) -> Result<String, CliError> {
     let _ = writeln!(
         out,
         "<nav>\n<ul>\n<li><a href=\"#plots\">plots</a></li>\n{nav}</ul>\n</nav>\n{plots}{body}</body>\n</html>"
+    );
+    Ok(out)
+}
+
+/// A jointed model's joint-space quantities: each entry of `tau`, the axis it projects on and
+/// the equation it projects, with its terms under every mode, and the mass matrix's.
+fn joint_space(model: &Model, r: &Renderer<'_>) -> Result<String, CliError> {
+    let joints = model.joints().map_err(CliError::new)?;
+    let mut out = String::from(
+        "<section id=\"joint-space\">\n<h2>tau, mass_matrix, bias: the joint space</h2>\n\
+         <p>Each generalised force is an axis · a derived vector above (its equation); the mass \
+         matrix is read off the coefficients of the accelerations, the bias is tau with every \
+         acceleration zero.</p>\n<table>\n<tr><th>entry</th><th>projection</th>",
+    );
+    let forms: Vec<_> = model
+        .modes
+        .iter()
+        .map(|m| model.joint_forms(&m.name).map_err(CliError::new))
+        .collect::<Result<_, _>>()?;
+    for m in &model.modes {
+        let _ = write!(
+            out,
+            "<th>terms of tau [{0}]</th><th>of bias [{0}]</th>",
+            m.name
+        );
+    }
+    out.push_str("</tr>\n");
+    for (i, e) in joints.entries.iter().enumerate() {
+        let projection = match &e.equation {
+            Some(eq) => format!("{} · <a href=\"#{eq}\">{eq}</a>", math(&r.letter(e.axis))),
+            None => "0 (nothing outboard)".into(),
+        };
+        let _ = write!(
+            out,
+            "<tr><td>{}</td><td>{projection}</td>",
+            escape(&e.label)
+        );
+        for f in &forms {
+            let _ = write!(
+                out,
+                "<td>{}</td><td>{}</td>",
+                f.tau[i].1.len(),
+                f.bias[i].1.len()
+            );
+        }
+        out.push_str("</tr>\n");
+    }
+    let m_terms: usize = forms[0]
+        .mass_matrix
+        .iter()
+        .flatten()
+        .map(|(_, f)| f.len())
+        .sum();
+    let _ = writeln!(
+        out,
+        "</table>\n<p>The mass matrix ({0} × {0}, the same in every mode): {m_terms} terms in its upper triangle.</p>\n</section>",
+        joints.entries.len()
     );
     Ok(out)
 }
