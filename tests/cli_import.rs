@@ -5,7 +5,8 @@
 //! `dtilde_symbolic::urdf::model_text` writes (planar by default) and nothing on standard error;
 //! a malformed file, a URDF the writer rejects, a missing file and an unknown `--base` each end
 //! with exit status 2, nothing on standard output and one line on standard error that names the
-//! problem, and no panic.
+//! problem, and no panic; so do a link whose mass is negative or whose inertia is not finite,
+//! and `dtilde --model FILE eval tau` on a model with an error of the joints language.
 
 use dtilde_symbolic::urdf::{model_text, Base};
 use std::path::PathBuf;
@@ -134,4 +135,65 @@ fn unknown_base_exits_2() {
         &dtilde(&["import", &fixture("arm7.urdf"), "--base", "wheeled"]),
         &["`wheeled`", "fixed, planar or floating"],
     );
+}
+
+/// A URDF's inertia is six numbers, so it is symmetric by construction; what the importer checks
+/// of a link's physics is that its numbers are finite and its mass is not negative. (It does not
+/// check that the inertia is positive definite or meets the triangle inequality: such a link is
+/// imported as given.)
+#[test]
+fn unphysical_link_exits_2_naming_the_link() {
+    let link = |name: &str, mass: &str, ixx: &str| {
+        format!(
+            "<link name=\"{name}\"><inertial><mass value=\"{mass}\"/><inertia ixx=\"{ixx}\" \
+             ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>"
+        )
+    };
+    let robot = |arm: String| {
+        format!(
+            "<robot name=\"r\">{}{arm}<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/>\
+             <child link=\"arm\"/><axis xyz=\"0 0 1\"/></joint></robot>",
+            link("a", "1", "1")
+        )
+    };
+    let negative = TempFile::new("negative-mass.urdf", &robot(link("arm", "-2", "1")));
+    assert_bad_input(
+        &dtilde(&["import", negative.path()]),
+        &["link `arm`", "mass -2", "is negative"],
+    );
+    let nan = TempFile::new("nan-inertia.urdf", &robot(link("arm", "1", "nan")));
+    assert_bad_input(
+        &dtilde(&["import", nan.path()]),
+        &["link `arm`", "not finite"],
+    );
+}
+
+/// A model file with an error of the joints language: `eval tau` ends with exit status 2 and one
+/// line that names the file, the position and the problem.
+#[test]
+fn jointed_model_with_an_error_exits_2_naming_it() {
+    let cases = [
+        (
+            "no-axis.dtl",
+            "frame A;\nframe 0 in A planar;\nframe L in 0 revolute j { origin o; }\n",
+            "3:37: joint `j` needs an axis: write `axis a;`",
+        ),
+        (
+            "turns.dtl",
+            "frame A;\nframe 0 in A planar;\nframe L in 0 turns w;\n",
+            "3:7: frame `L` turns freely, but this is a jointed model",
+        ),
+        (
+            "asymmetric.dtl",
+            "frame A;\nframe 0 in A planar;\nscalar m = 1;\n\
+             tensor I = [[1, 2, 0], [0, 1, 0], [0, 0, 1]] fixed in 0;\n\
+             body B in 0 { mass m; inertia I; }\n",
+            "4:17: the tensor `I` is not symmetric",
+        ),
+    ];
+    for (name, text, message) in cases {
+        let file = TempFile::new(name, text);
+        let run = dtilde(&["--model", file.path(), "eval", "tau"]);
+        assert_bad_input(&run, &[&format!("{}:{message}", file.path())]);
+    }
 }

@@ -17,6 +17,14 @@
 //! - Valid models are accepted: frames whose parents are declared later, a printed form before
 //!   its equation and mode, and a derivative at exactly the order limit.
 //! - The order limit holds for derivative atoms (`dAdA…_p`) as for `d[A; n](…)`.
+//! - Every rejection of the joints language (SPEC section 9) is an `Err` naming the construct at
+//!   its token: a frame that `turns` in a jointed model, a base off the root, a joint on the root,
+//!   two bases or none, a missing or unwanted axis, a clause given twice or unknown, an origin or
+//!   axis that is not a vector fixed in the parent or child, a zero axis, a tensor constant that
+//!   is not symmetric, a constant that `moves` or shares its value with a list, a value or
+//!   `gravity` in a model without joints, gravity off the root, numbers too large or with a
+//!   suffix, values of the wrong shape. Valid jointed models are accepted, with the entries of
+//!   `tau` their base and joints give.
 
 use dtilde::symbolic::parse::parse_model;
 use dtilde::symbolic::syntax::{ExprKind, Item};
@@ -207,7 +215,7 @@ fn printed_forms_are_checked() {
 #[rustfmt::skip]
 fn parse_errors_go_the_same_way() {
     assert_rejections(&[
-        ("fram A;", "expected `frame`, `vector`, `scalar`, `tensor`, `body`, `let`, `mode` or `derive`", 1, 1),
+        ("fram A;", "expected `frame`, `vector`, `scalar`, `tensor`, `body`, `let`, `mode`, `derive` or `gravity`", 1, 1),
         ("frame A;\nframe B in A turns w\nvector p fixed in B;", "expected `;` after `frame B in A turns w`", 3, 1),
         ("frame A;\nlet x = (a + b;", "unclosed `(`", 2, 9),
         (with_p_and_k!("derive e = 0.5 * p;"), "only integer literals", 4, 12),
@@ -411,4 +419,200 @@ fn derivative_atoms_obey_the_order_limit() {
     ];
     let problems: Vec<String> = problems.into_iter().flatten().collect();
     assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// A prelude for the jointed cases: a root `A`, a planar base `0`, a link `L` on a revolute
+/// joint `j` with the origin `o` (fixed in `0`) and the axis `a` (fixed in `L`), so that the
+/// case's own line is line 6.
+macro_rules! jointed {
+    ($case:expr) => {
+        concat!(
+            "frame A;\nframe 0 in A planar;\nframe L in 0 revolute j { origin o; axis a; }\n",
+            "vector o = [0, 0, 0.1] fixed in 0;\nvector a = [0, 0, 1] fixed in L;\n",
+            $case
+        )
+    };
+}
+
+/// Every rejection of the joints language (SPEC section 9, `docs/joints-language.md`): frames
+/// and bases, the clauses of a joint, what its origin and axis name, the values of constants,
+/// `gravity`, numbers and the shapes of values. One case a rejected construct.
+#[test]
+#[rustfmt::skip]
+fn jointed_models_are_rejected_where_they_are_wrong() {
+    assert_rejections(&[
+        // Frames and bases.
+        (jointed!("frame M in L turns w;"), "frame `M` turns freely, but this is a jointed model: join it to `L` with a joint", 6, 7),
+        (jointed!("frame M in L planar;"), "a base joint joins the root `A` to the base: frame `M` is in `L`", 6, 14),
+        (jointed!("frame M in L fixed;"), "a base joint joins the root `A` to the base: frame `M` is in `L`", 6, 14),
+        (jointed!("vector b = [1, 0, 0] fixed in M;\nframe M in A revolute k { axis b; }"), "the root `A` holds the base: write `frame M in A planar;`", 7, 14),
+        (jointed!("frame B in A floating;"), "a second base `B`: `0` is the base already", 6, 7),
+        ("frame A;\nframe L in M revolute j { axis a; }\nframe M in L revolute k { axis a; }\nvector a = [0, 0, 1] fixed in L;", "a jointed model needs a base: `frame 0 in A planar;`", 1, 7),
+        ("frame L in M revolute j { axis a; }\nframe M in L revolute k { axis a; }\nvector a = [0, 0, 1] fixed in L;", "no root frame: every frame has a parent", 1, 7),
+        // The clauses of a joint.
+        (jointed!("frame M in L revolute k { origin o; }"), "joint `k` needs an axis: write `axis a;`", 6, 37),
+        (jointed!("frame M in L prismatic k { }"), "joint `k` needs an axis", 6, 28),
+        (jointed!("frame M in L fixed k { axis a; }"), "a fixed joint has no axis (joint `k`)", 6, 29),
+        (jointed!("frame M in L revolute k { origin o; origin o; axis a; }"), "`origin` given twice in joint `k`", 6, 37),
+        (jointed!("frame M in L fixed k { rpy [0, 0, 0]; rpy [0, 0, 1]; }"), "`rpy` given twice in joint `k`", 6, 39),
+        (jointed!("frame M in L revolute k { axis a; axis a; }"), "`axis` given twice in joint `k`", 6, 35),
+        (jointed!("frame M in L revolute k { axis a; limit 3; }"), "expected `origin`, `rpy` or `axis` in joint `k`, found `limit`", 6, 35),
+        (jointed!("frame M in L revolute k { axis a; 3; }"), "expected `origin`, `rpy` or `axis` in joint `k`, found `3`", 6, 35),
+        (jointed!("frame M in L revolute k { axis a }"), "expected `;` after `axis ...` in joint `k`, found `}`", 6, 34),
+        (jointed!("frame M in L revolute { axis a; }"), "expected the joint's name after `revolute`", 6, 23),
+        (jointed!("frame M in L revolute k;"), "expected `{` after `revolute k`, found `;`", 6, 24),
+        (jointed!("frame M in L fixed k { rpy [0, 0]; }"), "`rpy` needs three numbers: expected `,`, found `]`", 6, 33),
+        (jointed!("frame B in A planar { }"), "expected `;` after `frame B in ... planar`", 6, 21),
+        // What a joint's origin and axis name.
+        (jointed!("scalar m;\nframe M in L revolute k { axis m; }"), "the axis of joint `k`, `m`, is not a vector of the model", 7, 32),
+        (jointed!("frame M in L revolute k { axis nothing; }"), "the axis of joint `k`, `nothing`, is not a vector of the model", 6, 32),
+        (jointed!("tensor I fixed in L;\nvector b = [1, 0, 0] fixed in M;\nframe M in L revolute k { origin I; axis b; }"), "the origin of joint `k`, `I`, is not a vector of the model", 8, 34),
+        (jointed!("vector b = [1, 0, 0] fixed in M;\nframe M in L revolute k { origin o; axis b; }"), "the origin of joint `k` must be a vector fixed in frame L: declare `o` `fixed in L`", 7, 34),
+        (jointed!("vector p moves in L;\nvector b = [1, 0, 0] fixed in M;\nframe M in L revolute k { origin p; axis b; }"), "the origin of joint `k` must be a vector fixed in frame L", 8, 34),
+        (jointed!("frame M in L revolute k { axis a; }"), "the axis of joint `k` must be a vector fixed in frame M: declare `a` `fixed in M`", 6, 32),
+        (jointed!("vector b moves in M;\nframe M in L prismatic k { axis b; }"), "the axis of joint `k` must be a vector fixed in frame M", 7, 33),
+        (jointed!("vector z = [0, 0, 0] fixed in M;\nframe M in L revolute k { axis z; }"), "the axis of joint `k` is zero", 7, 32),
+        (jointed!("vector z = [0, 0, -0] fixed in M;\nframe M in L prismatic k { axis z; }"), "the axis of joint `k` is zero", 7, 33),
+        // Constants.
+        (jointed!("tensor I = [[1, 2, 0], [0, 1, 0], [0, 0, 1]] fixed in L;"), "the tensor `I` is not symmetric: entry (1, 2) differs from (2, 1)", 6, 17),
+        (jointed!("tensor I = [[1, 0, 0], [0, 1, 0.5], [0, 0.25, 1]] fixed in L;"), "the tensor `I` is not symmetric: entry (2, 3) differs from (3, 2)", 6, 31),
+        (jointed!("vector p = [1, 0, 0] moves in L;"), "a constant is fixed in its frame: write `vector p = ... fixed in L`", 6, 22),
+        (jointed!("tensor I = [[1, 0, 0], [0, 1, 0], [0, 0, 1]] moves in L;"), "a constant is fixed in its frame: write `tensor I = ... fixed in L`", 6, 46),
+        (jointed!("scalar m, n = 1;"), "a value belongs to one scalar: declare `n` on its own to give it one", 6, 13),
+        (jointed!("vector p, q = [1, 0, 0] fixed in L;"), "a value belongs to one vector: declare `q` on its own", 6, 13),
+        ("frame A;\nscalar m = 1;", "a constant's value belongs to a jointed model", 2, 8),
+        ("frame A;\nframe B in A turns w;\nvector p = [1, 0, 0] fixed in B;", "a constant's value belongs to a jointed model", 3, 8),
+        ("frame A;\ntensor I = [[1, 0, 0], [0, 1, 0], [0, 0, 1]] fixed in A;", "a constant's value belongs to a jointed model", 2, 8),
+        // Gravity.
+        ("frame A;\ngravity [0, 0, -9.81] in A;", "`gravity` belongs to a jointed model", 2, 1),
+        (jointed!("gravity [0, 0, -9.81] in L;"), "gravity is given in the root frame `A`", 6, 26),
+        (jointed!("gravity [0, 0] in A;"), "`gravity` needs three numbers: expected `,`, found `]`", 6, 14),
+        (jointed!("gravity [0, 0, -9.81];"), "expected `in FRAME` after `gravity [x, y, z]`, found `;`", 6, 22),
+        // Numbers.
+        (jointed!("scalar m = 1e400;"), "the number `1e400` is too large or too small to hold exactly", 6, 12),
+        (jointed!("scalar m = 1e-400;"), "the number `1e-400` is too large or too small to hold exactly", 6, 12),
+        (jointed!("scalar m = 1.0f32;"), "expected a number for the value of `m`, found `1.0f32`", 6, 12),
+        (jointed!("scalar m = 2u8;"), "expected a number for the value of `m`, found `2u8`", 6, 12),
+        (jointed!("scalar m = \"1\";"), "expected a number for the value of `m`, found `\"1\"`", 6, 12),
+        (jointed!("scalar m = x;"), "expected a number for the value of `m`, found `x`", 6, 12),
+        (jointed!("vector p = [1, 0, 1e400] fixed in L;"), "the number `1e400` is too large", 6, 19),
+        // Shapes.
+        (jointed!("vector p = [1, 0] fixed in L;"), "the value of `p` needs three numbers: expected `,`, found `]`", 6, 17),
+        (jointed!("vector p = [1, 0, 0, 0] fixed in L;"), "expected `]` after three numbers in the value of `p`, found `0`", 6, 22),
+        (jointed!("vector p = 1 fixed in L;"), "expected `[x, y, z]` for the value of `p`, found `1`", 6, 12),
+        (jointed!("scalar m = [1, 0, 0];"), "expected a number for the value of `m`, found `[`", 6, 12),
+        (jointed!("tensor I = [[1, 0, 0], [0, 1, 0]] fixed in L;"), "expected `,` between the rows of the value of `I`, found `]`", 6, 33),
+        (jointed!("tensor I = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 0]] fixed in L;"), "expected `]` after three rows in the value of `I`, found `[`", 6, 46),
+        (jointed!("tensor I = [[1, 0], [0, 1], [0, 0]] fixed in L;"), "a row of the value of `I` needs three numbers: expected `,`, found `]`", 6, 18),
+        (jointed!("tensor I = [1, 0, 0] fixed in L;"), "expected `[x, y, z]` for a row of the value of `I`, found `1`", 6, 13),
+        (jointed!("tensor I = 1 fixed in L;"), "expected `[[..], [..], [..]]`, the rows of the value of `I`, found `1`", 6, 12),
+    ]);
+}
+
+/// The valid jointed models of the language are accepted, with the entries of `tau` the base and
+/// the moving joints give: a planar base with every kind of joint, numeric constants, bodies,
+/// gravity and modes (the example of `docs/joints-language.md`); a floating base with symbolic
+/// constants, `continuous`, and frames declared before their parents; a fixed base with negative
+/// numbers and exponents; a base alone; a root not called `A`.
+#[test]
+fn valid_jointed_models_are_accepted() {
+    const PLANAR: &str = "
+/// The world frame.
+frame A;
+frame 0 in A planar;
+frame link1 in 0 revolute j1 { origin o_j1; rpy [0, 0, 0.5]; axis a_j1; }
+frame link2 in link1 prismatic j2 { origin o_j2; axis a_j2; }
+frame link3 in link2 fixed j3 { origin o_j3; rpy [1.5707963267948966, 0, 0]; }
+vector o_j1 = [0, 0, 0.1] fixed in 0;
+vector a_j1 = [0, 0, 1] fixed in link1;
+vector o_j2 = [0.5, 0, 0] fixed in link1;
+vector a_j2 = [1, 0, 0] fixed in link2;
+vector o_j3 = [0, 0, 0.2] fixed in link2;
+scalar m_link1 = 1.5;
+scalar m_link2 = 2;
+vector c_link1 = [0, 0, 0.2] fixed in link1;
+vector c_link2 = [0.1, 0, 0] fixed in link2;
+tensor I_link1 = [[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.05]] fixed in link1;
+tensor I_link2 = [[0.2, 0.01, 0], [0.01, 0.2, 0], [0, 0, 1e-3]] fixed in link2;
+body link1 in link1 { mass m_link1; at o_j1 + c_link1; inertia I_link1; }
+body link2 in link2 { mass m_link2; at o_j1 + o_j2 + s_j2 + c_link2; inertia I_link2; }
+gravity [0, 0, -9.81] in A;
+/// The manipulator is fixed relative to the base.
+mode fixed { zero qd_j1, qd_j2; }
+mode limited { small qd_base_yaw, qd_j1 degree 2; }
+";
+    const FLOATING: &str = "
+frame L in 0 continuous j { axis a; }
+frame 0 in A floating;
+frame A;
+vector a fixed in L;
+scalar m;
+vector c fixed in L;
+tensor I fixed in L;
+body L in L { mass m; at c; inertia I; }
+";
+    const FIXED: &str = "
+frame A;
+frame 0 in A fixed;
+frame L in 0 prismatic s { origin o; rpy [-0.5, 2e-1, 0]; axis a; }
+frame T in L fixed t { }
+vector o = [-1, 0, 1E-2] fixed in 0;
+vector a = [0, -1, 0] fixed in L;
+scalar m = 3;
+body L in L { mass m; at o + s_s; }
+";
+    const BASE_ALONE: &str =
+        "frame A;\nframe 0 in A planar;\nscalar m = 1;\nbody B in 0 { mass m; }";
+    const ROOT_W: &str = "
+frame W;
+frame 0 in W planar;
+frame L in 0 revolute j { axis a; }
+vector a = [0, 0, 1] fixed in L;
+scalar m = 1;
+vector c = [1, 0, 0] fixed in L;
+body L in L { mass m; at c; }
+gravity [0, 0, -9.81] in W;
+";
+    let planar = ["base_x", "base_y", "base_yaw"];
+    let floating = [
+        "base_force_x",
+        "base_force_y",
+        "base_force_z",
+        "base_moment_x",
+        "base_moment_y",
+        "base_moment_z",
+    ];
+    let cases: [(&str, Vec<&str>, usize); 5] = [
+        (PLANAR, [&planar[..], &["j1", "j2"]].concat(), 3),
+        (FLOATING, [&floating[..], &["j"]].concat(), 1),
+        (FIXED, vec!["s"], 2),
+        (BASE_ALONE, planar.to_vec(), 0),
+        (ROOT_W, [&planar[..], &["j"]].concat(), 1),
+    ];
+    for (text, entries, joints) in cases {
+        let model = parse(text).unwrap_or_else(|e| panic!("{text}\n{e}"));
+        let table = model.joints().unwrap_or_else(|e| panic!("{text}\n{e}"));
+        let labels: Vec<&str> = table.entries.iter().map(|e| e.label.as_str()).collect();
+        assert_eq!(labels, entries, "{text}");
+        assert_eq!(table.joints.len(), joints, "{text}");
+    }
+}
+
+/// Rejections the engine does not yet make as it should (reported; un-ignore when fixed): two
+/// joints of one name are reported as a clash of the generated `q_k` or `w_k`, at a position in the
+/// generated text (40:8 in a model of 9 lines) or at the joint keyword, not as a duplicate
+/// joint at its name; an equation `tau_J` of the user's clashes with the generated one at a
+/// position in the generated text; a second `gravity` is silently ignored; `0x10` and `0b1` are
+/// read as 16 and 1, though a number is a decimal literal.
+#[test]
+#[rustfmt::skip]
+fn jointed_names_gravity_and_numbers_are_checked() {
+    assert_rejections(&[
+        (jointed!("vector b = [1, 0, 0] fixed in M;\nframe M in L prismatic k { axis b; }\nframe N in M prismatic k { axis c; }\nvector c = [1, 0, 0] fixed in N;"), "joint `k`", 8, 24),
+        (jointed!("vector b = [1, 0, 0] fixed in M;\nframe M in L revolute j { axis b; }"), "joint `j`", 7, 23),
+        (jointed!("scalar m;\nbody L in L { mass m; }\nderive tau_j = o;"), "`tau_j`", 8, 8),
+        (jointed!("gravity [0, 0, -9.81] in A;\ngravity [0, 0, 9.81] in A;"), "a second `gravity`", 7, 1),
+        (jointed!("scalar m = 0x10;"), "`0x10` is not a decimal number", 6, 12),
+        (jointed!("scalar m = 0b1;"), "`0b1` is not a decimal number", 6, 12),
+    ]);
 }

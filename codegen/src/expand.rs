@@ -94,7 +94,11 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
             let text = std::fs::read_to_string(&full).map_err(|e| {
                 syn::Error::new(
                     path.span(),
-                    format!("cannot read model `{}`: {e}", full.display()),
+                    format!(
+                        "cannot read {} `{}`: {e}",
+                        if urdf.is_some() { "URDF" } else { "model" },
+                        full.display()
+                    ),
                 )
             })?;
             let text = match urdf {

@@ -287,13 +287,29 @@ impl<'m> JointKernel<'m> {
         let doc = doc_attrs(&doc);
         quote! {
             #doc
-            #[allow(clippy::let_and_return, unused_parens, clippy::excessive_precision)]
+            #[allow(
+                clippy::let_and_return,
+                unused_parens,
+                clippy::excessive_precision,
+                clippy::approx_constant
+            )]
             #[inline]
             pub fn #name<T: ::nalgebra::SimdRealField + Copy>(state: &JointState<T>) -> #output {
                 #(#lets)*
                 #result
             }
         }
+    }
+}
+
+/// The forms a kernel is made of: before the substitution where the mode can be said of the
+/// joint letters (so that each angular velocity and its sums are computed once, from q̇ and the
+/// axis), else in joint coordinates.
+pub fn kernel_forms(model: &Model, mode: &str) -> Result<JointForms, KernelError> {
+    let error = |e: dtilde_symbolic::Error| KernelError(e.to_string());
+    match model.joint_letter_forms(mode).map_err(error)? {
+        Some(forms) => Ok(forms),
+        None => model.joint_forms(mode).map_err(error),
     }
 }
 
@@ -321,9 +337,7 @@ pub fn joint_kernel(
     } else {
         format!("{quantity}_{mode}")
     };
-    let forms = model
-        .joint_forms(mode)
-        .map_err(|e| KernelError(e.to_string()))?;
+    let forms = kernel_forms(model, mode)?;
     let count = JointKernel::of_forms(model, forms, true)
         .into_iter()
         .find(|k| k.name == name)
@@ -339,9 +353,7 @@ fn joint_kernels_of(
     let joints = model.joints().map_err(|e| KernelError(e.to_string()))?;
     let mut kernels = Vec::new();
     for (i, mode) in model.modes.iter().enumerate() {
-        let forms = model
-            .joint_forms(&mode.name)
-            .map_err(|e| KernelError(e.to_string()))?;
+        let forms = kernel_forms(model, &mode.name)?;
         kernels.extend(JointKernel::of_forms(model, forms, i == 0));
     }
     // Every input any kernel reads, in the order of the first kernel that reads it.

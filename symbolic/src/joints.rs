@@ -25,6 +25,7 @@
 pub mod coordinates;
 
 use crate::error::ModelError;
+use crate::mode::Mode;
 use crate::model::{Error, Model};
 use crate::poly::{SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId, VectorId};
@@ -85,6 +86,9 @@ pub struct Entry {
     pub axis: Letter,
     /// Its generalised acceleration.
     pub acceleration: Acceleration,
+    /// The same acceleration before the substitution: the joint letter it is a part of and what
+    /// that letter is per unit of it (d̃w_J: a_J; the planar base's d̃v: e_x for `base_x`).
+    pub letter: (Letter, VPoly),
 }
 
 /// A jointed model's tables.
@@ -173,10 +177,18 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             _ => None,
         })
         .collect();
-    let gravity = ast.items.iter().find_map(|i| match i {
-        Item::Gravity(g) => Some(g),
-        _ => None,
-    });
+    let gravities: Vec<&crate::syntax::GravityDecl> = ast
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Gravity(g) => Some(g),
+            _ => None,
+        })
+        .collect();
+    if let [_, second, ..] = gravities[..] {
+        return Err(error(second.span, "a second `gravity`: a model has one"));
+    }
+    let gravity = gravities.first().copied();
     if frames.iter().all(|f| f.joint.is_none()) {
         if let Some(g) = gravity {
             return Err(error(
@@ -199,6 +211,17 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
         let Some((parent, _)) = &f.parent else {
             continue;
         };
+        if !frames.iter().any(|g| g.name.text == parent.text) {
+            let declared: Vec<&str> = frames.iter().map(|g| g.name.text.as_str()).collect();
+            return Err(error(
+                parent.span,
+                format!(
+                    "unknown frame `{}` (declared frames: {})",
+                    parent.text,
+                    declared.join(", ")
+                ),
+            ));
+        }
         let Some(joint) = &f.joint else {
             return Err(error(
                 f.name.span,
@@ -245,6 +268,11 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             }
             (None, false) => {
                 let name = joint.name.clone().expect("a joint below the base has a name");
+                if joints.iter().any(|j: &PlannedJoint| j.name == name.text)
+                    || matches!(name.text.as_str(), "base_x" | "base_y" | "base_yaw")
+                {
+                    return Err(error(name.span, format!("duplicate joint `{}`", name.text)));
+                }
                 joints.push(PlannedJoint {
                     name: name.text,
                     kind: joint.kind,
@@ -523,6 +551,7 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             format!("the joints' generated model is invalid: {e}"),
         )
     })?;
+    reserved(ast, &generated)?;
     // Declarations first (before the user's bodies and equations use them), equations last.
     let (decls, derives): (Vec<Item>, Vec<Item>) = generated
         .items
@@ -543,6 +572,53 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             entries,
         }),
     ))
+}
+
+/// The names a jointed model generates are its own: a declaration or equation of the model
+/// with one of them is an error at the model's name, saying what the name is for.
+fn reserved(ast: &ModelAst, generated: &ModelAst) -> Result<(), ModelError> {
+    let mut names: BTreeMap<String, String> = BTreeMap::new();
+    for item in &generated.items {
+        let (list, what): (Vec<&Name>, &str) = match item {
+            Item::Vector(v) => (v.names.iter().collect(), "vector"),
+            Item::Scalar(v) => (v.names.iter().collect(), "joint coordinate"),
+            Item::Derive(d) => (vec![&d.name], "equation"),
+            _ => continue,
+        };
+        for n in list {
+            let doc = match item {
+                Item::Vector(v) => v.doc.first().cloned(),
+                Item::Scalar(v) => v.doc.first().cloned(),
+                Item::Derive(d) => d.doc.first().cloned(),
+                _ => None,
+            }
+            .unwrap_or_default();
+            names.insert(n.text.clone(), format!("{what}: {doc}"));
+        }
+    }
+    let clash = |n: &Name| -> Result<(), ModelError> {
+        match names.get(&n.text) {
+            Some(what) => Err(error(
+                n.span,
+                format!(
+                    "`{}` is a name a jointed model gives itself (the {}): choose another",
+                    n.text,
+                    what.trim_end_matches('.')
+                ),
+            )),
+            None => Ok(()),
+        }
+    };
+    for item in &ast.items {
+        match item {
+            Item::Vector(v) | Item::Tensor(v) => v.names.iter().try_for_each(clash)?,
+            Item::Scalar(v) => v.names.iter().try_for_each(clash)?,
+            Item::Let(l) => clash(&l.name)?,
+            Item::Derive(d) => clash(&d.name)?,
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// A number as model text.
@@ -602,7 +678,7 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
                 return Err(error(
                     n.span,
                     format!(
-                        "the {what} of joint `{}` is a vector fixed in frame {}: declare `{}` `fixed in {}`",
+                        "the {what} of joint `{}` must be a vector fixed in frame {}: declare `{}` `fixed in {}`",
                         j.name,
                         s.frame(home).name,
                         n.text,
@@ -665,6 +741,31 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
             substitutions.insert(s.letter(v, order), p);
         }
     }
+    let raw = |acc: &Acceleration| -> (Letter, VPoly) {
+        match *acc {
+            Acceleration::Component(l, c) => (l, unit(c as usize)),
+            Acceleration::Scalar(q) => substitutions
+                .iter()
+                .find_map(|(l, p)| {
+                    let mut coefficient = VPoly::zero();
+                    for (t, x) in &p.terms {
+                        if let Some(i) = t.scalar.iter().position(|f| *f == SFactor::Sym(q)) {
+                            let mut scalar = t.scalar.clone();
+                            scalar.remove(i);
+                            coefficient.terms.insert(
+                                Term {
+                                    scalar,
+                                    word: t.word.clone(),
+                                },
+                                *x,
+                            );
+                        }
+                    }
+                    (!coefficient.is_zero()).then_some((*l, coefficient))
+                })
+                .expect("every scalar acceleration is in a joint letter's substitution"),
+        }
+    };
     let mut entries = Vec::new();
     for (label, equation, axis, acc) in plan.entries {
         let acceleration = match acc {
@@ -681,6 +782,7 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
             label,
             equation,
             axis: s.letter(vector(&axis), 0),
+            letter: raw(&acceleration),
             acceleration,
         });
     }
@@ -1024,6 +1126,182 @@ impl Model {
             bias,
             mass_matrix,
         })
+    }
+}
+
+impl Joints {
+    /// A mode on joint coordinates as a mode on the joint letters, so that it can act on a form
+    /// before the substitution: zeroing every scalar of a letter's substitution zeroes the
+    /// letter, and a small scalar that is one letter's whole substitution (q̇_J of w_J = q̇_J a_J)
+    /// makes that letter small. `None` where that cannot be said of letters (a planar base's
+    /// x zeroed without its y).
+    pub fn letter_mode(&self, mode: &Mode) -> Option<Mode> {
+        let mut out = Mode {
+            zero_scalars: BTreeSet::new(),
+            truncations: Vec::new(),
+            ..mode.clone()
+        };
+        let joint_scalars: BTreeSet<ScalarId> = self
+            .substitutions
+            .values()
+            .flat_map(|p| p.scalar_symbols())
+            .collect();
+        for s in &mode.zero_scalars {
+            if !joint_scalars.contains(s) {
+                out.zero_scalars.insert(*s);
+            }
+        }
+        let mut zeroed: BTreeMap<VectorId, Vec<(u8, bool)>> = BTreeMap::new();
+        for (l, p) in &self.substitutions {
+            let all = p.terms.keys().all(|t| {
+                t.scalar
+                    .iter()
+                    .any(|f| matches!(f, SFactor::Sym(s) if mode.zero_scalars.contains(s)))
+            });
+            let any = p.terms.keys().any(|t| {
+                t.scalar
+                    .iter()
+                    .any(|f| matches!(f, SFactor::Sym(s) if mode.zero_scalars.contains(s)))
+            });
+            if any && !all {
+                return None;
+            }
+            zeroed.entry(l.vector()).or_default().push((l.order(), all));
+        }
+        for (v, mut orders) in zeroed {
+            orders.sort();
+            // Zero from the first zeroed order on, and every order after it zeroed too.
+            if let Some(i) = orders.iter().position(|&(_, z)| z) {
+                if orders[i..].iter().any(|&(_, z)| !z) {
+                    return None;
+                }
+                let from = out.zero_from.entry(v).or_insert(orders[i].0);
+                *from = (*from).min(orders[i].0);
+            }
+        }
+        for tr in &mode.truncations {
+            let mut t = crate::mode::Truncation {
+                scalars: BTreeSet::new(),
+                ..tr.clone()
+            };
+            for s in &tr.scalars {
+                if !joint_scalars.contains(s) {
+                    t.scalars.insert(*s);
+                    continue;
+                }
+                let mut found = false;
+                for (l, p) in &self.substitutions {
+                    let mentions = p.scalar_symbols().contains(s);
+                    if !mentions {
+                        continue;
+                    }
+                    let whole =
+                        p.len() == 1 && p.terms.keys().all(|t| t.scalar == [SFactor::Sym(*s)]);
+                    if !whole {
+                        return None;
+                    }
+                    t.letters.insert(*l);
+                    found = true;
+                }
+                if !found {
+                    return None;
+                }
+            }
+            out.truncations.push(t);
+        }
+        Some(out)
+    }
+
+    /// The terms of a form before the substitution without any acceleration letter.
+    fn without_acceleration_letters(&self, form: &VPoly) -> VPoly {
+        let letters: BTreeSet<Letter> = self.entries.iter().map(|e| e.letter.0).collect();
+        VPoly {
+            terms: form
+                .terms
+                .iter()
+                .filter(|(t, _)| !has_any(t, &BTreeSet::new(), &letters))
+                .map(|(t, q)| (t.clone(), *q))
+                .collect(),
+        }
+    }
+
+    /// The coefficient of an entry's acceleration in a form before the substitution: the terms
+    /// in its letter, the letter replaced by what it is per unit of the acceleration.
+    fn letter_coefficient(
+        &self,
+        form: &VPoly,
+        entry: &Entry,
+        model: &Model,
+    ) -> Result<VPoly, Error> {
+        let (l, per_unit) = &entry.letter;
+        let only = VPoly {
+            terms: form
+                .terms
+                .iter()
+                .filter(|(t, _)| has_any(t, &BTreeSet::new(), &BTreeSet::from([*l])))
+                .map(|(t, q)| (t.clone(), *q))
+                .collect(),
+        };
+        let mut table = Joints {
+            substitutions: BTreeMap::new(),
+            ..self.clone()
+        };
+        table.substitutions.insert(*l, per_unit.clone());
+        table.substitute(&only, model)
+    }
+}
+
+impl Model {
+    /// `tau`, `mass_matrix` and `bias` under `mode` before the substitution, in the joint letters
+    /// (w_J, d̃w_J, s_J, ...), for the kernels, which compute those letters from the joint
+    /// coordinates once each: the same values as [`Model::joint_forms`], from forms in which the
+    /// angular velocities are still the sums the expansion collected. `None` where the mode
+    /// cannot be said of the letters ([`Joints::letter_mode`]).
+    pub fn joint_letter_forms(&self, mode: &str) -> Result<Option<JointForms>, Error> {
+        let joints = self.joints()?;
+        let m = self.mode(mode)?;
+        let (Some(letter_mode), Some(general)) =
+            (joints.letter_mode(m), joints.letter_mode(&Mode::general()))
+        else {
+            return Ok(None);
+        };
+        let mut raw: BTreeMap<&str, VPoly> = BTreeMap::new();
+        for e in &joints.entries {
+            if let Some(eq) = &e.equation {
+                if !raw.contains_key(eq.as_str()) {
+                    raw.insert(eq, self.expand(self.equation(eq)?.expr)?);
+                }
+            }
+        }
+        let form_of = |e: &Entry, mode: &Mode| {
+            e.equation
+                .as_ref()
+                .map_or_else(VPoly::zero, |q| mode.apply(&raw[q.as_str()]).kept)
+        };
+        let tau: Vec<(Letter, VPoly)> = joints
+            .entries
+            .iter()
+            .map(|e| (e.axis, form_of(e, &letter_mode)))
+            .collect();
+        let bias = tau
+            .iter()
+            .map(|(a, f)| (*a, joints.without_acceleration_letters(f)))
+            .collect();
+        let mut mass_matrix = Vec::with_capacity(tau.len());
+        for (i, e) in joints.entries.iter().enumerate() {
+            let f = form_of(e, &general);
+            let mut row = Vec::with_capacity(tau.len() - i);
+            for other in &joints.entries[i..] {
+                row.push((e.axis, joints.letter_coefficient(&f, other, self)?));
+            }
+            mass_matrix.push(row);
+        }
+        Ok(Some(JointForms {
+            mode: mode.to_owned(),
+            tau,
+            bias,
+            mass_matrix,
+        }))
     }
 }
 

@@ -214,8 +214,30 @@ fn about_axis<A: Arith>(ar: &mut A, a: &[A::S; 3], q: A::S) -> Mat<A::S> {
     m
 }
 
-/// The letters, tensor letters and scalars that `forms` and the `axes` need.
+/// The letters, tensor letters and scalars that `forms` and the `axes` need; a joint letter
+/// (w_J in a form before the substitution) needs what its substitution holds instead.
 pub fn needs(
+    forms: &[&VPoly],
+    axes: &[Letter],
+    joints: &Joints,
+) -> (BTreeSet<Letter>, BTreeSet<TensorLetter>, BTreeSet<ScalarId>) {
+    let (mut letters, tensors, mut scalars) = direct(forms, axes);
+    let joint: Vec<Letter> = letters
+        .iter()
+        .copied()
+        .filter(|l| joints.substitutions.contains_key(l))
+        .collect();
+    for l in joint {
+        letters.remove(&l);
+        let p = &joints.substitutions[&l];
+        letters.extend(p.letters());
+        scalars.extend(p.scalar_symbols());
+    }
+    (letters, tensors, scalars)
+}
+
+/// The letters, tensor letters and scalars that occur in `forms` and the `axes`.
+fn direct(
     forms: &[&VPoly],
     axes: &[Letter],
 ) -> (BTreeSet<Letter>, BTreeSet<TensorLetter>, BTreeSet<ScalarId>) {
@@ -254,7 +276,7 @@ pub fn values<A: Arith>(
     forms: &[&VPoly],
     axes: &[Letter],
 ) -> Values<A::S> {
-    let (letters, tensors, scalars) = needs(forms, axes);
+    let (letters, tensors, scalars) = needs(forms, axes, joints);
     let mut frames = Frames::<A> {
         joints,
         model,
@@ -318,6 +340,39 @@ pub fn values<A: Arith>(
             }
         };
         out.tensors.insert(t, value);
+    }
+    // The joint letters of a form before the substitution, each once: w_J = q̇_J a_J, ...
+    let (direct_letters, _, _) = direct(forms, axes);
+    for l in direct_letters {
+        let Some(p) = joints.substitutions.get(&l) else {
+            continue;
+        };
+        let mut sum: Option<[A::S; 3]> = None;
+        for (t, q) in &p.terms {
+            let v = out.vectors[&t.word[0]];
+            let mut k: Option<A::S> = (*q != Q::one()).then(|| ar.constant(*q));
+            for f in &t.scalar {
+                let SFactor::Sym(sc) = f else {
+                    unreachable!("a substitution's scalars are joint coordinates")
+                };
+                let x = out.scalars[sc];
+                k = Some(match k {
+                    None => x,
+                    Some(k) => ar.mul(k, x),
+                });
+            }
+            let term = match k {
+                None => v,
+                Some(k) => v.map(|c| ar.mul(k, c)),
+            };
+            sum = Some(match sum {
+                None => term,
+                Some(s) => [0, 1, 2].map(|i| ar.add(s[i], term[i])),
+            });
+        }
+        if let Some(v) = sum {
+            out.vectors.insert(l, v);
+        }
     }
     out
 }

@@ -34,6 +34,15 @@ pub(super) fn number(input: ParseStream, end: End, message: &str) -> syn::Result
         m.span.join(token.span()).unwrap_or(token.span())
     });
     let text = token.to_string();
+    if text.len() > 1
+        && text.starts_with('0')
+        && text[1..].starts_with(['x', 'o', 'b', 'X', 'O', 'B'])
+    {
+        return Err(Error::new(
+            span,
+            format!("{message}: `{text}` is not a decimal number"),
+        ));
+    }
     let digits = match Lit::new(token) {
         Lit::Int(int) if int.suffix().is_empty() => int.base10_digits().to_owned(),
         Lit::Float(float) if float.suffix().is_empty() => float.base10_digits().to_owned(),
@@ -90,10 +99,11 @@ fn triple(input: ParseStream, end: End, what: &str) -> syn::Result<[Number; 3]> 
         what: "`]`",
     };
     let message = format!("expected a number in {what}");
+    let comma = format!("{what} needs three numbers: expected `,`");
     let a = number(&content, inner, &message)?;
-    punct::<Token![,]>(&content, inner, &format!("expected `,` in {what}"))?;
+    punct::<Token![,]>(&content, inner, &comma)?;
     let b = number(&content, inner, &message)?;
-    punct::<Token![,]>(&content, inner, &format!("expected `,` in {what}"))?;
+    punct::<Token![,]>(&content, inner, &comma)?;
     let c = number(&content, inner, &message)?;
     let _: Option<Token![,]> = content.parse()?;
     if !content.is_empty() {
