@@ -446,8 +446,10 @@ impl Tree {
                 rates.join(", ")
             );
             let mut small: Vec<String> = Vec::new();
-            if base == Base::Planar {
-                small.push("qd_base_yaw".into());
+            match base {
+                Base::Planar => small.push("qd_base_yaw".into()),
+                Base::Floating => small.push("Omega".into()),
+                Base::Fixed => {}
             }
             small.extend(
                 moving
@@ -456,10 +458,10 @@ impl Tree {
                     .map(|&j| format!("qd_{}", self.joint_ids[j])),
             );
             if !small.is_empty() {
-                let whose = if base == Base::Planar {
-                    "the revolute joints' rates and the base's yaw rate"
-                } else {
-                    "the revolute joints' rates"
+                let whose = match base {
+                    Base::Planar => "the revolute joints' rates and the base's yaw rate",
+                    Base::Floating => "the revolute joints' rates and the base's angular velocity",
+                    Base::Fixed => "the revolute joints' rates",
                 };
                 let _ = writeln!(
                     out,
