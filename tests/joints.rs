@@ -349,7 +349,8 @@ fn error_ratio(got: &[f64], want: &[f64]) -> (f64, usize) {
     let mut worst = (0.0, 0);
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
         let r = (g - w).abs() / bound;
-        if !(r <= worst.0) {
+        // A NaN error counts as the worst.
+        if r.is_nan() || r > worst.0 {
             worst = (r, i);
         }
     }

@@ -1,0 +1,235 @@
+//! Jointed-robot kernel speed, f64: `arm7` on a planar base (10 coordinates), the kernels that
+//! `kernels!(urdf = ..., base = "planar")` generates in this file, beside the recursive
+//! Newton-Euler written by hand (`support/hand_rnea.rs`), on one batch of random states in one
+//! run, checked to agree (1e-10 relative) before anything is timed.
+//!
+//! Criterion measures `tau_general`, the hand RNEA, `mass_matrix` and `bias_general`; the summary
+//! at the end is computed here from the medians of `ROUNDS` alternating passes of the batch (tau
+//! generated, hand, mass matrix, bias, tau generated, ...), so that a change in the machine's load
+//! affects every side alike. It also prints the op counts of the three generated kernels
+//! (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF) and of
+//! the hand RNEA (counted by hand from its code: see [`HAND_OPS`]).
+//!
+//! The scaling of the derivation with the chain's length is `examples/joint_scaling.rs`.
+
+#[path = "support/hand_rnea.rs"]
+mod hand_rnea;
+
+mod arm7 {
+    dtilde_macros::kernels!(urdf = "tests/fixtures/urdf/arm7.urdf", base = "planar");
+}
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dtilde_codegen::joints::JointKernel;
+use dtilde_codegen::Options;
+use hand_rnea::HandChain;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use std::f64::consts::PI;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// States per batch.
+const BATCH: usize = 4096;
+/// Timed passes of the batch per kernel, for the summary.
+const ROUNDS: usize = 31;
+/// The number of coordinates: base x, y, yaw, then the seven joints.
+const N: usize = arm7::DOF;
+
+const URDF: &str = "tests/fixtures/urdf/arm7.urdf";
+
+/// The hand RNEA's arithmetic, counted from `HandChain::tau` line by line (mul, add, sin/cos),
+/// each nalgebra operation at its plain cost (3×3 · 3-vector: 9 mul + 6 add; cross product:
+/// 6 mul + 3 add; no zero of a constant matrix exploited, since the code does not):
+///
+/// - per joint, forward: `E = A + sin q B + (1 − cos q) C` 18 mul + 19 add; the origin's
+///   acceleration 27 + 21; ω 12 + 9; α 21 + 15; the body's wrench (centre acceleration 18 + 15,
+///   I ω 9 + 6, m a 3 + 0, I α + ω × I ω 15 + 12) 45 + 33; the moment about the origin 6 + 6:
+///   129 mul + 103 add, one sin and one cos;
+/// - per joint, backward: accumulate 0 + 6; τ = z · n 3 + 2; E f, E n + p × E f 24 + 18:
+///   27 mul + 26 add;
+/// - the base: Rᵀ(a − g) 9 + 9; its wrench 45 + 33; accumulating its force 0 + 3, its moment
+///   6 + 9; R f 9 + 6:
+///   69 mul + 60 add (and one negation building R), one sin and one cos.
+///
+/// For 7 joints: 7 × 156 + 69 = 1161 mul, 7 × 129 + 60 = 963 add, 8 sin + 8 cos.
+const HAND_OPS: (usize, usize, usize) = (7 * 156 + 69, 7 * 129 + 60, 16);
+
+/// A random state: angles and the base's x, y in [−π, π], rates and accelerations in [−2, 2].
+#[derive(Clone, Copy)]
+struct S {
+    q: [f64; N],
+    qd: [f64; N],
+    qdd: [f64; N],
+}
+
+fn states(rng: &mut StdRng) -> Vec<S> {
+    let mut draw =
+        |lo: f64, hi: f64| -> [f64; N] { std::array::from_fn(|_| rng.random_range(lo..=hi)) };
+    (0..BATCH)
+        .map(|_| S {
+            q: draw(-PI, PI),
+            qd: draw(-2.0, 2.0),
+            qdd: draw(-2.0, 2.0),
+        })
+        .collect()
+}
+
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(1.0_f64, |s, x| s.max(x.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0_f64, |d, (x, y)| d.max((x - y).abs()))
+        / scale
+}
+
+fn median_ns(mut t: Vec<Duration>) -> f64 {
+    t.sort();
+    t[t.len() / 2].as_nanos() as f64 / BATCH as f64
+}
+
+fn pass_tau(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::tau_general(s).into();
+    }
+}
+
+fn pass_hand(h: &HandChain, s: &[S], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        h.tau(&s.q, &s.qd, &s.qdd, o);
+    }
+}
+
+fn pass_bias(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::bias_general(s).into();
+    }
+}
+
+fn pass_mass(s: &[arm7::JointState<f64>], out: &mut [nalgebra::SMatrix<f64, N, N>]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::mass_matrix(s);
+    }
+}
+
+/// The generated kernels' op counts, from the same URDF through the same pipeline as the macro.
+fn op_counts() {
+    let path = format!("{}/{URDF}", env!("CARGO_MANIFEST_DIR"));
+    let urdf = std::fs::read_to_string(&path).expect("the arm7 fixture");
+    let text = dtilde_symbolic::urdf::model_text(&urdf, dtilde_symbolic::urdf::Base::Planar)
+        .expect("arm7 imports");
+    let model = dtilde_symbolic::Model::parse(&text).expect("the imported model parses");
+    // The forms the macro's kernels are made of (the joint letters bound once each).
+    let forms = dtilde_codegen::joints::kernel_forms(&model, "general").expect("arm7 derives");
+    println!("\nop counts, arm7 on a planar base (Options::OPTIMISED): mul / add / neg / sin+cos");
+    for k in JointKernel::of_forms(&model, forms, true) {
+        let c = k.count(Options::OPTIMISED);
+        println!(
+            "  {:<14} {:>6} / {:>6} / {:>4} / {:>3}",
+            k.name, c.mul, c.add, c.neg, c.trig
+        );
+    }
+    let (mul, add, trig) = HAND_OPS;
+    println!(
+        "  {:<14} {mul:>6} / {add:>6} / {:>4} / {trig:>3}   (counted by hand from its code)",
+        "hand RNEA tau", 1
+    );
+}
+
+fn joints(c: &mut Criterion) {
+    let urdf = urdf_rs::read_file(format!("{}/{URDF}", env!("CARGO_MANIFEST_DIR")))
+        .expect("the arm7 fixture parses");
+    let hand = HandChain::from_urdf(&urdf);
+    assert_eq!(hand.n_joints() + 3, N);
+    let mut rng = StdRng::seed_from_u64(4096);
+    let states = states(&mut rng);
+    let js: Vec<arm7::JointState<f64>> = states
+        .iter()
+        .map(|s| arm7::JointState::from_coordinates(&s.q, &s.qd, &s.qdd))
+        .collect();
+
+    // Agreement, on every state of the batch, before any timing.
+    let mut gen = vec![[0.0; N]; BATCH];
+    let mut by_hand = vec![[0.0; N]; BATCH];
+    let mut bias = vec![[0.0; N]; BATCH];
+    let mut mass = vec![nalgebra::SMatrix::<f64, N, N>::zeros(); BATCH];
+    pass_tau(&js, &mut gen);
+    pass_hand(&hand, &states, &mut by_hand);
+    pass_bias(&js, &mut bias);
+    pass_mass(&js, &mut mass);
+    let (mut worst_tau, mut worst_split) = (0.0_f64, 0.0_f64);
+    for i in 0..BATCH {
+        worst_tau = worst_tau.max(rel_err(&gen[i], &by_hand[i]));
+        let split = mass[i] * nalgebra::SVector::<f64, N>::from(states[i].qdd)
+            + nalgebra::SVector::<f64, N>::from(bias[i]);
+        worst_split = worst_split.max(rel_err(split.as_slice(), &by_hand[i]));
+    }
+    println!(
+        "agreement over {BATCH} states: tau_general vs hand {worst_tau:e}, M qdd + bias_general vs hand {worst_split:e} (relative to max(1, max |tau|))"
+    );
+    assert!(
+        worst_tau <= 1e-10 && worst_split <= 1e-10,
+        "generated and hand RNEA disagree"
+    );
+
+    let mut g = c.benchmark_group("arm7_planar");
+    g.throughput(criterion::Throughput::Elements(BATCH as u64));
+    g.bench_function("tau_general", |b| {
+        b.iter(|| pass_tau(black_box(&js), &mut gen))
+    });
+    g.bench_function("hand_rnea", |b| {
+        b.iter(|| pass_hand(&hand, black_box(&states), &mut by_hand))
+    });
+    g.bench_function("mass_matrix", |b| {
+        b.iter(|| pass_mass(black_box(&js), &mut mass))
+    });
+    g.bench_function("bias_general", |b| {
+        b.iter(|| pass_bias(black_box(&js), &mut bias))
+    });
+    g.finish();
+
+    let (mut t_gen, mut t_hand, mut t_mass, mut t_bias) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        let t = Instant::now();
+        pass_tau(black_box(&js), &mut gen);
+        t_gen.push(t.elapsed());
+        let t = Instant::now();
+        pass_hand(&hand, black_box(&states), &mut by_hand);
+        t_hand.push(t.elapsed());
+        let t = Instant::now();
+        pass_mass(black_box(&js), &mut mass);
+        t_mass.push(t.elapsed());
+        let t = Instant::now();
+        pass_bias(black_box(&js), &mut bias);
+        t_bias.push(t.elapsed());
+    }
+    black_box((&gen, &by_hand, &mass, &bias));
+    let (g_ns, h_ns, m_ns, b_ns) = (
+        median_ns(t_gen),
+        median_ns(t_hand),
+        median_ns(t_mass),
+        median_ns(t_bias),
+    );
+    println!("\nmedian ns per call over {ROUNDS} alternating passes of {BATCH} random states, f64");
+    println!("  tau_general (generated) {g_ns:>10.1}");
+    println!("  hand RNEA tau           {h_ns:>10.1}");
+    println!("  generated / hand        {:>10.2}", g_ns / h_ns);
+    println!("  mass_matrix             {m_ns:>10.1}");
+    println!("  bias_general            {b_ns:>10.1}");
+    op_counts();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .sample_size(10)
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = joints
+}
+criterion_main!(benches);

@@ -1,0 +1,568 @@
+//! The kernels that `kernels!(urdf = ..., base = ...)` generates at build time, against the
+//! independent numeric truth `tests/support/joint_truth.rs` (point clouds and jets, no dtilde
+//! crate) and against physics that needs no truth at all:
+//!
+//! - `arm7` on a planar base (10 coordinates) and `paper_robot` on a floating base (6 + 4);
+//! - `tau_general` against the truth's τ, `tau_fixed` against the truth with the manipulator's
+//!   rates and accelerations zero, `tau_limited` against c0 + c1 of the truth's τ(λ) with every
+//!   small rate (the revolute joints' rates, a planar base's yaw rate, a floating base's Ω)
+//!   scaled by λ (read off λ = 0, 1, −1);
+//! - `mass_matrix` against the truth's `mass_matrix_numeric`, symmetric and positive definite,
+//!   `M q̈ + bias_general = tau_general`, and ½ uᵀ M u equal to the truth's kinetic energy;
+//! - the energy balance dT/dt = u · τ along a trajectory, with T = ½ uᵀ M(q) u from the kernel
+//!   itself, differentiated exactly in dual numbers (no truth involved);
+//! - the same kernels in `f32` and in `num_dual::Dual64` (values and a derivative).
+//!
+//! Every comparison is relative to the state's largest reference entry, floored at 1
+//! (`|got − want| ≤ tol · max(1, max |want|)`), so that a near-zero entry is held to the scale
+//! of its vector. Each test prints the worst relative error it saw (`--nocapture`).
+
+#[path = "support/joint_truth.rs"]
+mod joint_truth;
+
+use joint_truth::{
+    fixture, kinetic_energy, mass_matrix_numeric, random_state, rates, skew, tau, Base, Robot,
+    State,
+};
+use nalgebra::{DMatrix, DVector, Matrix3, SimdRealField, Vector3};
+use num_dual::Dual64;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+/// Random states per check.
+const STATES: usize = 1000;
+/// Tolerance of an f64 kernel against the truth.
+const TOL: f64 = 1e-10;
+
+/// A state in any scalar: the coordinates (a planar base's x, y, yaw first) and, for a floating
+/// base, its orientation (columns: its axes in A), angular velocity and acceleration and O_B's
+/// velocity and acceleration, all in A.
+#[derive(Clone, Debug)]
+pub struct GState<T: nalgebra::Scalar> {
+    pub q: Vec<T>,
+    pub qd: Vec<T>,
+    pub qdd: Vec<T>,
+    pub r: Matrix3<T>,
+    pub omega: Vector3<T>,
+    pub domega: Vector3<T>,
+    pub v: Vector3<T>,
+    pub a: Vector3<T>,
+}
+
+impl<T: nalgebra::Scalar + Copy> GState<T> {
+    /// The truth's state with every number mapped by `f` (a fixed or planar base's floating part
+    /// is left at `f(0)`).
+    fn of(s: &State, f: impl Fn(f64) -> T) -> GState<T> {
+        let v3 = |v: &Vector3<f64>| v.map(&f);
+        let fl = s.floating;
+        let zero = Vector3::zeros();
+        GState {
+            q: s.q.iter().map(|x| f(*x)).collect(),
+            qd: s.qd.iter().map(|x| f(*x)).collect(),
+            qdd: s.qdd.iter().map(|x| f(*x)).collect(),
+            r: fl.map_or(Matrix3::identity(), |fl| fl.r).map(&f),
+            omega: v3(&fl.map_or(zero, |fl| fl.omega)),
+            domega: v3(&fl.map_or(zero, |fl| fl.domega)),
+            v: v3(&fl.map_or(zero, |fl| fl.v)),
+            a: v3(&fl.map_or(zero, |fl| fl.a)),
+        }
+    }
+}
+
+mod arm7 {
+    dtilde_macros::kernels!(urdf = "tests/fixtures/urdf/arm7.urdf", base = "planar");
+
+    /// The kernels' state of a generic state.
+    pub fn state<T: nalgebra::Scalar + Copy>(g: &crate::GState<T>) -> JointState<T> {
+        let arr = |v: &[T]| -> [T; DOF] { v.try_into().expect("one entry per coordinate") };
+        JointState::from_coordinates(&arr(&g.q), &arr(&g.qd), &arr(&g.qdd))
+    }
+}
+
+mod paper {
+    dtilde_macros::kernels!(
+        urdf = "tests/fixtures/urdf/paper_robot.urdf",
+        base = "floating"
+    );
+
+    /// The kernels' state of a generic state.
+    pub fn state<T: nalgebra::Scalar + Copy>(g: &crate::GState<T>) -> JointState<T> {
+        JointState {
+            base_r: g.r,
+            q_ring_joint: g.q[0],
+            qd_ring_joint: g.qd[0],
+            qdd_ring_joint: g.qdd[0],
+            q_shoulder: g.q[1],
+            qd_shoulder: g.qd[1],
+            qdd_shoulder: g.qdd[1],
+            q_elbow: g.q[2],
+            qd_elbow: g.qd[2],
+            qdd_elbow: g.qdd[2],
+            q_wrist: g.q[3],
+            qd_wrist: g.qd[3],
+            qdd_wrist: g.qdd[3],
+            omega: g.omega,
+            d0_omega: g.domega,
+            da_base_v: g.a,
+        }
+    }
+}
+
+/// One robot's generated kernels, each monomorphised only for the scalars it is called with.
+trait Kernels {
+    const FIXTURE: &'static str;
+    const BASE: Base;
+    const DOF: usize;
+    const COORDINATES: &'static [&'static str];
+    fn tau_general<T: SimdRealField + Copy>(g: &GState<T>) -> Vec<T>;
+    fn tau_fixed(g: &GState<f64>) -> Vec<f64>;
+    fn tau_limited(g: &GState<f64>) -> Vec<f64>;
+    fn bias_general(g: &GState<f64>) -> Vec<f64>;
+    fn bias_fixed(g: &GState<f64>) -> Vec<f64>;
+    fn bias_limited(g: &GState<f64>) -> Vec<f64>;
+    fn mass_matrix<T: SimdRealField + Copy>(g: &GState<T>) -> DMatrix<T>;
+}
+
+macro_rules! kernels_of {
+    ($ty:ident, $m:ident, $fixture:literal, $base:expr) => {
+        struct $ty;
+        impl Kernels for $ty {
+            const FIXTURE: &'static str = $fixture;
+            const BASE: Base = $base;
+            const DOF: usize = $m::DOF;
+            const COORDINATES: &'static [&'static str] = &$m::COORDINATES;
+            fn tau_general<T: SimdRealField + Copy>(g: &GState<T>) -> Vec<T> {
+                $m::tau_general(&$m::state(g)).iter().copied().collect()
+            }
+            fn tau_fixed(g: &GState<f64>) -> Vec<f64> {
+                $m::tau_fixed(&$m::state(g)).iter().copied().collect()
+            }
+            fn tau_limited(g: &GState<f64>) -> Vec<f64> {
+                $m::tau_limited(&$m::state(g)).iter().copied().collect()
+            }
+            fn bias_general(g: &GState<f64>) -> Vec<f64> {
+                $m::bias_general(&$m::state(g)).iter().copied().collect()
+            }
+            fn bias_fixed(g: &GState<f64>) -> Vec<f64> {
+                $m::bias_fixed(&$m::state(g)).iter().copied().collect()
+            }
+            fn bias_limited(g: &GState<f64>) -> Vec<f64> {
+                $m::bias_limited(&$m::state(g)).iter().copied().collect()
+            }
+            fn mass_matrix<T: SimdRealField + Copy>(g: &GState<T>) -> DMatrix<T> {
+                let m = $m::mass_matrix(&$m::state(g));
+                DMatrix::from_fn($m::DOF, $m::DOF, |i, j| m[(i, j)])
+            }
+        }
+    };
+}
+
+kernels_of!(Arm7, arm7, "arm7", Base::Planar);
+kernels_of!(Paper, paper, "paper_robot", Base::Floating);
+
+fn robot<K: Kernels>() -> Robot {
+    Robot::from_urdf(&fixture(K::FIXTURE))
+}
+
+/// The relative error `max |got − want| / max(1, max |want|)`.
+fn rel_err(got: &[f64], want: &[f64]) -> f64 {
+    assert_eq!(got.len(), want.len(), "lengths");
+    let scale = want.iter().fold(1.0_f64, |s, x| s.max(x.abs()));
+    let diff = got
+        .iter()
+        .zip(want)
+        .fold(0.0_f64, |d, (a, b)| d.max((a - b).abs()));
+    diff / scale
+}
+
+/// Asserts `rel_err(got, want) ≤ tol` and returns it.
+fn check(got: &[f64], want: &[f64], tol: f64, what: &str) -> f64 {
+    let e = rel_err(got, want);
+    assert!(
+        e <= tol,
+        "{what}: relative error {e:e} > {tol:e}\n got  {got:?}\n want {want:?}"
+    );
+    e
+}
+
+/// The accelerations in the order of the mass matrix's columns (a floating base's `a`, `Ω̇`
+/// first).
+fn accelerations(base: Base, s: &State) -> Vec<f64> {
+    let mut out = Vec::new();
+    if let (Base::Floating, Some(f)) = (base, &s.floating) {
+        out.extend(f.a.iter());
+        out.extend(f.domega.iter());
+    }
+    out.extend(&s.qdd);
+    out
+}
+
+/// The number of base coordinates among `q` (planar: 3).
+fn base_coords(base: Base) -> usize {
+    joint_truth::base_coords(base)
+}
+
+/// The state with the manipulator's rates and accelerations zero (the mode `fixed`).
+fn manipulator_still(base: Base, s: &State) -> State {
+    let mut s = s.clone();
+    for i in base_coords(base)..s.q.len() {
+        s.qd[i] = 0.0;
+        s.qdd[i] = 0.0;
+    }
+    s
+}
+
+/// The state with every small rate of the mode `limited` scaled by `lambda`: the revolute
+/// joints' rates, and a planar base's yaw rate or a floating base's angular velocity `Ω` (not
+/// its velocity `v`, nor any acceleration).
+fn rates_scaled(base: Base, s: &State, lambda: f64) -> State {
+    let mut s = s.clone();
+    let first = match base {
+        Base::Planar => 2,
+        _ => 0,
+    };
+    for x in &mut s.qd[first..] {
+        *x *= lambda;
+    }
+    if let Some(f) = &mut s.floating {
+        f.omega *= lambda;
+    }
+    s
+}
+
+fn states<K: Kernels>(seed: u64, n: usize) -> (Robot, Vec<State>) {
+    let r = robot::<K>();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let s = (0..n)
+        .map(|_| random_state(&r, K::BASE, &mut rng))
+        .collect();
+    (r, s)
+}
+
+fn f64_state(s: &State) -> GState<f64> {
+    GState::of(s, |x| x)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Against the truth
+// ---------------------------------------------------------------------------------------------
+
+fn layout<K: Kernels>() {
+    let r = robot::<K>();
+    assert_eq!(K::DOF, r.dofs(K::BASE));
+    let base: &[&str] = match K::BASE {
+        Base::Planar => &["base_x", "base_y", "base_yaw"],
+        _ => &[],
+    };
+    let names: Vec<&str> = base
+        .iter()
+        .copied()
+        .chain(r.joint_names.iter().map(String::as_str))
+        .collect();
+    let coords: Vec<&str> = K::COORDINATES.to_vec();
+    if K::BASE == Base::Floating {
+        assert_eq!(&coords[6..], &names[..], "the joints after the base's six");
+    } else {
+        assert_eq!(coords, names);
+    }
+}
+
+fn tau_general_is_the_truth<K: Kernels>() {
+    let (r, states) = states::<K>(1, STATES);
+    let mut worst = 0.0_f64;
+    for (i, s) in states.iter().enumerate() {
+        let got = K::tau_general(&f64_state(s));
+        let want = tau(&r, K::BASE, s, None);
+        worst = worst.max(check(&got, &want, TOL, &format!("tau_general, state {i}")));
+    }
+    println!(
+        "{}: tau_general vs truth, worst relative error {worst:e}",
+        K::FIXTURE
+    );
+}
+
+fn tau_fixed_is_the_truth_with_the_manipulator_still<K: Kernels>() {
+    let (r, states) = states::<K>(2, STATES);
+    let mut worst = 0.0_f64;
+    for (i, s) in states.iter().enumerate() {
+        let still = manipulator_still(K::BASE, s);
+        let want = tau(&r, K::BASE, &still, None);
+        // The mode reads no manipulator rate: the state's own rates must not matter.
+        let got = K::tau_fixed(&f64_state(s));
+        worst = worst.max(check(&got, &want, TOL, &format!("tau_fixed, state {i}")));
+        let bias = K::bias_fixed(&f64_state(s));
+        let want_bias = tau(
+            &r,
+            K::BASE,
+            &joint_truth::without_accelerations(&still),
+            None,
+        );
+        worst = worst.max(check(
+            &bias,
+            &want_bias,
+            TOL,
+            &format!("bias_fixed, state {i}"),
+        ));
+    }
+    println!(
+        "{}: tau_fixed and bias_fixed vs truth (manipulator qd = qdd = 0), worst relative error {worst:e}",
+        K::FIXTURE
+    );
+}
+
+fn tau_limited_is_the_truth_to_first_order<K: Kernels>() {
+    let (r, states) = states::<K>(3, STATES);
+    let mut worst = 0.0_f64;
+    let mut c1_max = 0.0_f64;
+    for (i, s) in states.iter().enumerate() {
+        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(K::BASE, s, l), None);
+        let (t0, tp, tm) = (at(0.0), at(1.0), at(-1.0));
+        let want: Vec<f64> = (0..t0.len())
+            .map(|k| {
+                let c1 = (tp[k] - tm[k]) / 2.0;
+                c1_max = c1_max.max(c1.abs());
+                t0[k] + c1
+            })
+            .collect();
+        let got = K::tau_limited(&f64_state(s));
+        worst = worst.max(check(&got, &want, TOL, &format!("tau_limited, state {i}")));
+        let bias = K::bias_limited(&f64_state(s));
+        let zero = joint_truth::without_accelerations(s);
+        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(K::BASE, &zero, l), None);
+        let (t0, tp, tm) = (at(0.0), at(1.0), at(-1.0));
+        let want_bias: Vec<f64> = (0..t0.len())
+            .map(|k| t0[k] + (tp[k] - tm[k]) / 2.0)
+            .collect();
+        worst = worst.max(check(
+            &bias,
+            &want_bias,
+            TOL,
+            &format!("bias_limited, state {i}"),
+        ));
+    }
+    println!(
+        "{}: tau_limited and bias_limited vs truth c0 + c1, worst relative error {worst:e} (largest |c1| {c1_max:e})",
+        K::FIXTURE
+    );
+}
+
+fn mass_matrix_is_the_truth<K: Kernels>() {
+    let (r, states) = states::<K>(4, STATES);
+    let n = K::DOF;
+    let (mut worst_m, mut worst_split, mut worst_t) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut min_eig = f64::INFINITY;
+    for (i, s) in states.iter().enumerate() {
+        let g = f64_state(s);
+        let m = K::mass_matrix(&g);
+        let want = mass_matrix_numeric(&r, K::BASE, s);
+        worst_m = worst_m.max(check(
+            m.as_slice(),
+            want.as_slice(),
+            TOL,
+            &format!("mass_matrix, state {i}"),
+        ));
+        assert_eq!(m, m.transpose(), "mass_matrix, state {i}: not symmetric");
+        assert!(
+            m.clone().cholesky().is_some(),
+            "mass_matrix, state {i}: not positive definite\n{m}"
+        );
+        min_eig = min_eig.min(m.clone().symmetric_eigenvalues().min());
+        // tau = M q̈ + h.
+        let acc = DVector::from_vec(accelerations(K::BASE, s));
+        let h = DVector::from_vec(K::bias_general(&g));
+        let t = K::tau_general(&g);
+        let split = &m * acc + h;
+        worst_split = worst_split.max(check(
+            split.as_slice(),
+            &t,
+            TOL,
+            &format!("M qdd + bias_general vs tau_general, state {i}"),
+        ));
+        // T = ½ uᵀ M u.
+        let u = DVector::from_vec(rates(s));
+        let energy = 0.5 * u.dot(&(&m * &u));
+        let want_t = kinetic_energy(&r, K::BASE, s);
+        worst_t = worst_t.max(check(
+            &[energy],
+            &[want_t],
+            TOL,
+            &format!("kinetic energy, state {i}"),
+        ));
+    }
+    assert_eq!(n, K::DOF);
+    println!(
+        "{}: mass_matrix vs truth {worst_m:e}; M qdd + h vs tau {worst_split:e}; ½ uᵀMu vs T {worst_t:e}; smallest eigenvalue of M {min_eig:e}",
+        K::FIXTURE
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// The energy balance, without the truth
+// ---------------------------------------------------------------------------------------------
+
+/// dT/dt = u · τ along the trajectory through the state with its accelerations constant, where
+/// T = ½ uᵀ M(q) u is the kernel's own and its time derivative is exact in dual numbers: each
+/// coordinate is `q + ε q̇`, each rate `q̇ + ε q̈`; a floating base's orientation `R + ε [Ω]× R`,
+/// its rates `Ω + ε Ω̇` and `v + ε a`.
+fn energy_balance<K: Kernels>() {
+    let (_, states) = states::<K>(5, STATES);
+    let mut worst = 0.0_f64;
+    for (i, s) in states.iter().enumerate() {
+        let g = f64_state(s);
+        let d = |x: f64, dx: f64| Dual64::new(x, dx);
+        let dv = |x: &Vector3<f64>, dx: &Vector3<f64>| Vector3::from_fn(|k, _| d(x[k], dx[k]));
+        let rd = skew(&g.omega) * g.r;
+        let dual = GState {
+            q: g.q.iter().zip(&g.qd).map(|(x, dx)| d(*x, *dx)).collect(),
+            qd: g.qd.iter().zip(&g.qdd).map(|(x, dx)| d(*x, *dx)).collect(),
+            qdd: g.qdd.iter().map(|x| d(*x, 0.0)).collect(),
+            r: Matrix3::from_fn(|a, b| d(g.r[(a, b)], rd[(a, b)])),
+            omega: dv(&g.omega, &g.domega),
+            domega: dv(&g.domega, &Vector3::zeros()),
+            v: dv(&g.v, &g.a),
+            a: dv(&g.a, &Vector3::zeros()),
+        };
+        let m = K::mass_matrix(&dual);
+        let mut u: Vec<Dual64> = Vec::new();
+        if K::BASE == Base::Floating {
+            u.extend(dual.v.iter());
+            u.extend(dual.omega.iter());
+        }
+        u.extend(&dual.qd);
+        let n = u.len();
+        let mut energy = Dual64::new(0.0, 0.0);
+        for a in 0..n {
+            for b in 0..n {
+                energy += u[a] * m[(a, b)] * u[b];
+            }
+        }
+        let de_dt = 0.5 * energy.eps;
+        let t = K::tau_general(&g);
+        let rates = rates(s);
+        let power: f64 = rates.iter().zip(&t).map(|(u, t)| u * t).sum();
+        let scale: f64 = rates.iter().zip(&t).map(|(u, t)| (u * t).abs()).sum();
+        let e = (de_dt - power).abs() / scale.max(1.0);
+        assert!(
+            e <= TOL,
+            "energy balance, state {i}: dT/dt {de_dt} vs u·τ {power} (relative {e:e})"
+        );
+        worst = worst.max(e);
+    }
+    println!(
+        "{}: energy balance dT/dt (dual numbers) vs u·τ, worst relative error {worst:e} (of Σ|u_k τ_k|, floor 1)",
+        K::FIXTURE
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Other scalars
+// ---------------------------------------------------------------------------------------------
+
+fn in_f32<K: Kernels>() {
+    let (_, states) = states::<K>(6, 200);
+    let (mut worst_t, mut worst_m) = (0.0_f64, 0.0_f64);
+    for (i, s) in states.iter().enumerate() {
+        let g = f64_state(s);
+        let g32 = GState::of(s, |x| x as f32);
+        let t: Vec<f64> = K::tau_general(&g32).iter().map(|x| *x as f64).collect();
+        worst_t = worst_t.max(check(
+            &t,
+            &K::tau_general(&g),
+            1e-3,
+            &format!("tau_general in f32, state {i}"),
+        ));
+        let m: Vec<f64> = K::mass_matrix(&g32).iter().map(|x| *x as f64).collect();
+        worst_m = worst_m.max(check(
+            &m,
+            K::mass_matrix(&g).as_slice(),
+            1e-3,
+            &format!("mass_matrix in f32, state {i}"),
+        ));
+    }
+    println!(
+        "{}: f32 vs f64 kernels, worst relative error tau {worst_t:e}, M {worst_m:e}",
+        K::FIXTURE
+    );
+}
+
+fn in_dual_numbers<K: Kernels>() {
+    let (_, states) = states::<K>(7, 200);
+    let h = 1e-5;
+    // The coordinate differentiated: a joint in the middle of the chain.
+    let k = base_coords(K::BASE) + 1;
+    let (mut worst_v, mut worst_d) = (0.0_f64, 0.0_f64);
+    for (i, s) in states.iter().enumerate() {
+        let g = f64_state(s);
+        let mut dual = GState::of(s, |x| Dual64::new(x, 0.0));
+        dual.q[k].eps = 1.0;
+        let got = K::tau_general(&dual);
+        let value: Vec<f64> = got.iter().map(|x| x.re).collect();
+        let derivative: Vec<f64> = got.iter().map(|x| x.eps).collect();
+        worst_v = worst_v.max(check(
+            &value,
+            &K::tau_general(&g),
+            1e-12,
+            &format!("tau_general in Dual64 (value), state {i}"),
+        ));
+        let shifted = |t: f64| {
+            let mut g = g.clone();
+            g.q[k] += t;
+            K::tau_general(&g)
+        };
+        let (p, m) = (shifted(h), shifted(-h));
+        let fd: Vec<f64> = p.iter().zip(&m).map(|(p, m)| (p - m) / (2.0 * h)).collect();
+        worst_d = worst_d.max(check(
+            &derivative,
+            &fd,
+            1e-6,
+            &format!("d tau / d q[{k}] in Dual64 vs central difference, state {i}"),
+        ));
+    }
+    println!(
+        "{}: Dual64 value vs f64 {worst_v:e}; d tau/d q[{k}] vs central difference (h = {h}) {worst_d:e}",
+        K::FIXTURE
+    );
+}
+
+macro_rules! tests_of {
+    ($m:ident, $ty:ident) => {
+        mod $m {
+            use super::*;
+            #[test]
+            fn coordinates_in_the_truth_s_order() {
+                layout::<$ty>();
+            }
+            #[test]
+            fn tau_general() {
+                tau_general_is_the_truth::<$ty>();
+            }
+            #[test]
+            fn tau_fixed() {
+                tau_fixed_is_the_truth_with_the_manipulator_still::<$ty>();
+            }
+            #[test]
+            fn tau_limited() {
+                tau_limited_is_the_truth_to_first_order::<$ty>();
+            }
+            #[test]
+            fn mass_matrix() {
+                mass_matrix_is_the_truth::<$ty>();
+            }
+            #[test]
+            fn energy_balance_in_dual_numbers() {
+                energy_balance::<$ty>();
+            }
+            #[test]
+            fn f32() {
+                in_f32::<$ty>();
+            }
+            #[test]
+            fn dual64() {
+                in_dual_numbers::<$ty>();
+            }
+        }
+    };
+}
+
+tests_of!(arm7_planar, Arm7);
+tests_of!(paper_floating, Paper);
