@@ -1030,3 +1030,56 @@ fn snapshots_of_a_hand_written_model() {
         dtilde::cli::joints::show(&model, "bias", "general", Format::Unicode).expect("show bias");
     insta::assert_snapshot!("hand_bias_general_unicode", text);
 }
+
+/// A spherical joint by the interpreter: a body turning freely about the joint's centre against
+/// its closed form M_O = I_O α + ω × (I_O ω), I_O = R (I + m (|c|² E − c cᵀ)) Rᵀ (nalgebra, no
+/// engine code); `tests/urdf_kernels.rs` checks its kernels the same way.
+#[test]
+fn spherical_joint_by_the_interpreter() {
+    use nalgebra::{Matrix3, Rotation3};
+    use rand::Rng;
+    let model = parse(
+        "frame A;\nframe 0 in A fixed;\nframe L in 0 spherical s { origin o; rpy [0.3, -0.2, 0.5]; }\n\
+         vector o = [0.1, 0.2, 0.3] fixed in 0;\nvector c = [0.05, -0.1, 0.4] fixed in L;\nscalar m = 2;\n\
+         tensor I = [[0.3, 0.01, -0.02], [0.01, 0.25, 0.03], [-0.02, 0.03, 0.1]] fixed in L;\n\
+         body L in L { mass m; at o + c; inertia I; }\nmode still { zero w_s; }",
+    );
+    let rpy = Rotation3::from_euler_angles(0.3, -0.2, 0.5);
+    let c = Vector3::new(0.05, -0.1, 0.4);
+    let i_c = Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.25, 0.03, -0.02, 0.03, 0.1);
+    let mut rng = StdRng::seed_from_u64(5);
+    for _ in 0..20 {
+        let mut v = || Vector3::<f64>::from_fn(|_, _| rng.random_range(-2.0..2.0));
+        let (axis, w, dw) = (v(), v(), v());
+        let r_s = Rotation3::from_scaled_axis(axis).into_inner();
+        let r = rpy.into_inner() * r_s;
+        let i_o: Matrix3<f64> = r
+            * (i_c + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * 2.0)
+            * r.transpose();
+        let named: BTreeMap<String, Value> = BTreeMap::from([
+            (
+                "R_s".to_owned(),
+                Value::Tensor(std::array::from_fn(|i| {
+                    std::array::from_fn(|j| r_s[(i, j)])
+                })),
+            ),
+            ("w_s".to_owned(), Value::Vector([w.x, w.y, w.z])),
+            ("dL_w_s".to_owned(), Value::Vector([dw.x, dw.y, dw.z])),
+        ]);
+        let want: Vector3<f64> = i_o * dw + w.cross(&(i_o * w));
+        let JointValue::Array(tau) =
+            eval_named(&model, "tau", "general", &named).expect("evaluates")
+        else {
+            panic!("tau is an array")
+        };
+        assert_close(&tau, want.as_slice(), "spherical tau");
+        // `zero w_s` zeroes its derivatives too: the ball at rest takes no input and needs no
+        // moment.
+        let JointValue::Array(tau) =
+            eval_named(&model, "tau", "still", &BTreeMap::new()).expect("evaluates")
+        else {
+            panic!("tau is an array")
+        };
+        assert_eq!(tau, [0.0; 3], "spherical tau, still");
+    }
+}

@@ -566,3 +566,61 @@ macro_rules! tests_of {
 
 tests_of!(arm7_planar, Arm7);
 tests_of!(paper_floating, Paper);
+
+/// A spherical joint: a body turning freely about the joint's centre, with its orientation and
+/// angular velocity as inputs. Its kernels take `R_s`, `w_s` and `dL_w_s` (the angular
+/// acceleration, d̃_L w = d/dt w), all in the common basis but R_s, the rotation of the child
+/// frame relative to its parent after the origin's rpy.
+mod ball {
+    dtilde_macros::kernels! {
+        frame A;
+        frame 0 in A fixed;
+        /// The body on the ball joint `s`.
+        frame L in 0 spherical s { origin o; rpy [0.3, -0.2, 0.5]; }
+        vector o = [0.1, 0.2, 0.3] fixed in 0;
+        vector c = [0.05, -0.1, 0.4] fixed in L;
+        scalar m = 2;
+        tensor I = [[0.3, 0.01, -0.02], [0.01, 0.25, 0.03], [-0.02, 0.03, 0.1]] fixed in L;
+        body L in L { mass m; at o + c; inertia I; }
+    }
+}
+
+/// The closed form of a rigid body turning about a fixed point O: M_O = I_O α + ω × (I_O ω), with
+/// I_O = R (I + m (|c|² E − c cᵀ)) Rᵀ by the parallel-axis theorem, R the body's orientation
+/// (the origin's rpy, Rz Ry Rx, then R_s). Written with nalgebra, independently of the engine.
+#[test]
+fn spherical_joint_matches_the_rigid_body_about_a_point() {
+    use nalgebra::Rotation3;
+    use rand::Rng;
+    let mut rng = StdRng::seed_from_u64(17);
+    let rpy = Rotation3::from_euler_angles(0.3, -0.2, 0.5);
+    let c = Vector3::new(0.05, -0.1, 0.4);
+    let m = 2.0;
+    let i_c = Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.25, 0.03, -0.02, 0.03, 0.1);
+    let mut worst = 0.0f64;
+    for _ in 0..STATES {
+        let mut v = || Vector3::<f64>::from_fn(|_, _| rng.random_range(-2.0..2.0));
+        let (axis, w, dw) = (v(), v(), v());
+        let r_s = Rotation3::from_scaled_axis(axis);
+        let r = (rpy * r_s).into_inner();
+        let i_o = r
+            * (i_c + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m)
+            * r.transpose();
+        let want_tau: Vector3<f64> = i_o * dw + w.cross(&(i_o * w));
+        let state = ball::JointState {
+            r_s: r_s.into_inner(),
+            w_s: w,
+            dl_w_s: dw,
+        };
+        let tau: nalgebra::SVector<f64, 3> = ball::tau_general(&state);
+        let mass: nalgebra::SMatrix<f64, 3, 3> = ball::mass_matrix(&state);
+        let bias: nalgebra::SVector<f64, 3> = ball::bias_general(&state);
+        let i_o: Matrix3<f64> = i_o;
+        let scale = want_tau.amax().max(1.0);
+        worst = worst
+            .max((Vector3::new(tau[0], tau[1], tau[2]) - want_tau).amax() / scale)
+            .max((Matrix3::<f64>::from_fn(|i, j| mass[(i, j)]) - i_o).amax() / scale)
+            .max((Vector3::new(bias[0], bias[1], bias[2]) - w.cross(&(i_o * w))).amax() / scale);
+    }
+    assert!(worst <= TOL, "worst relative error {worst:e}");
+}

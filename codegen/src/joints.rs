@@ -56,8 +56,8 @@ impl Arith for Program<'_> {
         self.dag
             .op(SOp::TensorComponent(TensorLetter::new(t, 0), i, j))
     }
-    fn base_rotation(&mut self, i: u8, j: u8) -> SId {
-        self.dag.op(SOp::Rotation(i, j))
+    fn rotation(&mut self, index: u32, i: u8, j: u8) -> SId {
+        self.dag.op(SOp::Rotation(index, i, j))
     }
 }
 
@@ -172,6 +172,11 @@ impl<'m> JointKernel<'m> {
         let count = p.count(&outs);
         let live = p.live(&outs);
         let s = &self.model.symbols;
+        let rotations = self
+            .model
+            .joints()
+            .map(|j| j.rotation_names())
+            .unwrap_or_default();
         // Each input read: a field of the state.
         let mut args: HashMap<SOp, TokenStream> = HashMap::new();
         for (i, op) in p.ops.iter().enumerate() {
@@ -194,9 +199,10 @@ impl<'m> JointKernel<'m> {
                     let (a, b) = (*a as usize, *b as usize);
                     quote!(state.#f[(#a, #b)])
                 }
-                SOp::Rotation(a, b) => {
+                SOp::Rotation(r, a, b) => {
+                    let f = field(&rotations[*r as usize]);
                     let (a, b) = (*a as usize, *b as usize);
-                    quote!(state.base_r[(#a, #b)])
+                    quote!(state.#f[(#a, #b)])
                 }
                 _ => continue,
             };
@@ -389,14 +395,7 @@ fn joint_kernels_of(
     let fields: Vec<TokenStream> = inputs
         .iter()
         .map(|(name, shape)| {
-            let f = format_ident!(
-                "{}",
-                if name == "base_R" {
-                    "base_r".into()
-                } else {
-                    field_name(name)
-                }
-            );
+            let f = format_ident!("{}", field_name(name));
             let doc = doc_attrs(&input_doc(model, name));
             let ty = match shape {
                 Shape::Scalar => quote!(T),
@@ -451,6 +450,11 @@ fn input_doc(model: &Model, name: &str) -> String {
     if name == "base_R" {
         return "The floating base's orientation: the rotation from its frame to the common basis."
             .into();
+    }
+    if let Some(joint) = name.strip_prefix("R_") {
+        return format!(
+            "The orientation of spherical joint {joint}'s child relative to its parent (after the origin's rpy), as a rotation."
+        );
     }
     let s = &model.symbols;
     let or_name = |doc: Vec<String>| {

@@ -36,8 +36,8 @@ pub enum SOp {
     Sin(SId),
     /// `cos a`
     Cos(SId),
-    /// Entry (i, j) of a floating base's orientation input `base_R`.
-    Rotation(u8, u8),
+    /// Entry (i, j) of a rotation input (`joints::Joints::rotation_names`: `base_R`, `R_J`).
+    Rotation(u32, u8, u8),
 }
 
 /// Operation counts, each kind apart (a subtraction counts as an add).

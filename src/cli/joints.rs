@@ -135,7 +135,9 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
     let joints = model.joints().map_err(CliError::new)?;
     let forms = forms(model, mode)?;
     let shapes = input_shapes(model, &forms, quantity)?;
-    let named = super::parse_inputs_with(text, &["base_R"])?;
+    let rotations = joints.rotation_names();
+    let rotation_refs: Vec<&str> = rotations.iter().map(String::as_str).collect();
+    let named = super::parse_inputs_with(text, &rotation_refs)?;
     let expected: Vec<&str> = shapes.iter().map(|(n, _)| n.as_str()).collect();
     if let Some(name) = named.keys().find(|n| !expected.contains(&n.as_str())) {
         return Err(CliError(format!(
@@ -161,15 +163,18 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
             return Err(CliError(format!("input `{name}` must be {what}")));
         }
     }
-    if let Some(Value::Tensor(r)) = named.get("base_R") {
+    for name in &rotations {
+        let Some(Value::Tensor(r)) = named.get(name) else {
+            continue;
+        };
         let m = nalgebra::Matrix3::from_fn(|i, j| r[i][j]);
         let error = (m * m.transpose() - nalgebra::Matrix3::identity())
             .abs()
             .max();
         if error > 1e-9 || m.determinant() < 0.0 {
-            return Err(CliError(
-                "input `base_R`: a rotation must be orthonormal with determinant 1 (to within 1e-9)".into(),
-            ));
+            return Err(CliError(format!(
+                "input `{name}`: a rotation must be orthonormal with determinant 1 (to within 1e-9)"
+            )));
         }
     }
     for m in model.masses() {

@@ -306,7 +306,7 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
                 let mut f = f.clone();
                 if let (Some((parent, omega)), Some(joint)) = (&mut f.parent, &f.joint) {
                     let turns = match joint.kind {
-                        JointKind::Revolute => {
+                        JointKind::Revolute | JointKind::Spherical => {
                             Some(format!("w_{}", joint.name.as_ref().unwrap().text))
                         }
                         JointKind::Planar => Some("w_base_yaw".to_owned()),
@@ -507,7 +507,10 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
         }
     }
     for j in &joints {
-        if !matches!(j.kind, JointKind::Revolute | JointKind::Prismatic) {
+        if !matches!(
+            j.kind,
+            JointKind::Revolute | JointKind::Prismatic | JointKind::Spherical
+        ) {
             continue;
         }
         let outboard: Vec<String> = bodies
@@ -515,7 +518,7 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             .filter(|(_, f)| below(f, &j.child))
             .map(|(b, _)| b.clone())
             .collect();
-        let moment = j.kind == JointKind::Revolute;
+        let moment = j.kind != JointKind::Prismatic;
         let doc = if moment {
             format!(
                 "The moment about joint {}'s centre on everything outboard of it.",
@@ -532,6 +535,19 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             &origin_of(&j.child),
             moment,
         );
+        if j.kind == JointKind::Spherical {
+            // The moment's three components in the common basis, and the three of the angular
+            // acceleration d̃w_J as the generalised accelerations.
+            for (c, axis) in ["x", "y", "z"].iter().enumerate() {
+                entries.push((
+                    format!("{}_{axis}", j.name),
+                    eq.clone(),
+                    unit(c).to_owned(),
+                    PlannedAcc::Component(format!("d{}_w_{}", j.child, j.name), c as u8),
+                ));
+            }
+            continue;
+        }
         let axis = j
             .axis
             .as_ref()
@@ -799,6 +815,21 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
 }
 
 impl Joints {
+    /// The rotation inputs, by index: a floating base's `base_R`, then each spherical joint's
+    /// `R_J` (its child's orientation relative to the parent, after the origin's rpy), as rows.
+    pub fn rotation_names(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.floating {
+            out.push("base_R".to_owned());
+        }
+        for j in &self.joints {
+            if j.kind == JointKind::Spherical {
+                out.push(format!("R_{}", j.name));
+            }
+        }
+        out
+    }
+
     /// The form in joint coordinates: every joint letter replaced by what it is (q̇ a, ...). A
     /// joint letter the table does not hold (a derivative beyond the accelerations) is an error.
     pub fn substitute(&self, form: &VPoly, model: &Model) -> Result<VPoly, Error> {

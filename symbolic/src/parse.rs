@@ -301,7 +301,7 @@ fn frame(input: ParseStream, end: End, doc: Vec<String>) -> syn::Result<FrameDec
         });
     }
     let message = format!(
-        "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `planar`, `floating`) after `frame {} in {}`",
+        "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `spherical`, `planar`, `floating`) after `frame {} in {}`",
         name.text, parent.text
     );
     keyword(input, end, "turns", &message)?;
@@ -1336,7 +1336,7 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ("frame", "expected a frame name (an identifier or an integer), found end of input", 1, 1),
             ("frame A", "expected `in` or `;` after `frame A`, found end of input", 1, 7),
             ("frame A\nframe B;", "expected `in` or `;` after `frame A`, found `frame`", 2, 1),
-            ("frame 1 in 0 w1;", "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `planar`, `floating`) after `frame 1 in 0`, found `w1`", 1, 14),
+            ("frame 1 in 0 w1;", "expected `turns` or a joint (`revolute`, `prismatic`, `fixed`, `spherical`, `planar`, `floating`) after `frame 1 in 0`, found `w1`", 1, 14),
             ("frame 1 in 0 turns;", "expected the name of the angular velocity after `turns`, found `;`", 1, 19),
             ("frame 1 in 0 turns w1 frame", "expected `;` after `frame 1 in 0 turns w1`, found `frame`", 1, 23),
             ("frame 0.5;", FLOAT, 1, 7),

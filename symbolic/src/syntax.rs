@@ -70,6 +70,9 @@ pub enum JointKind {
     Prismatic,
     /// Rigidly joined.
     Fixed,
+    /// A ball joint: the child turns freely, with the angular velocity `w_NAME` (in the common
+    /// basis) and the orientation `R_NAME` relative to the parent as inputs.
+    Spherical,
     /// A mobile base on the root's x-y plane: `base_x`, `base_y`, `base_yaw`.
     Planar,
     /// A base with six degrees of freedom.

@@ -42,8 +42,9 @@ pub trait Arith {
     fn vector(&mut self, l: Letter, i: u8) -> Self::S;
     /// A tensor constant's component (i, j), i <= j, in its home frame.
     fn tensor(&mut self, t: TensorId, i: u8, j: u8) -> Self::S;
-    /// The floating base's orientation `base_R`, entry (i, j).
-    fn base_rotation(&mut self, i: u8, j: u8) -> Self::S;
+    /// Entry (i, j) of rotation input `index` ([`Joints::rotation_names`]: a floating base's
+    /// `base_R`, a spherical joint's `R_J`).
+    fn rotation(&mut self, index: u32, i: u8, j: u8) -> Self::S;
 }
 
 /// A 3×3 matrix of an arithmetic's scalars, as rows.
@@ -143,7 +144,7 @@ impl<A: Arith> Frames<'_, A> {
                     Some([[c, minus, zero], [sn, c, zero], [zero, zero, one]])
                 }
                 BaseKind::Floating => {
-                    Some([0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.base_rotation(i, j))))
+                    Some([0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.rotation(0, i, j))))
                 }
             };
         }
@@ -165,6 +166,17 @@ impl<A: Arith> Frames<'_, A> {
                 let a = self.axis(ar, axis);
                 let q = ar.scalar(q);
                 Some(about_axis(ar, &a, q))
+            }
+            (JointKind::Spherical, _, _) => {
+                let name = format!("R_{}", joint.name);
+                let index = self
+                    .joints
+                    .rotation_names()
+                    .iter()
+                    .position(|n| *n == name)
+                    .expect("a spherical joint has a rotation input")
+                    as u32;
+                Some([0u8, 1, 2].map(|i| [0u8, 1, 2].map(|j| ar.rotation(index, i, j))))
             }
             _ => None,
         };
@@ -396,8 +408,9 @@ pub fn input_names(
             out.push((name, shape));
         }
     };
-    if rec.base_rotation {
-        push("base_R".into(), Shape::Matrix);
+    let rotations = joints.rotation_names();
+    for r in &rec.rotations {
+        push(rotations[*r as usize].clone(), Shape::Matrix);
     }
     for sc in &rec.scalars {
         push(s.scalars[sc.0 as usize].name.clone(), Shape::Scalar);
@@ -428,7 +441,7 @@ struct Recorder {
     scalars: BTreeSet<ScalarId>,
     vectors: BTreeSet<Letter>,
     tensors: BTreeSet<TensorId>,
-    base_rotation: bool,
+    rotations: BTreeSet<u32>,
 }
 
 impl Arith for Recorder {
@@ -448,8 +461,8 @@ impl Arith for Recorder {
     fn tensor(&mut self, t: TensorId, _: u8, _: u8) {
         self.tensors.insert(t);
     }
-    fn base_rotation(&mut self, _: u8, _: u8) {
-        self.base_rotation = true;
+    fn rotation(&mut self, index: u32, _: u8, _: u8) {
+        self.rotations.insert(index);
     }
 }
 
@@ -514,8 +527,17 @@ impl Arith for Numeric<'_> {
             _ => f64::NAN,
         }
     }
-    fn base_rotation(&mut self, i: u8, j: u8) -> f64 {
-        match self.get("base_R") {
+    fn rotation(&mut self, index: u32, i: u8, j: u8) -> f64 {
+        let names = self
+            .model
+            .joints
+            .as_ref()
+            .map(|j| j.rotation_names())
+            .unwrap_or_default();
+        let Some(name) = names.get(index as usize) else {
+            return f64::NAN;
+        };
+        match self.get(name) {
             Some(crate::eval::Value::Tensor(m)) => m[i as usize][j as usize],
             _ => f64::NAN,
         }

@@ -14,11 +14,12 @@ use syn::token;
 use syn::{Error, Ident, Lit, Token};
 
 /// The joint keywords after `frame NAME in PARENT`, and the kinds they name.
-pub(super) const JOINT_KINDS: [(&str, JointKind); 6] = [
+pub(super) const JOINT_KINDS: [(&str, JointKind); 7] = [
     ("revolute", JointKind::Revolute),
     ("continuous", JointKind::Revolute),
     ("prismatic", JointKind::Prismatic),
     ("fixed", JointKind::Fixed),
+    ("spherical", JointKind::Spherical),
     ("planar", JointKind::Planar),
     ("floating", JointKind::Floating),
 ];
