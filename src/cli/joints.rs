@@ -189,6 +189,12 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
     }
     let parts = parts(&forms, quantity);
     let f: Vec<&VPoly> = parts.iter().map(|(_, f)| f).collect();
+    if f.iter().any(|form| !form.recips().is_empty()) {
+        // The coordinates carry no reciprocals of sums of masses yet.
+        return Err(CliError(format!(
+            "`{quantity}` divides by a sum of masses (a `centre(...)` in a jointed model), which the joint coordinates do not evaluate yet"
+        )));
+    }
     let axes: Vec<_> = parts.iter().map(|(a, _)| *a).collect();
     let mut ar = Numeric {
         model,
