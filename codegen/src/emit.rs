@@ -71,6 +71,41 @@ pub(crate) fn operand_of(
     }
 }
 
+/// The expression of an operation that computes (not a leaf), its operands written by `o`.
+pub(crate) fn arithmetic(op: &SOp, o: impl Fn(&SId) -> TokenStream) -> Option<TokenStream> {
+    Some(match op {
+        SOp::Add(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a + #b)
+        }
+        SOp::Sub(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a - #b)
+        }
+        SOp::Mul(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a * #b)
+        }
+        SOp::Neg(a) => {
+            let a = o(a);
+            quote!(-#a)
+        }
+        SOp::Div(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a / #b)
+        }
+        SOp::Sin(a) => {
+            let a = o(a);
+            quote!(::nalgebra::SimdComplexField::simd_sin(#a))
+        }
+        SOp::Cos(a) => {
+            let a = o(a);
+            quote!(::nalgebra::SimdComplexField::simd_cos(#a))
+        }
+        _ => return None,
+    })
+}
+
 /// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
 /// `Matrix3` from each three outputs, its columns.
 fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
@@ -85,28 +120,8 @@ fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStr
             continue;
         }
         let o = |id: &SId| operand(p, *id, &args, &names);
-        let e = match op {
-            SOp::Add(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a + #b)
-            }
-            SOp::Sub(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a - #b)
-            }
-            SOp::Mul(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a * #b)
-            }
-            SOp::Neg(a) => {
-                let a = o(a);
-                quote!(-#a)
-            }
-            SOp::Div(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a / #b)
-            }
-            _ => continue,
+        let Some(e) = arithmetic(op, o) else {
+            continue;
         };
         let n = names.len();
         names.insert(SId(i as u32), n);

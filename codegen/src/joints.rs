@@ -8,7 +8,7 @@
 //! where they are numbers. The forms are then lowered as any kernel's are, their letters bound
 //! to those components, and each entry is its axis · its form.
 
-use crate::emit::{doc_attrs, operand_of};
+use crate::emit::{arithmetic, doc_attrs, operand_of};
 use crate::kernel::{rust_name, KernelError, Options};
 use crate::scalar::{Bound, OpCount, SDag, SId, SOp};
 use crate::vector::VDag;
@@ -215,36 +215,8 @@ impl<'m> JointKernel<'m> {
                 continue;
             }
             let o = |id: &SId| operand_of(&p, *id, &args, &names);
-            let e = match op {
-                SOp::Add(a, b) => {
-                    let (a, b) = (o(a), o(b));
-                    quote!(#a + #b)
-                }
-                SOp::Sub(a, b) => {
-                    let (a, b) = (o(a), o(b));
-                    quote!(#a - #b)
-                }
-                SOp::Mul(a, b) => {
-                    let (a, b) = (o(a), o(b));
-                    quote!(#a * #b)
-                }
-                SOp::Neg(a) => {
-                    let a = o(a);
-                    quote!(-#a)
-                }
-                SOp::Div(a, b) => {
-                    let (a, b) = (o(a), o(b));
-                    quote!(#a / #b)
-                }
-                SOp::Sin(a) => {
-                    let a = o(a);
-                    quote!(::nalgebra::SimdComplexField::simd_sin(#a))
-                }
-                SOp::Cos(a) => {
-                    let a = o(a);
-                    quote!(::nalgebra::SimdComplexField::simd_cos(#a))
-                }
-                _ => continue,
+            let Some(e) = arithmetic(op, o) else {
+                continue;
             };
             let n = names.len();
             names.insert(SId(i as u32), n);
