@@ -493,8 +493,14 @@ pub fn json_vector(v: [f64; 3]) -> String {
 
 /// A result that overflowed is an error, not `null`s in the output.
 fn finite(v: Evaluated) -> Result<Evaluated, CliError> {
-    if v.flat().iter().all(|x| x.is_finite()) {
-        Ok(v)
+    all_finite(&v.flat())?;
+    Ok(v)
+}
+
+/// An error unless every number of a result is finite.
+pub(crate) fn all_finite(numbers: &[f64]) -> Result<(), CliError> {
+    if numbers.iter().all(|x| x.is_finite()) {
+        Ok(())
     } else {
         Err(CliError(
             "the result is not finite: an input is too large for f64 arithmetic".into(),

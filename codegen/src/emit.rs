@@ -36,14 +36,8 @@ fn operand(
             let (i, j) = (*i as usize, *j as usize);
             quote!(#arg[(#i, #j)])
         }
-        SOp::Const(q) => {
-            let v = q.numer().to_f64().unwrap_or(f64::NAN) / q.denom().to_f64().unwrap_or(f64::NAN);
-            quote!(::nalgebra::convert::<f64, T>(#v))
-        }
-        _ => {
-            let t = format_ident!("t{}", names[&id]);
-            quote!(#t)
-        }
+        // Constants and temporaries are written as for any kernel.
+        _ => operand_of(p, id, &HashMap::new(), names),
     }
 }
 

@@ -220,13 +220,8 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
         }
         _ => JointValue::Array(numbers),
     };
-    if value.flat().iter().all(|x| x.is_finite()) {
-        Ok(value)
-    } else {
-        Err(CliError(
-            "the result is not finite: an input is too large for f64 arithmetic".into(),
-        ))
-    }
+    super::all_finite(&value.flat())?;
+    Ok(value)
 }
 
 /// The named inputs of a state, for callers that hold them already (tests, the report).
