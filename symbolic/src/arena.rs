@@ -10,6 +10,7 @@ use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId, Symbols, TensorLetter};
 use num_traits::One;
 use std::collections::HashMap;
+use std::rc::Rc;
 
 /// An interned expression.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -216,7 +217,8 @@ pub struct Expander<'a> {
     bodies: &'a [Body],
     diff: Differentiator<'a>,
     limits: Limits,
-    memo: HashMap<ExprId, Expanded>,
+    // Shared, so that a subexpression used in many places is not copied at each use.
+    memo: HashMap<ExprId, Rc<Expanded>>,
 }
 
 impl<'a> Expander<'a> {
@@ -234,11 +236,16 @@ impl<'a> Expander<'a> {
 
     /// The canonical expansion of `id`.
     pub fn expand(&mut self, id: ExprId) -> Result<Expanded, DeriveError> {
+        Ok(Rc::unwrap_or_clone(self.shared(id)?))
+    }
+
+    /// The canonical expansion of `id`, shared with the memo.
+    fn shared(&mut self, id: ExprId) -> Result<Rc<Expanded>, DeriveError> {
         if let Some(e) = self.memo.get(&id) {
-            return Ok(e.clone());
+            return Ok(Rc::clone(e));
         }
-        let out = self.expand_node(id)?;
-        self.memo.insert(id, out.clone());
+        let out = Rc::new(self.expand_node(id)?);
+        self.memo.insert(id, Rc::clone(&out));
         Ok(out)
     }
 
@@ -247,7 +254,7 @@ impl<'a> Expander<'a> {
     /// form of the derivation.
     pub fn into_vector(mut self, id: ExprId) -> Result<VPoly, DeriveError> {
         Ok(vector(match self.memo.remove(&id) {
-            Some(e) => e,
+            Some(e) => Rc::unwrap_or_clone(e),
             None => self.expand_node(id)?,
         }))
     }
@@ -262,50 +269,52 @@ impl<'a> Expander<'a> {
             Node::Const(q) => Expanded::Scalar(SPoly::constant(q)),
             Node::Recip(r) => Expanded::Scalar(SPoly::factor(SFactor::Recip(r))),
             Node::MassSum { body, summand } => {
-                let summand = vector(self.expand(summand)?);
+                let summand = self.shared(summand)?;
                 let body = &self.bodies[body as usize];
-                Expanded::Vector(crate::bodies::reduce(body, &summand, self.symbols, lim)?)
+                Expanded::Vector(crate::bodies::reduce(
+                    body,
+                    as_vector(&summand),
+                    self.symbols,
+                    lim,
+                )?)
             }
             Node::Apply { tensor, arg } => {
-                let arg = vector(self.expand(arg)?);
-                Expanded::Vector(crate::tensor::apply(tensor, &arg, lim)?)
+                let arg = self.shared(arg)?;
+                Expanded::Vector(crate::tensor::apply(tensor, as_vector(&arg), lim)?)
             }
             Node::Sum(items) => {
                 let mut parts = Vec::with_capacity(items.len());
                 for i in items {
-                    parts.push(self.expand(i)?);
+                    parts.push(self.shared(i)?);
                 }
                 match self.arena.kind(id) {
                     Kind::Vector => {
-                        let mut acc = VPoly::zero();
-                        for p in parts {
-                            acc.add_scaled(&vector(p), &Q::one(), lim)?;
-                        }
-                        Expanded::Vector(acc)
+                        let parts: Vec<&VPoly> = parts.iter().map(|p| as_vector(p)).collect();
+                        Expanded::Vector(VPoly::sum(&parts, lim)?)
                     }
                     Kind::Scalar => {
                         let mut acc = SPoly::default();
-                        for p in parts {
-                            acc.add_scaled(&scalar(p), &Q::one(), lim)?;
+                        for p in &parts {
+                            acc.add_scaled(as_scalar(p), &Q::one(), lim)?;
                         }
                         Expanded::Scalar(acc)
                     }
                 }
             }
             Node::Mul(s, x) => {
-                let s = scalar(self.expand(s)?);
-                match self.expand(x)? {
-                    Expanded::Vector(v) => Expanded::Vector(v.scale(&s, lim)?),
-                    Expanded::Scalar(t) => Expanded::Scalar(s.mul(&t, lim)?),
+                let s = self.shared(s)?;
+                match &*self.shared(x)? {
+                    Expanded::Vector(v) => Expanded::Vector(v.scale(as_scalar(&s), lim)?),
+                    Expanded::Scalar(t) => Expanded::Scalar(as_scalar(&s).mul(t, lim)?),
                 }
             }
             Node::Cross(a, b) => {
-                let (a, b) = (vector(self.expand(a)?), vector(self.expand(b)?));
-                Expanded::Vector(a.cross(&b, lim)?)
+                let (a, b) = (self.shared(a)?, self.shared(b)?);
+                Expanded::Vector(as_vector(&a).cross(as_vector(&b), lim)?)
             }
             Node::Dot(a, b) => {
-                let (a, b) = (vector(self.expand(a)?), vector(self.expand(b)?));
-                Expanded::Scalar(a.dot(&b, lim)?)
+                let (a, b) = (self.shared(a)?, self.shared(b)?);
+                Expanded::Scalar(as_vector(&a).dot(as_vector(&b), lim)?)
             }
             Node::Deriv { frame, order, expr } => {
                 if order > lim.order_limit {
@@ -314,8 +323,15 @@ impl<'a> Expander<'a> {
                         order,
                     });
                 }
-                let mut e = self.expand(expr)?;
-                for _ in 0..order {
+                let first = self.shared(expr)?;
+                if order == 0 {
+                    return Ok(Rc::unwrap_or_clone(first));
+                }
+                let mut e = match &*first {
+                    Expanded::Vector(v) => Expanded::Vector(self.diff.vector(v, frame)?),
+                    Expanded::Scalar(s) => Expanded::Scalar(self.diff.scalar(s)?),
+                };
+                for _ in 1..order {
                     e = match e {
                         Expanded::Vector(v) => Expanded::Vector(self.diff.vector(&v, frame)?),
                         Expanded::Scalar(s) => Expanded::Scalar(self.diff.scalar(&s)?),
@@ -341,7 +357,14 @@ fn vector(e: Expanded) -> VPoly {
     }
 }
 
-fn scalar(e: Expanded) -> SPoly {
+fn as_vector(e: &Expanded) -> &VPoly {
+    match e {
+        Expanded::Vector(v) => v,
+        Expanded::Scalar(_) => unreachable!("kind-checked: a vector node expands to a vector"),
+    }
+}
+
+fn as_scalar(e: &Expanded) -> &SPoly {
     match e {
         Expanded::Scalar(s) => s,
         Expanded::Vector(_) => unreachable!("kind-checked: a scalar node expands to a scalar"),

@@ -46,8 +46,10 @@ impl Collector {
     /// The collected terms as a canonical polynomial.
     pub(crate) fn finish(self) -> VPoly {
         // Sorted on a key that holds the length and the first three letters, so that most
-        // comparisons never reach the words on the heap; ties compare the terms.
+        // comparisons never reach the words on the heap; ties compare the terms. The keys are
+        // sorted beside the terms' indices, so the sort moves 24 bytes an entry, not a term.
         let mut terms = Vec::with_capacity(self.len);
+        let mut keys = Vec::with_capacity(self.len);
         for (scalar, words) in self.groups {
             let short = words
                 .short
@@ -58,13 +60,20 @@ impl Collector {
                     (word.len().min(u32::MAX as usize) as u128) << 96,
                     |k, (i, l)| k | (l.key() as u128) << (64 - 32 * i),
                 );
+                keys.push((key, terms.len()));
                 let scalar = scalar.clone();
-                terms.push((key, Term { scalar, word }, q));
+                terms.push(Some((Term { scalar, word }, q)));
             }
         }
-        terms.sort_unstable_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+        keys.sort_unstable_by(|a, b| {
+            let term = |i: usize| &terms[i].as_ref().expect("each index once").0;
+            a.0.cmp(&b.0).then_with(|| term(a.1).cmp(term(b.1)))
+        });
         VPoly {
-            terms: terms.into_iter().map(|(_, t, q)| (t, q)).collect(),
+            terms: keys
+                .into_iter()
+                .map(|(_, i)| terms[i].take().expect("each index once"))
+                .collect(),
         }
     }
 }

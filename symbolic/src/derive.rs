@@ -7,7 +7,7 @@
 
 use crate::collect::{Collector, Group};
 use crate::error::DeriveError;
-use crate::poly::{mono_mul, mul_q, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mono_mul, mul_q, prepended, Limits, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, Symbols, TensorLetter};
 use crate::syntax::Motion;
 use crate::tensor;
@@ -277,26 +277,6 @@ impl<'a> Differentiator<'a> {
 struct Sink<'s> {
     group: Group<'s>,
     scratch: &'s mut Vec<Letter>,
-}
-
-/// `x × w` when it is at most one basis word, as `cross_words` gives it: the word is left in
-/// `buf` (empty when the product is zero) and its sign returned. `None` when it takes the Jacobi
-/// identity.
-fn prepended(x: Letter, w: &[Letter], buf: &mut Vec<Letter>) -> Option<i64> {
-    buf.clear();
-    match w {
-        [y] if x == *y => Some(1),
-        [y] if x > *y => {
-            buf.extend([*y, x]);
-            Some(-1)
-        }
-        _ if x <= *w.last()? => {
-            buf.push(x);
-            buf.extend_from_slice(w);
-            Some(1)
-        }
-        _ => None,
-    }
 }
 
 impl VPoly {

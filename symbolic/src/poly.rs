@@ -11,6 +11,7 @@
 //! w1 × (Ω × p) becomes the single term 2 Ω × (w1 × p). In three dimensions this basis is exact
 //! up to degree three; beyond that, exact equality is decided by [`crate::equiv`].
 
+use crate::collect::Collector;
 use crate::error::DeriveError;
 use crate::symbols::{Letter, ScalarId, TensorLetter};
 use num_rational::Ratio;
@@ -244,6 +245,38 @@ pub fn mono_mul(a: &[SFactor], b: &[SFactor]) -> SMono {
     out
 }
 
+/// The most products of terms that a product of polynomials puts in order one by one; more are
+/// collected by hashing.
+const SMALL: usize = 16;
+
+/// The product of two scalar monomials, written into `out`.
+pub(crate) fn mono_mul_into(a: &[SFactor], b: &[SFactor], out: &mut Vec<SFactor>) {
+    out.clear();
+    out.extend_from_slice(a);
+    out.extend_from_slice(b);
+    out.sort_unstable();
+}
+
+/// `x × w` when it is at most one basis word, as `cross_words` gives it: the word is left in
+/// `buf` (empty when the product is zero) and its sign returned. `None` when it takes the Jacobi
+/// identity.
+pub(crate) fn prepended(x: Letter, w: &[Letter], buf: &mut Vec<Letter>) -> Option<i64> {
+    buf.clear();
+    match w {
+        [y] if x == *y => Some(1),
+        [y] if x > *y => {
+            buf.extend([*y, x]);
+            Some(-1)
+        }
+        _ if x <= *w.last()? => {
+            buf.push(x);
+            buf.extend_from_slice(w);
+            Some(1)
+        }
+        _ => None,
+    }
+}
+
 /// Pushes a word unless the budget of words is spent.
 fn push(out: &mut Vec<(Word, i64)>, word: Word, c: i64, budget: &mut u64) {
     if *budget > 0 {
@@ -432,13 +465,48 @@ impl VPoly {
     /// `self × other`.
     pub fn cross(&self, other: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
         limits.spend(self.len().saturating_mul(other.len()))?;
+        if self.len().saturating_mul(other.len()) <= SMALL {
+            return self.cross_small(other, limits);
+        }
+        // The products are many and mostly alike: collected by hashing, ordered once.
+        let mut out = Collector::default();
+        let (mut scalar, mut word) = (Vec::new(), Vec::new());
+        for (ta, qa) in &self.terms {
+            for (tb, qb) in &other.terms {
+                let q = mul_q(qa, qb)?;
+                mono_mul_into(&ta.scalar, &tb.scalar, &mut scalar);
+                let mut group = out.group(&scalar);
+                // A letter times a word is mostly one word, built in place: what `cross_words`
+                // would give, spending what it would (a word).
+                let one = match (&ta.word[..], &tb.word[..]) {
+                    ([x], w) => prepended(*x, w, &mut word),
+                    (w, [y]) => prepended(*y, w, &mut word).map(|sign| -sign),
+                    _ => None,
+                };
+                if let Some(sign) = one {
+                    if !word.is_empty() {
+                        limits.spend(1)?;
+                        group.add(&word, mul_q(&q, &Q::from(sign as i128))?, limits)?;
+                    }
+                    continue;
+                }
+                for (word, c) in limits.words(&ta.word, &tb.word)? {
+                    group.add(&word, mul_q(&q, &Q::from(c as i128))?, limits)?;
+                }
+            }
+        }
+        Ok(out.finish())
+    }
+
+    /// `self × other` for few products, each put in order as it comes (the hash maps of a
+    /// [`Collector`] cost more than they save on a handful of terms).
+    fn cross_small(&self, other: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
         let mut out = VPoly::zero();
         for (ta, qa) in &self.terms {
             for (tb, qb) in &other.terms {
                 let q = mul_q(qa, qb)?;
                 let scalar = mono_mul(&ta.scalar, &tb.scalar);
-                let words = limits.words(&ta.word, &tb.word)?;
-                for (word, c) in words {
+                for (word, c) in limits.words(&ta.word, &tb.word)? {
                     let term = Term {
                         scalar: scalar.clone(),
                         word,
@@ -453,6 +521,30 @@ impl VPoly {
             }
         }
         Ok(out)
+    }
+
+    /// The sum of `parts`.
+    pub fn sum(parts: &[&VPoly], limits: &Limits) -> Result<VPoly, DeriveError> {
+        let total: usize = parts.iter().map(|p| p.len()).sum();
+        let Some(largest) = (0..parts.len()).max_by_key(|&i| parts[i].len()) else {
+            return Ok(VPoly::zero());
+        };
+        // Few terms beside the largest part go into its ordered map; many are collected by
+        // hashing and ordered once.
+        if total - parts[largest].len() <= parts[largest].len() / 8 + 8 {
+            let mut acc = parts[largest].clone();
+            for (i, p) in parts.iter().enumerate() {
+                if i != largest {
+                    acc.add_scaled(p, &Q::one(), limits)?;
+                }
+            }
+            return Ok(acc);
+        }
+        let mut out = Collector::default();
+        for p in parts {
+            out.add_poly(p, &Q::one(), limits)?;
+        }
+        Ok(out.finish())
     }
 
     /// `self · other`.
@@ -481,17 +573,26 @@ impl VPoly {
     /// `s · self` for a scalar polynomial `s`.
     pub fn scale(&self, s: &SPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
         limits.spend(self.len().saturating_mul(s.terms.len()))?;
-        let mut out = VPoly::zero();
-        for (m, qs) in &s.terms {
-            for (t, qt) in &self.terms {
-                let term = Term {
-                    scalar: mono_mul(m, &t.scalar),
-                    word: t.word.clone(),
-                };
-                accumulate(&mut out.terms, term, mul_q(qs, qt)?, limits)?;
+        if let Some((m, q)) = s.terms.iter().next().filter(|_| s.terms.len() == 1) {
+            // One monomial keeps the order of the words within each scalar; a sort still
+            // follows, since the scalars change.
+            if m.is_empty() {
+                let mut out = self.clone();
+                for c in out.terms.values_mut() {
+                    *c = mul_q(c, q)?;
+                }
+                return Ok(out);
             }
         }
-        Ok(out)
+        let mut out = Collector::default();
+        let mut scalar = Vec::new();
+        for (m, qs) in &s.terms {
+            for (t, qt) in &self.terms {
+                mono_mul_into(m, &t.scalar, &mut scalar);
+                out.group(&scalar).add(&t.word, mul_q(qs, qt)?, limits)?;
+            }
+        }
+        Ok(out.finish())
     }
 
     /// Every letter that occurs, in words or in scalar factors.
