@@ -56,7 +56,7 @@ use proptest::test_runner::{TestCaseResult, TestRunner};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::cell::{Cell, RefCell};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 use truth::{FrameSpec, Scenario, TExpr, TMat3, TVec3, Taylor, VectorSpec};
@@ -431,7 +431,7 @@ impl Fixture {
             .iter()
             .map(|(t, q)| {
                 let term = VPoly {
-                    terms: BTreeMap::from([(t.clone(), *q)]),
+                    terms: [(t.clone(), *q)].into_iter().collect(),
                 };
                 assignment.eval(&term).norm()
             })

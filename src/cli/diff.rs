@@ -277,7 +277,7 @@ impl<'a> Merged<'a> {
     /// An old form, re-canonicalised over the merged letters.
     fn carry(&self, p: &VPoly) -> Result<VPoly, dtilde_symbolic::DeriveError> {
         let lim = &self.old.limits;
-        let mut out = VPoly::zero();
+        let mut out = dtilde_symbolic::poly::VSum::default();
         for (t, q) in &p.terms {
             let mut s = SPoly::constant(Q::from(1));
             for f in &t.scalar {
@@ -301,9 +301,9 @@ impl<'a> Merged<'a> {
             for &l in word {
                 v = self.letter(l)?.cross(&v, lim)?;
             }
-            out.add_scaled(&v.scale(&s, lim)?, q, lim)?;
+            out.add(&v.scale(&s, lim)?, q, lim)?;
         }
-        Ok(out)
+        Ok(out.finish())
     }
 }
 

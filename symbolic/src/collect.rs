@@ -45,7 +45,7 @@ impl Collector {
 
     /// The collected terms as a canonical polynomial.
     pub(crate) fn finish(self) -> VPoly {
-        // Sorted on a key that holds the length and the first three letters, so that most
+        // Sorted on a key that holds the length and the first letter, so that many
         // comparisons never reach the words on the heap; ties compare the terms. The keys are
         // sorted beside the terms' indices, so the sort moves 24 bytes an entry, not a term.
         let mut terms = Vec::with_capacity(self.len);
@@ -56,10 +56,10 @@ impl Collector {
                 .into_iter()
                 .map(|((n, w), q)| (w[..n as usize].to_vec(), q));
             for (word, q) in short.chain(words.long) {
-                let key = word.iter().take(3).enumerate().fold(
-                    (word.len().min(u32::MAX as usize) as u128) << 96,
-                    |k, (i, l)| k | (l.key() as u128) << (64 - 32 * i),
-                );
+                // The word's length, then its first letter (a letter's key is 64 bits): a prefix
+                // of the term order, so the keys order the terms wherever they differ.
+                let first = word.first().map_or(0, |l| l.key());
+                let key = (word.len() as u128) << 64 | first as u128;
                 keys.push((key, terms.len()));
                 let scalar = scalar.clone();
                 terms.push(Some((Term { scalar, word }, q)));
@@ -70,10 +70,11 @@ impl Collector {
             a.0.cmp(&b.0).then_with(|| term(a.1).cmp(term(b.1)))
         });
         VPoly {
-            terms: keys
-                .into_iter()
-                .map(|(_, i)| terms[i].take().expect("each index once"))
-                .collect(),
+            terms: crate::terms::Terms::from_sorted(
+                keys.into_iter()
+                    .map(|(_, i)| terms[i].take().expect("each index once"))
+                    .collect(),
+            ),
         }
     }
 }

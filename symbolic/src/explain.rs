@@ -252,7 +252,9 @@ fn mode_steps(m: &crate::mode::Mode, derived: &Derivation, steps: &mut Vec<Step>
     let applied = &derived.applied;
     if !letters.is_empty() || !scalars.is_empty() {
         let mut zeroed = applied.kept.clone();
-        zeroed.terms.extend(applied.neglected.terms.clone());
+        zeroed.terms = (zeroed.terms.into_iter())
+            .chain(applied.neglected.terms.clone())
+            .collect();
         steps.push(Step {
             rule: Rule::Zero {
                 mode: m.name.clone(),

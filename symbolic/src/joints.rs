@@ -868,7 +868,7 @@ impl Joints {
             }
             Ok(Some(out))
         };
-        let mut out = VPoly::zero();
+        let mut out = crate::poly::VSum::default();
         for (term, q) in &form.terms {
             let touched = term
                 .word
@@ -881,7 +881,7 @@ impl Joints {
                         .any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
                 });
             if !touched {
-                out.terms.insert(term.clone(), *q);
+                out.add_term(term, *q, limits)?;
                 continue;
             }
             let as_poly = |l: Letter| -> Result<VPoly, Error> {
@@ -903,9 +903,9 @@ impl Joints {
                 };
                 s = s.mul(&factor, limits)?;
             }
-            out.add_scaled(&v.scale(&s, limits)?, &Q::one(), limits)?;
+            out.add(&v.scale(&s, limits)?, &Q::one(), limits)?;
         }
-        Ok(out)
+        Ok(out.finish())
     }
 
     /// The scalar acceleration symbols (each moving joint's `qdd`, the planar base's).

@@ -36,6 +36,7 @@ pub mod render;
 pub mod symbols;
 pub mod syntax;
 pub mod tensor;
+pub mod terms;
 pub mod urdf;
 
 pub use arena::{Arena, Expanded, ExprId};

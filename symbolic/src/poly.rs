@@ -14,6 +14,7 @@
 use crate::collect::Collector;
 use crate::error::DeriveError;
 use crate::symbols::{Letter, ScalarId, TensorLetter};
+use crate::terms::Terms;
 use num_rational::Ratio;
 use num_traits::{One, Zero};
 use std::collections::BTreeMap;
@@ -74,8 +75,8 @@ impl PartialOrd for Term {
 /// A canonical vector polynomial: terms with nonzero coefficients, in structural order.
 #[derive(Clone, Default, PartialEq, Eq)]
 pub struct VPoly {
-    /// The terms and their coefficients (never zero).
-    pub terms: BTreeMap<Term, Q>,
+    /// The terms and their coefficients (never zero), in order.
+    pub terms: Terms,
 }
 
 /// A canonical scalar polynomial: monomials with nonzero coefficients.
@@ -98,6 +99,29 @@ impl fmt::Debug for SPoly {
         f.debug_map()
             .entries(self.terms.iter().map(|(t, q)| (t, q.to_string())))
             .finish()
+    }
+}
+
+/// A sum of many vector polynomials, collected by hashing and ordered once: for a form rebuilt
+/// term by term, where adding each part into the result in turn would move the result's terms
+/// every time.
+#[derive(Default)]
+pub struct VSum(Collector);
+
+impl VSum {
+    /// Adds `q · p`.
+    pub fn add(&mut self, p: &VPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
+        self.0.add_poly(p, q, limits)
+    }
+
+    /// Adds `q · term`.
+    pub fn add_term(&mut self, term: &Term, q: Q, limits: &Limits) -> Result<(), DeriveError> {
+        self.0.group(&term.scalar).add(&term.word, q, limits)
+    }
+
+    /// The sum.
+    pub fn finish(self) -> VPoly {
+        self.0.finish()
     }
 }
 
@@ -180,6 +204,35 @@ impl Limits {
         }
         Ok(())
     }
+}
+
+/// Adds `q` to the coefficient of `term`, dropping it if the sum is zero, and checks the size.
+fn accumulate_term(
+    terms: &mut Terms,
+    term: Term,
+    q: Q,
+    limits: &Limits,
+) -> Result<(), DeriveError> {
+    match terms.find(&term) {
+        Ok(at) => {
+            let sum = add_q(terms.at_mut(at), &q)?;
+            if sum.is_zero() {
+                terms.take(at);
+            } else {
+                *terms.at_mut(at) = sum;
+            }
+        }
+        Err(at) => {
+            terms.put(at, term, q);
+            if terms.len() > limits.term_limit {
+                return Err(DeriveError::TermLimit {
+                    limit: limits.term_limit,
+                    reached: terms.len(),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Adds `q` to the entry `key` of `map`, dropping it if the sum is zero, and checks the size.
@@ -454,11 +507,50 @@ impl VPoly {
         self.terms.is_empty()
     }
 
-    /// Adds `q · other` to `self`.
+    /// Adds `q · other` to `self`: the two sorted lists merged, or, for a few terms, each put
+    /// in its place.
     pub fn add_scaled(&mut self, other: &VPoly, q: &Q, limits: &Limits) -> Result<(), DeriveError> {
-        for (t, c) in &other.terms {
-            accumulate(&mut self.terms, t.clone(), mul_q(c, q)?, limits)?;
+        // Each insertion moves the terms after it: beyond a couple, one merge moves fewer.
+        if other.len() <= 2 {
+            for (t, c) in &other.terms {
+                accumulate_term(&mut self.terms, t.clone(), mul_q(c, q)?, limits)?;
+            }
+            return Ok(());
         }
+        let mine = std::mem::take(&mut self.terms).into_iter();
+        let mut out = Vec::with_capacity(mine.len() + other.len());
+        let mut theirs = other.terms.iter().peekable();
+        let mut mine = mine.peekable();
+        loop {
+            let order = match (mine.peek(), theirs.peek()) {
+                (None, None) => break,
+                (Some(_), None) => std::cmp::Ordering::Less,
+                (None, Some(_)) => std::cmp::Ordering::Greater,
+                (Some((a, _)), Some((b, _))) => a.cmp(b),
+            };
+            match order {
+                std::cmp::Ordering::Less => out.push(mine.next().expect("peeked")),
+                std::cmp::Ordering::Greater => {
+                    let (t, c) = theirs.next().expect("peeked");
+                    out.push((t.clone(), mul_q(c, q)?));
+                }
+                std::cmp::Ordering::Equal => {
+                    let (t, a) = mine.next().expect("peeked");
+                    let (_, c) = theirs.next().expect("peeked");
+                    let sum = add_q(&a, &mul_q(c, q)?)?;
+                    if !sum.is_zero() {
+                        out.push((t, sum));
+                    }
+                }
+            }
+        }
+        if out.len() > limits.term_limit {
+            return Err(DeriveError::TermLimit {
+                limit: limits.term_limit,
+                reached: out.len(),
+            });
+        }
+        self.terms = Terms::from_sorted(out);
         Ok(())
     }
 
@@ -511,7 +603,7 @@ impl VPoly {
                         scalar: scalar.clone(),
                         word,
                     };
-                    accumulate(
+                    accumulate_term(
                         &mut out.terms,
                         term,
                         mul_q(&q, &Q::from(c as i128))?,
@@ -529,9 +621,9 @@ impl VPoly {
         let Some(largest) = (0..parts.len()).max_by_key(|&i| parts[i].len()) else {
             return Ok(VPoly::zero());
         };
-        // Few terms beside the largest part go into its ordered map; many are collected by
+        // A few terms beside the largest part are put in its list; more are collected by
         // hashing and ordered once.
-        if total - parts[largest].len() <= parts[largest].len() / 8 + 8 {
+        if total - parts[largest].len() <= SMALL {
             let mut acc = parts[largest].clone();
             for (i, p) in parts.iter().enumerate() {
                 if i != largest {

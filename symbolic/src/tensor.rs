@@ -14,13 +14,13 @@ use num_traits::One;
 
 /// `t · v` for a tensor atom and a canonical vector polynomial.
 pub fn apply(t: TensorLetter, v: &VPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
-    let mut out = VPoly::zero();
+    let mut out = crate::poly::VSum::default();
     for (term, q) in &v.terms {
         let applied = apply_word(t, &term.word, limits)?;
         let scaled = applied.scale(&SPoly::monomial(term.scalar.clone()), limits)?;
-        out.add_scaled(&scaled, q, limits)?;
+        out.add(&scaled, q, limits)?;
     }
-    Ok(out)
+    Ok(out.finish())
 }
 
 /// `t · w` for one basis word `w`.
