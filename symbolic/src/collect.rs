@@ -14,7 +14,12 @@ use std::collections::HashMap;
 /// order of the result is the [`Term`] order; the hash order is never seen.
 #[derive(Default)]
 pub(crate) struct Collector {
-    groups: HashMap<SMono, Words, Fast>,
+    /// Each scalar monomial's index in `words`.
+    index: HashMap<SMono, usize, Fast>,
+    words: Vec<(SMono, Words)>,
+    /// The group used last: runs of products share a monomial (every letter of one term's
+    /// derivative, the words of one product of terms), found again without hashing.
+    last: usize,
     len: usize,
 }
 
@@ -34,11 +39,22 @@ pub(crate) struct Group<'c> {
 impl Collector {
     /// The terms with the scalar factors `scalar`, to add to.
     pub(crate) fn group(&mut self, scalar: &[SFactor]) -> Group<'_> {
-        if !self.groups.contains_key(scalar) {
-            self.groups.insert(scalar.to_vec(), Words::default());
+        let same = self
+            .words
+            .get(self.last)
+            .is_some_and(|(m, _)| m[..] == *scalar);
+        if !same {
+            self.last = match self.index.get(scalar) {
+                Some(&i) => i,
+                None => {
+                    self.index.insert(scalar.to_vec(), self.words.len());
+                    self.words.push((scalar.to_vec(), Words::default()));
+                    self.words.len() - 1
+                }
+            };
         }
         Group {
-            words: self.groups.get_mut(scalar).expect("inserted above"),
+            words: &mut self.words[self.last].1,
             len: &mut self.len,
         }
     }
@@ -50,7 +66,7 @@ impl Collector {
         // sorted beside the terms' indices, so the sort moves 24 bytes an entry, not a term.
         let mut terms = Vec::with_capacity(self.len);
         let mut keys = Vec::with_capacity(self.len);
-        for (scalar, words) in self.groups {
+        for (scalar, words) in self.words {
             let short = words
                 .short
                 .into_iter()

@@ -666,8 +666,7 @@ impl VPoly {
     pub fn scale(&self, s: &SPoly, limits: &Limits) -> Result<VPoly, DeriveError> {
         limits.spend(self.len().saturating_mul(s.terms.len()))?;
         if let Some((m, q)) = s.terms.iter().next().filter(|_| s.terms.len() == 1) {
-            // One monomial keeps the order of the words within each scalar; a sort still
-            // follows, since the scalars change.
+            // A constant keeps every term and its order: the coefficients scaled in place.
             if m.is_empty() {
                 let mut out = self.clone();
                 for c in out.terms.values_mut() {

@@ -85,6 +85,12 @@ pub fn normalize(p: &VPoly, recips: &[Recip], limits: &Limits) -> Result<VPoly, 
     let mut out = crate::collect::Collector::default();
     let mut reduced = Vec::new();
     for (t, q) in &p.terms {
+        let applies = |r: &Rule<SFactor>| t.scalar.contains(&r.recip) && t.scalar.contains(&r.lead);
+        if !rules.iter().any(applies) {
+            // Already reduced, as most terms are: no copy of its monomial.
+            out.group(&t.scalar).add(&t.word, *q, limits)?;
+            continue;
+        }
         reduced.clear();
         reduce(t.scalar.clone(), *q, &rules, &mut reduced);
         for (scalar, q) in reduced.drain(..) {
