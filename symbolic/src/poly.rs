@@ -292,9 +292,7 @@ pub(crate) fn mul_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
 /// The product of two scalar monomials.
 pub fn mono_mul(a: &[SFactor], b: &[SFactor]) -> SMono {
     let mut out = Vec::with_capacity(a.len() + b.len());
-    out.extend_from_slice(a);
-    out.extend_from_slice(b);
-    out.sort();
+    mono_mul_into(a, b, &mut out);
     out
 }
 

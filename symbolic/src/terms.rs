@@ -36,11 +36,6 @@ impl Terms {
         self.0.iter().map(|(t, _)| t)
     }
 
-    /// The coefficients, in the terms' order.
-    pub fn values(&self) -> impl DoubleEndedIterator<Item = &Q> + ExactSizeIterator + Clone {
-        self.0.iter().map(|(_, q)| q)
-    }
-
     /// The coefficients, to change in place (a zero must not be left).
     pub fn values_mut(&mut self) -> impl Iterator<Item = &mut Q> {
         self.0.iter_mut().map(|(_, q)| q)
@@ -65,16 +60,6 @@ impl Terms {
                 None
             }
         }
-    }
-
-    /// Removes `term`, returning its coefficient.
-    pub fn remove(&mut self, term: &Term) -> Option<Q> {
-        self.find(term).ok().map(|i| self.0.remove(i).1)
-    }
-
-    /// Keeps the terms for which `keep` holds.
-    pub fn retain(&mut self, mut keep: impl FnMut(&Term, &mut Q) -> bool) {
-        self.0.retain_mut(|(t, q)| keep(t, q));
     }
 
     /// Where `term` is, or where it would go; an insertion after the last term, the usual one,
@@ -178,8 +163,8 @@ mod tests {
         let keys: Vec<_> = t.keys().cloned().collect();
         assert_eq!(keys, [1, 3, 5, 7, 9].map(term));
         assert_eq!(t.get(&term(7)), Some(&Q::from(7)));
-        assert_eq!(t.remove(&term(3)), Some(Q::from(3)));
-        assert!(!t.contains_key(&term(3)));
+        assert_eq!(t.insert(term(3), Q::from(4)), Some(Q::from(3)));
+        assert!(!t.contains_key(&term(4)));
         let collected: Terms = [
             (term(4), Q::from(1)),
             (term(2), Q::from(2)),
