@@ -7,6 +7,7 @@ use crate::bodies::Body;
 use crate::derive::Differentiator;
 use crate::error::DeriveError;
 use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
+use crate::recip::{self, Recip};
 use crate::symbols::{FrameId, Letter, ScalarId, Symbols, TensorLetter};
 use num_traits::One;
 use std::collections::HashMap;
@@ -88,6 +89,8 @@ pub struct KindError(pub &'static str);
 pub struct Arena {
     nodes: Vec<(Node, Kind)>,
     memo: HashMap<Node, ExprId>,
+    /// Nodes the expander expands in place of others, equal to them by an exact rule.
+    equivalents: HashMap<ExprId, ExprId>,
 }
 
 impl Arena {
@@ -109,6 +112,21 @@ impl Arena {
     /// Whether the arena is empty.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
+    }
+
+    /// Records `equivalent` as equal to `id` by an exact rule (a sum over bodies split by
+    /// linearity, [`crate::bodies`]), for the expander to expand in its place. Every other reader
+    /// of the arena (explanations, audits, renderings) sees `id` as written.
+    pub fn set_equivalent(&mut self, id: ExprId, equivalent: ExprId) {
+        self.equivalents.insert(id, equivalent);
+    }
+
+    /// What the expander expands for `id`: its recorded equivalent, or `id` itself.
+    pub fn resolve(&self, id: ExprId) -> ExprId {
+        if self.equivalents.is_empty() {
+            return id;
+        }
+        self.equivalents.get(&id).copied().unwrap_or(id)
     }
 
     /// The id of `node`, if the arena holds it.
@@ -215,6 +233,7 @@ pub struct Expander<'a> {
     arena: &'a Arena,
     symbols: &'a Symbols,
     bodies: &'a [Body],
+    recips: &'a [Recip],
     diff: Differentiator<'a>,
     limits: Limits,
     // Shared, so that a subexpression used in many places is not copied at each use.
@@ -228,10 +247,20 @@ impl<'a> Expander<'a> {
             arena,
             symbols,
             bodies,
+            recips: &[],
             diff: Differentiator::new(symbols, limits.clone()),
             limits,
             memo: HashMap::new(),
         }
+    }
+
+    /// The same expander, told the model's reciprocals of masses, so that a vector multiplied by
+    /// the total of a reciprocal's masses has μ (Σ m) = 1 applied on the way
+    /// ([`recip::times_total`]); the model normalises its forms by the reciprocals' rules in the
+    /// end either way.
+    pub fn with_recips(mut self, recips: &'a [Recip]) -> Self {
+        self.recips = recips;
+        self
     }
 
     /// The canonical expansion of `id`.
@@ -241,6 +270,7 @@ impl<'a> Expander<'a> {
 
     /// The canonical expansion of `id`, shared with the memo.
     fn shared(&mut self, id: ExprId) -> Result<Rc<Expanded>, DeriveError> {
+        let id = self.arena.resolve(id);
         if let Some(e) = self.memo.get(&id) {
             return Ok(Rc::clone(e));
         }
@@ -253,6 +283,7 @@ impl<'a> Expander<'a> {
     /// `Model::expand` uses it): the result is not remembered, which saves copying the largest
     /// form of the derivation.
     pub fn into_vector(mut self, id: ExprId) -> Result<VPoly, DeriveError> {
+        let id = self.arena.resolve(id);
         Ok(vector(match self.memo.remove(&id) {
             Some(e) => Rc::unwrap_or_clone(e),
             None => self.expand_node(id)?,
@@ -304,7 +335,13 @@ impl<'a> Expander<'a> {
             Node::Mul(s, x) => {
                 let s = self.shared(s)?;
                 match &*self.shared(x)? {
-                    Expanded::Vector(v) => Expanded::Vector(v.scale(as_scalar(&s), lim)?),
+                    Expanded::Vector(v) => {
+                        let s = as_scalar(&s);
+                        Expanded::Vector(match recip::total_of(s, self.recips) {
+                            Some(r) => recip::times_total(r, &self.recips[r as usize], v, lim)?,
+                            None => v.scale(s, lim)?,
+                        })
+                    }
                     Expanded::Scalar(t) => Expanded::Scalar(as_scalar(&s).mul(t, lim)?),
                 }
             }

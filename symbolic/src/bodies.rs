@@ -16,6 +16,10 @@
 //! products are rebuilt in the canonical basis. A summand that needs a moment no tensor gives
 //! (Σ m d̃r d̃rᵀ, third moments) is an error that says so.
 
+mod linear;
+
+pub(crate) use linear::{by_linearity, BodySummand};
+
 use crate::error::DeriveError;
 use crate::poly::{flatten, mono_mul, Flat, Limits, SFactor, SMono, SPoly, VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId, Symbols, TensorId, TensorLetter, VectorId};

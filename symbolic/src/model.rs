@@ -282,6 +282,7 @@ impl Model {
             &self.bodies,
             self.limits.fresh(),
         )
+        .with_recips(&self.recips.recips)
     }
 
     /// The canonical expansion of a vector expression of this model, its reciprocals of masses
@@ -799,6 +800,7 @@ impl Lowering {
         }
         let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
         let mut parts = Vec::new();
+        let mut lowered_sums = Vec::new();
         for i in ids {
             let body = self.bodies[i].clone();
             let r = self.arena.letter(self.symbols.letter(body.element, 0));
@@ -817,8 +819,22 @@ impl Lowering {
             self.bindings.remove(&mass_name);
             let lowered = lowered?;
             parts.push(self.arena.mass_sum(i as u32, lowered).map_err(kind_err)?);
+            lowered_sums.push(crate::bodies::BodySummand {
+                body: i as u32,
+                position,
+                summand: lowered,
+            });
         }
-        self.arena.sum(parts).map_err(kind_err)
+        let sum = self.arena.sum(parts).map_err(kind_err)?;
+        // Expanded by linearity: what does not depend on the body once for all of them.
+        let element_mass = self.bodies[lowered_sums[0].body as usize].element_mass;
+        let split =
+            crate::bodies::by_linearity(&mut self.arena, &self.bodies, &lowered_sums, element_mass)
+                .map_err(kind_err)?;
+        if let Some(equivalent) = split {
+            self.arena.set_equivalent(sum, equivalent);
+        }
+        Ok(sum)
     }
 
     /// `mass(B…)` and `centre(B…)`.

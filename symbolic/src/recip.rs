@@ -8,9 +8,11 @@
 //! form (no monomial holds a lead with its μ) is unique. Exact equivalence stays decidable, and a
 //! coefficient stays a rational number, not a rational function.
 
-use crate::poly::{Limits, SFactor, VPoly, Q};
+use crate::collect::Collector;
+use crate::poly::{mono_mul_into, Limits, SFactor, SPoly, VPoly, Q};
 use crate::symbols::ScalarId;
 use crate::DeriveError;
+use num_traits::One;
 use std::collections::BTreeMap;
 
 /// One reciprocal: the masses it sums, in declaration order, and its lead (the first).
@@ -76,6 +78,60 @@ pub fn reduce<V: Ord + Clone>(mono: Vec<V>, q: Q, rules: &[Rule<V>], out: &mut V
     out.push((mono, q));
 }
 
+/// The reciprocal whose masses `s` sums, each once with coefficient 1 (`mass(B…)` of the
+/// reciprocal's bodies, the total a sum over the bodies multiplies its body-free part by).
+pub fn total_of(s: &SPoly, recips: &[Recip]) -> Option<u32> {
+    if !recips.iter().any(|r| r.masses.len() == s.terms.len()) {
+        return None;
+    }
+    let mut masses = Vec::with_capacity(s.terms.len());
+    for (m, q) in &s.terms {
+        match m.as_slice() {
+            [SFactor::Sym(x)] if q.is_one() => masses.push(*x),
+            _ => return None,
+        }
+    }
+    masses.sort();
+    recips
+        .iter()
+        .position(|r| {
+            let mut set = r.masses.clone();
+            set.sort();
+            set == masses
+        })
+        .map(|r| r as u32)
+}
+
+/// `(Σ mₖ) p` for the masses of reciprocal `r`, with μ (Σ mₖ) = 1 applied where a term holds μ:
+/// such a term loses one μ, and every other term is multiplied by each mass. Exact; where every
+/// term holds μ, as the system's centre crossed with its acceleration does, the product is no
+/// larger than `p` instead of one copy of it per mass for the rules to cancel.
+pub fn times_total(
+    r: u32,
+    recip: &Recip,
+    p: &VPoly,
+    limits: &Limits,
+) -> Result<VPoly, DeriveError> {
+    limits.spend(p.len())?;
+    let mu = SFactor::Recip(r);
+    let mut out = Collector::default();
+    let mut scalar = Vec::new();
+    for (t, q) in &p.terms {
+        if let Some(at) = t.scalar.iter().position(|f| *f == mu) {
+            scalar.clear();
+            scalar.extend_from_slice(&t.scalar);
+            scalar.remove(at);
+            out.group(&scalar).add(&t.word, *q, limits)?;
+        } else {
+            for &m in &recip.masses {
+                mono_mul_into(&[SFactor::Sym(m)], &t.scalar, &mut scalar);
+                out.group(&scalar).add(&t.word, *q, limits)?;
+            }
+        }
+    }
+    Ok(out.finish())
+}
+
 /// A vector polynomial with every monomial reduced.
 pub fn normalize(p: &VPoly, recips: &[Recip], limits: &Limits) -> Result<VPoly, DeriveError> {
     if recips.is_empty() || p.recips().is_empty() {
@@ -133,8 +189,43 @@ impl Table {
 
 #[cfg(test)]
 mod tests {
-    use crate::poly::SFactor;
+    use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
     use std::collections::BTreeSet;
+
+    /// (Σ m) μ = 1 applied on the way gives, once normalised, what scaling by the total does: on
+    /// the system's centre crossed with its acceleration (every term holds μ²), and on a form
+    /// with terms free of μ too.
+    #[test]
+    fn times_the_total_mass_equals_scaling_by_it() {
+        let model = crate::Model::parse(&format!(
+            "{}\nderive oo = p_CO ^ dd[A](p_CO);\nderive mixed = p_CO ^ dd[A](p_CO1 + p_CO);",
+            include_str!("../models/paper.dtl")
+        ))
+        .unwrap();
+        let lim = Limits::default();
+        let recips = &model.recips.recips;
+        let mut total = SPoly::default();
+        for m in &recips[0].masses {
+            total
+                .add_scaled(&SPoly::factor(SFactor::Sym(*m)), &Q::from(1), &lim)
+                .unwrap();
+        }
+        assert_eq!(super::total_of(&total, recips), Some(0));
+        for eq in ["oo", "mixed"] {
+            let v: VPoly = model
+                .expander()
+                .expand_vector(model.equation(eq).unwrap().expr)
+                .unwrap();
+            let fast = super::times_total(0, &recips[0], &v, &lim).unwrap();
+            let plain = v.scale(&total, &lim).unwrap();
+            assert_eq!(
+                super::normalize(&fast, recips, &lim).unwrap(),
+                super::normalize(&plain, recips, &lim).unwrap(),
+                "{eq}"
+            );
+            assert!(fast.len() < plain.len(), "{eq}: {} {}", fast.len(), plain.len());
+        }
+    }
 
     /// The alternative the design weighed: coefficients that are rational functions of the masses.
     /// Its terms are this form's terms grouped by everything but the masses and reciprocals.
