@@ -584,7 +584,11 @@ pub fn emit(
         Options::OPTIMISED
     };
     if counts {
-        let c = k.count(options);
+        let c = if naive {
+            k.count(options)
+        } else {
+            k.emitted_count()
+        };
         return Ok(format!(
             "{}\n",
             serde_json::json!({"mul": c.mul, "add": c.add, "neg": c.neg})

@@ -44,7 +44,7 @@ fn every_kernel_costs_no_more_than_its_hand_derived_form() {
             "hand_{eq}_{mode} is not the derived form"
         );
         let h = written_count(&model, hand.expr).unwrap();
-        let o = k.count(Options::OPTIMISED);
+        let o = k.emitted_count();
         assert!(
             o.mul <= h.mul && o.add <= h.add && o.neg <= h.neg,
             "{eq} {mode}: optimised {o:?}, hand-derived {h:?}"
@@ -71,11 +71,14 @@ fn operation_counts() {
         table.push_str(&format!(
             "{eq}_{mode} | {} | {} | {hand}\n",
             f(k.count(Options::NAIVE)),
-            f(k.count(Options::OPTIMISED)),
+            f(k.emitted_count()),
         ));
         stages.push_str(&format!("{eq}_{mode}:"));
         for (_, o) in STAGES {
             stages.push_str(&format!(" {}", f(k.count(o))));
+        }
+        if k.is_structured() {
+            stages.push_str(&format!(" structured {}", f(k.emitted_count())));
         }
         stages.push('\n');
     }

@@ -181,7 +181,7 @@ pub(crate) fn doc_attrs(doc: &str) -> TokenStream {
 
 /// The kernel function under `options`, named `name`.
 pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> TokenStream {
-    let (p, outs) = k.program(&[&k.kept], options);
+    let (p, outs) = k.program_of(options);
     let body = body(&p, &outs, &k.inputs, k.is_tensor());
     let params = params(&k.inputs);
     let name = ident(name);
@@ -335,7 +335,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
                 .filter(|i| matches!(i.kind, InputKind::Tensor(_)))
                 .map(|i| i.name.as_str())
                 .collect();
-            let c = k.count(Options::OPTIMISED);
+            let c = k.emitted_count();
             let n = k.count(Options::NAIVE);
             let (cm, ca, cn, nm, na, nn) = (c.mul, c.add, c.neg, n.mul, n.add, n.neg);
             let eval = if k.is_tensor() {

@@ -117,20 +117,110 @@ impl<'m> JointKernel<'m> {
         out
     }
 
-    /// The program: the coordinates, then the forms, then one output per part.
+    /// The program the kernel is emitted from under `options`: with every pass, the structured
+    /// program ([`Self::structured`]) where it has fewer operations than the forms' own.
     pub fn program(&self, options: Options) -> (SDag, Vec<SId>) {
+        let forms: Vec<&VPoly> = self.parts.iter().map(|(_, f)| f).collect();
+        let mut vdag = VDag::new(options.vector_cse);
+        let roots: Vec<_> = forms
+            .iter()
+            .map(|f| vdag.build(f, options.factor))
+            .collect();
+        let canonical = self.assemble(options, &forms, &vdag, &roots);
+        if options != Options::OPTIMISED {
+            return canonical;
+        }
+        let total = |(p, outs): &(SDag, Vec<SId>)| {
+            let c = p.count(outs);
+            c.mul + c.add + c.neg + c.trig
+        };
+        match self.structured() {
+            Some((reads, dag, roots)) => {
+                let reads: Vec<&VPoly> = reads.iter().collect();
+                let s = self.assemble(options, &reads, &dag, &roots);
+                if total(&s) < total(&canonical) {
+                    s
+                } else {
+                    canonical
+                }
+            }
+            None => canonical,
+        }
+    }
+
+    /// `tau` and `bias` lowered by the model's structure ([`crate::structured`]), one root per
+    /// entry, with the forms the lowering read (whose letters the coordinates must give); `None`
+    /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
+    /// lowering reads a state input the kernel's forms do not.
+    #[allow(clippy::type_complexity)]
+    pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
+        if !matches!(self.quantity, "tau" | "bias") {
+            return None;
+        }
+        let joints = self.model.joints().ok()?;
+        let mut mode = joints.letter_mode(self.model.mode(&self.mode).ok()?)?;
+        if self.quantity == "bias" {
+            // τ with every acceleration zero: the entries' acceleration letters are the highest
+            // derivatives the forms hold, so zeroing them from their order on is the same.
+            for e in &joints.entries {
+                let l = e.letter.0;
+                let z = mode.zero_from.entry(l.vector()).or_insert(l.order());
+                *z = (*z).min(l.order());
+            }
+        }
+        let mut lowering = crate::structured::Lowering::new(self.model, &mode)?;
+        let mut dag = VDag::new(true);
+        let mut roots = Vec::with_capacity(joints.entries.len());
+        for e in &joints.entries {
+            roots.push(match &e.equation {
+                Some(eq) => lowering.lower(&mut dag, self.model.equation(eq).ok()?.expr)?,
+                None => dag.build(&VPoly::zero(), true),
+            });
+        }
+        let mut reads = std::mem::take(&mut lowering.reads.forms);
+        let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
+        let witness = |s: ScalarId| {
+            let p = VPoly::letter(axes[0]);
+            let s = dtilde_symbolic::poly::SPoly::factor(dtilde_symbolic::poly::SFactor::Sym(s));
+            p.scale(&s, &self.model.limits).ok()
+        };
+        for s in &lowering.reads.scalars {
+            reads.push(witness(*s)?);
+        }
+        let state = |forms: &[&VPoly]| -> std::collections::BTreeSet<String> {
+            coordinates::input_names(self.model, joints, forms, &axes)
+                .into_iter()
+                .map(|(n, _)| n)
+                .collect()
+        };
+        let own: Vec<&VPoly> = self.parts.iter().map(|(_, f)| f).collect();
+        let read: Vec<&VPoly> = reads.iter().collect();
+        if !state(&read).is_subset(&state(&own)) {
+            return None;
+        }
+        Some((reads, dag, roots))
+    }
+
+    /// The coordinates, then `vdag` with its letters bound to them, then each root projected
+    /// on its part's axis.
+    fn assemble(
+        &self,
+        options: Options,
+        forms: &[&VPoly],
+        vdag: &VDag,
+        roots: &[crate::vector::VId],
+    ) -> (SDag, Vec<SId>) {
         let joints = self
             .model
             .joints()
             .expect("a joint kernel's model is jointed");
         let mut dag = SDag::new(options.component_cse, options.fold);
-        let forms: Vec<&VPoly> = self.parts.iter().map(|(_, f)| f).collect();
         let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
         let values = coordinates::values(
             &mut Program { dag: &mut dag },
             self.model,
             joints,
-            &forms,
+            forms,
             &axes,
         );
         dag.bound = Bound {
@@ -138,12 +228,7 @@ impl<'m> JointKernel<'m> {
             tensors: values.tensors.iter().map(|(t, m)| (*t, *m)).collect(),
             scalars: values.scalars.iter().map(|(s, v)| (*s, *v)).collect(),
         };
-        let mut vdag = VDag::new(options.vector_cse);
-        let roots: Vec<_> = forms
-            .iter()
-            .map(|f| vdag.build(f, options.factor))
-            .collect();
-        let comps = dag.lower(&vdag, &roots);
+        let comps = dag.lower(vdag, roots);
         let outs = roots
             .iter()
             .zip(&axes)
@@ -460,4 +545,51 @@ fn input_doc(model: &Model, name: &str) -> String {
         );
     }
     format!("`{name}`.")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{kernel_forms, JointKernel};
+    use crate::Options;
+    use dtilde_symbolic::poly::Limits;
+    use dtilde_symbolic::urdf::{model_text, Base};
+    use dtilde_symbolic::Model;
+
+    /// The structured `tau` and `bias` of the 7-joint arm on every base, expanded back from their
+    /// DAGs, are their joint-letter forms exactly, entry by entry; and `tau_general` is emitted
+    /// from its structured program, with fewer operations.
+    #[test]
+    fn structured_joint_kernels_expand_back_to_their_forms() {
+        let urdf = include_str!("../../tests/fixtures/urdf/arm7.urdf");
+        let lim = Limits::default();
+        for base in [Base::Fixed, Base::Planar, Base::Floating] {
+            let model = Model::parse(&model_text(urdf, base).unwrap()).unwrap();
+            for mode in &model.modes {
+                let forms = kernel_forms(&model, &mode.name).unwrap();
+                for k in JointKernel::of_forms(&model, forms, true) {
+                    let Some((_, dag, roots)) = k.structured() else {
+                        assert_eq!(k.quantity, "mass_matrix", "{base:?} {}", k.name);
+                        continue;
+                    };
+                    for ((_, form), root) in k.parts.iter().zip(&roots) {
+                        assert_eq!(&dag.expand(*root, &lim).unwrap(), form, "{}", k.name);
+                    }
+                    if k.name == "tau_general" {
+                        let canonical = {
+                            let mut v = crate::vector::VDag::new(true);
+                            let forms: Vec<_> = k.parts.iter().map(|(_, f)| f).collect();
+                            let r: Vec<_> = forms.iter().map(|f| v.build(f, true)).collect();
+                            let (p, o) = k.assemble(Options::OPTIMISED, &forms, &v, &r);
+                            p.count(&o)
+                        };
+                        let emitted = k.count(Options::OPTIMISED);
+                        assert!(
+                            emitted.mul < canonical.mul,
+                            "{base:?}: {emitted:?} {canonical:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! A kernel: one equation under one mode, its inputs, and its programs at every optimisation stage.
 
 use crate::scalar::{program, OpCount, SDag, SId};
-use crate::vector::VDag;
+use crate::vector::{VDag, VId};
 use dtilde_symbolic::poly::VPoly;
 use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use dtilde_symbolic::{Model, Renderer};
@@ -109,6 +109,9 @@ pub struct Kernel<'m> {
     /// For a tensor-valued equation, the probe u of its forms X u: the kernel returns the
     /// `Matrix3` whose columns are X eⱼ.
     pub probe: Option<VectorId>,
+    /// The equation lowered by the model's structure ([`crate::structured`]), where the mode
+    /// allows it and the lowering reads only the kernel's inputs.
+    pub structured: Option<(VDag, VId)>,
 }
 
 /// A kernel that cannot be emitted, and why.
@@ -203,6 +206,11 @@ impl<'m> Kernel<'m> {
         let probe = if tensor { model.symbols.probe } else { None };
         let inputs = inputs_of(model, &[&d.applied.kept])?;
         let companion_inputs = inputs_of(model, &[&d.applied.kept, &d.applied.neglected])?;
+        let structured = if tensor || model.joints.is_some() {
+            None
+        } else {
+            structured(model, equation, mode, &inputs)
+        };
         Ok(Kernel {
             model,
             equation: d.equation,
@@ -213,6 +221,7 @@ impl<'m> Kernel<'m> {
             inputs,
             companion_inputs,
             probe,
+            structured,
         })
     }
 
@@ -251,9 +260,47 @@ impl<'m> Kernel<'m> {
         )
     }
 
-    /// The operation count of the kernel under `options`.
+    /// The operation count of the canonical form's program under `options`.
     pub fn count(&self, options: Options) -> OpCount {
         let (p, outs) = self.program(&[&self.kept], options);
+        p.count(&outs.concat())
+    }
+
+    /// The program of the structured lowering, with every pass.
+    pub fn structured_program(&self) -> Option<(SDag, Vec<[SId; 3]>)> {
+        let (dag, root) = self.structured.as_ref()?;
+        Some(program(
+            dag,
+            &[*root],
+            true,
+            true,
+            recip_masses(self.model),
+            self.probe,
+        ))
+    }
+
+    /// The program the kernel is emitted from under `options`: with every pass, the structured
+    /// program where it has fewer operations than the canonical form's.
+    pub fn program_of(&self, options: Options) -> (SDag, Vec<[SId; 3]>) {
+        let canonical = self.program(&[&self.kept], options);
+        if options != Options::OPTIMISED {
+            return canonical;
+        }
+        match self.structured_program() {
+            Some(s) if total(&s) < total(&canonical) => s,
+            _ => canonical,
+        }
+    }
+
+    /// Whether the kernel is emitted from its structured program.
+    pub fn is_structured(&self) -> bool {
+        self.structured_program()
+            .is_some_and(|s| total(&s) < total(&self.program(&[&self.kept], Options::OPTIMISED)))
+    }
+
+    /// The operation count of the emitted kernel.
+    pub fn emitted_count(&self) -> OpCount {
+        let (p, outs) = self.program_of(Options::OPTIMISED);
         p.count(&outs.concat())
     }
 
@@ -300,6 +347,14 @@ impl<'m> Kernel<'m> {
         for (name, c) in self.stage_counts() {
             s.push_str(&format!("| {name} | {} | {} | {} |\n", c.mul, c.add, c.neg));
         }
+        if self.is_structured() {
+            let c = self.emitted_count();
+            s.push_str(&format!(
+                "| by the model's structure (emitted): products of sums kept, expanded only at \
+                 derivatives and sums over elements | {} | {} | {} |\n",
+                c.mul, c.add, c.neg
+            ));
+        }
         s.push_str("\n# Inputs\n\n");
         for i in &self.inputs {
             s.push_str(&format!("- `{}`: `{}`\n", i.rust, i.name));
@@ -315,6 +370,32 @@ pub fn written_count(model: &Model, expr: dtilde_symbolic::ExprId) -> Result<OpC
     let root = crate::vector::from_arena(&mut dag, &model.arena, expr)?;
     let (p, outs) = program(&dag, &[root], true, true, recip_masses(model), None);
     Ok(p.count(&outs.concat()))
+}
+
+/// The number of operations of a program.
+fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
+    let c = p.count(&outs.concat());
+    c.mul + c.add + c.neg
+}
+
+/// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
+/// scalar the lowering reads is an input of the canonical kernel.
+fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {
+    let eq = model.equation(equation).ok()?;
+    let mode = model.mode(mode).ok()?;
+    let mut lowering = crate::structured::Lowering::new(model, mode)?;
+    let mut dag = VDag::new(true);
+    let root = lowering.lower(&mut dag, eq.expr)?;
+    let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
+    let forms: Vec<&VPoly> = lowering.reads.forms.iter().collect();
+    let read = inputs_of(model, &forms).ok()?;
+    let covered = read.iter().all(|i| kinds.contains(&i.kind))
+        && lowering
+            .reads
+            .scalars
+            .iter()
+            .all(|s| kinds.contains(&InputKind::Scalar(*s)));
+    covered.then_some((dag, root))
 }
 
 /// The masses each reciprocal of a model sums, by index.

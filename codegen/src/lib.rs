@@ -2,7 +2,8 @@
 //!
 //! Turns a canonical form of dtilde-symbolic into a Rust function over nalgebra, generic over the
 //! scalar (a real type, or SIMD lanes of one). The pipeline: the vector DAG ([`vector`]: term by
-//! term, or factored), then scalar operations ([`scalar`]: component-level CSE and folding), then
+//! term, or factored; or the equation by its structure, [`structured`], where that is smaller),
+//! then scalar operations ([`scalar`]: component-level CSE and folding), then
 //! tokens ([`emit`]), with each kernel's state struct ([`state`]) and its batched form over a
 //! slice of states ([`batch`]). Every stage is judged by its operation count ([`OpCount`]),
 //! reported in the emitted rustdoc.
@@ -15,6 +16,7 @@ pub mod joints;
 pub mod kernel;
 pub mod scalar;
 pub mod state;
+pub mod structured;
 pub mod vector;
 
 pub use emit::{model_kernels, pretty, EquationError};

@@ -328,6 +328,16 @@ impl SDag {
         self.push(SOp::TensorComponent(t, i.min(j), i.max(j)))
     }
 
+    /// The product of a monomial's factors (at least one).
+    fn monomial(&mut self, factors: &[SFactor]) -> SId {
+        let mut s = self.factor(&factors[0]);
+        for f in &factors[1..] {
+            let x = self.factor(f);
+            s = self.mul(s, x);
+        }
+        s
+    }
+
     fn factor(&mut self, f: &SFactor) -> SId {
         match *f {
             SFactor::Sym(s) => match self.bound.scalars.get(&s) {
@@ -377,11 +387,16 @@ impl SDag {
                     self.linear(&comps, balance)
                 }),
                 VNode::Scaled(factors, v) => {
-                    let mut s = self.factor(&factors[0]);
-                    for f in &factors[1..] {
-                        let x = self.factor(f);
-                        s = self.mul(s, x);
-                    }
+                    let s = self.monomial(factors);
+                    let v = out[v.0 as usize];
+                    [0, 1, 2].map(|i| self.mul(s, v[i]))
+                }
+                VNode::Poly(monomials, v) => {
+                    let terms: Vec<(Q, SId)> = monomials
+                        .iter()
+                        .map(|(m, q)| (*q, self.monomial(m)))
+                        .collect();
+                    let s = self.linear(&terms, false);
                     let v = out[v.0 as usize];
                     [0, 1, 2].map(|i| self.mul(s, v[i]))
                 }

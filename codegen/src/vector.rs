@@ -7,7 +7,7 @@
 //! angular-velocity sums come from (ω1 = Ω + w1 in 2 (Ω + w1) × d̃1 p); interning the DAG computes
 //! each of them, and every other repeated subexpression, once.
 
-use dtilde_symbolic::poly::{SFactor, VPoly, Word, Q};
+use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
 use dtilde_symbolic::symbols::Letter;
 use num_traits::One;
 use std::collections::{BTreeMap, HashMap};
@@ -27,6 +27,9 @@ pub enum VNode {
     Lin(Vec<(Q, VId)>),
     /// A product of scalar factors times a vector.
     Scaled(Vec<SFactor>, VId),
+    /// A sum of such products, `Σ q · monomial`, times a vector: the scalar summed first (the
+    /// total mass a sum over bodies multiplies its body-free part by).
+    Poly(Vec<(Vec<SFactor>, Q)>, VId),
 }
 
 /// The vector DAG; with `intern` equal nodes are one node (vector-level CSE).
@@ -65,12 +68,32 @@ impl VDag {
         self.add(VNode::Input(l))
     }
 
-    fn cross(&mut self, a: VId, b: VId) -> VId {
+    /// `a × b`.
+    pub fn cross(&mut self, a: VId, b: VId) -> VId {
         self.add(VNode::Cross(a, b))
     }
 
+    /// `Σ q · monomial` (sorted, non-empty monomials) times `v`.
+    pub fn poly(&mut self, monomials: Vec<(Vec<SFactor>, Q)>, v: VId) -> VId {
+        match monomials.as_slice() {
+            [(m, q)] => {
+                let x = self.scaled(m.clone(), v);
+                self.lin(vec![(*q, x)])
+            }
+            _ => self.add(VNode::Poly(monomials, v)),
+        }
+    }
+
+    /// A monomial of scalar factors (sorted) times `v`; the empty monomial is `v` itself.
+    pub fn scaled(&mut self, factors: Vec<SFactor>, v: VId) -> VId {
+        if factors.is_empty() {
+            return v;
+        }
+        self.add(VNode::Scaled(factors, v))
+    }
+
     /// `Σ q · v`; a single item with coefficient one is the item itself.
-    fn lin(&mut self, mut items: Vec<(Q, VId)>) -> VId {
+    pub fn lin(&mut self, mut items: Vec<(Q, VId)>) -> VId {
         if items.len() == 1 && items[0].0.is_one() {
             return items[0].1;
         }
@@ -187,6 +210,46 @@ impl VDag {
             }
         }
         self.lin(items)
+    }
+}
+
+impl VDag {
+    /// Node `root` expanded back into a canonical polynomial (not reduced by the reciprocals'
+    /// rules): how the tests prove a program equal to the form it was made from.
+    pub fn expand(
+        &self,
+        root: VId,
+        limits: &Limits,
+    ) -> Result<VPoly, dtilde_symbolic::error::DeriveError> {
+        let mut values: Vec<VPoly> = Vec::with_capacity(root.0 as usize + 1);
+        for node in &self.nodes[..=root.0 as usize] {
+            let at = |v: &VId| &values[v.0 as usize];
+            let value = match node {
+                VNode::Input(l) => VPoly::letter(*l),
+                VNode::Cross(a, b) => at(a).cross(at(b), limits)?,
+                VNode::Lin(items) => {
+                    let mut acc = VPoly::zero();
+                    for (q, v) in items {
+                        acc.add_scaled(at(v), q, limits)?;
+                    }
+                    acc
+                }
+                VNode::Scaled(factors, v) => {
+                    let s = SPoly {
+                        terms: BTreeMap::from([(factors.clone(), Q::one())]),
+                    };
+                    at(v).scale(&s, limits)?
+                }
+                VNode::Poly(monomials, v) => {
+                    let s = SPoly {
+                        terms: monomials.iter().cloned().collect(),
+                    };
+                    at(v).scale(&s, limits)?
+                }
+            };
+            values.push(value);
+        }
+        Ok(values.pop().unwrap_or_else(VPoly::zero))
     }
 }
 

@@ -220,7 +220,7 @@ fn section(
     out.push_str(&counts(
         d.form().len(),
         d.applied.neglected.len(),
-        kernel.count(Options::OPTIMISED),
+        kernel.emitted_count(),
         kernel.count(Options::NAIVE),
     ));
     out.push_str(&terms(r, d.form()));

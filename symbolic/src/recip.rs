@@ -223,7 +223,12 @@ mod tests {
                 super::normalize(&plain, recips, &lim).unwrap(),
                 "{eq}"
             );
-            assert!(fast.len() < plain.len(), "{eq}: {} {}", fast.len(), plain.len());
+            assert!(
+                fast.len() < plain.len(),
+                "{eq}: {} {}",
+                fast.len(),
+                plain.len()
+            );
         }
     }
 

@@ -116,7 +116,8 @@ pub(crate) fn by_linearity(
             .collect();
         if !rest.is_empty() {
             let rest = arena.sum(rest)?;
-            items.push(arena.mass_sum(s.body, rest)?);
+            let body = &bodies[s.body as usize];
+            items.extend(body_by_degree(arena, body, s, rest, element_mass)?);
         }
     }
     if items.is_empty() {
@@ -125,6 +126,57 @@ pub(crate) fn by_linearity(
         return Ok(None);
     }
     Ok(Some(arena.sum(items)?))
+}
+
+/// What one body's `rest` (its summand's parts of degree 2 and more in the element) sums to,
+/// split once more by degree in the element's offset r from the centre, its position being
+/// `at + r`: the part free of r is the body's mass times the part at the centre, the part linear
+/// in r sums to zero, and only the rest is reduced to the second moments.
+fn body_by_degree(
+    arena: &mut Arena,
+    body: &Body,
+    s: &BodySummand,
+    rest: ExprId,
+    element_mass: ScalarId,
+) -> Result<Vec<ExprId>, KindError> {
+    let whole = |arena: &mut Arena| Ok(vec![arena.mass_sum(s.body, rest)?]);
+    // A body at the reference point: the element's position is its offset.
+    let Node::Sum(at_r) = arena.node(s.position).clone() else {
+        return whole(arena);
+    };
+    let mut splitter = Splitter {
+        position: at_r[at_r.len() - 1],
+        mass: element_mass,
+        memo: HashMap::new(),
+    };
+    let Some(parts) = splitter.parts(arena, rest)? else {
+        return whole(arena);
+    };
+    let mut out = Vec::new();
+    let mut reduced = Vec::new();
+    for (d, p) in parts {
+        match d {
+            (0, 1) => {
+                let m = arena.scalar(body.mass);
+                out.push(substitute(
+                    arena,
+                    p,
+                    None,
+                    element_mass,
+                    m,
+                    &mut HashMap::new(),
+                )?);
+            }
+            // Σ m r = 0, and so are the sums of its local derivatives.
+            (1, 1) => {}
+            _ => reduced.push(p),
+        }
+    }
+    if !reduced.is_empty() {
+        let r = arena.sum(reduced)?;
+        out.push(arena.mass_sum(s.body, r)?);
+    }
+    Ok(out)
 }
 
 /// Splits expressions by their degrees in one body's element position and the element's mass.
@@ -233,22 +285,24 @@ impl Splitter {
     }
 }
 
-/// `id` with the element's mass at `one` and, where `at` is given, the position `at.0` at `at.1`.
+/// `id` with the element's mass at `to` (the constant 1, or a body's mass) and, where `at` is
+/// given, the position `at.0` at `at.1`.
 fn substitute(
     arena: &mut Arena,
     id: ExprId,
     at: Option<(ExprId, ExprId)>,
     mass: ScalarId,
-    one: ExprId,
+    to: ExprId,
     memo: &mut HashMap<ExprId, ExprId>,
 ) -> Result<ExprId, KindError> {
     if let Some(&x) = memo.get(&id) {
         return Ok(x);
     }
-    let mut go = |arena: &mut Arena, x| substitute(arena, x, at, mass, one, memo);
+    let one = (*arena.node(to) == Node::Const(Q::one())).then_some(to);
+    let mut go = |arena: &mut Arena, x| substitute(arena, x, at, mass, to, memo);
     let out = match arena.node(id).clone() {
         _ if at.is_some_and(|(p, _)| p == id) => at.map_or(id, |(_, to)| to),
-        Node::Scalar(s) if s == mass => one,
+        Node::Scalar(s) if s == mass => to,
         Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => id,
         Node::MassSum { body, summand } => {
             let s = go(arena, summand)?;
@@ -263,7 +317,7 @@ fn substitute(
         }
         Node::Mul(a, b) => {
             let (a, b) = (go(arena, a)?, go(arena, b)?);
-            if a == one {
+            if Some(a) == one {
                 b
             } else {
                 arena.mul(a, b)?
