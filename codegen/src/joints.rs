@@ -177,16 +177,22 @@ impl<'m> JointKernel<'m> {
                 None => dag.build(&VPoly::zero(), true),
             });
         }
-        let mut reads = std::mem::take(&mut lowering.reads.forms);
-        let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
-        let witness = |s: ScalarId| {
-            let p = VPoly::letter(axes[0]);
-            let s = dtilde_symbolic::poly::SPoly::factor(dtilde_symbolic::poly::SFactor::Sym(s));
-            p.scale(&s, &self.model.limits).ok()
-        };
-        for s in &lowering.reads.scalars {
-            reads.push(witness(*s)?);
+        if self.quantity == "bias" {
+            // The premise of zeroing from the acceleration letters' orders: no part holds a
+            // higher derivative of those vectors (a model whose constants move with the joints
+            // could); where one does, the forms' own kernel stays.
+            let higher = lowering.reads.seen.iter().any(|l| {
+                joints.entries.iter().any(|e| {
+                    let a = e.letter.0;
+                    l.vector() == a.vector() && l.order() > a.order()
+                })
+            });
+            if higher {
+                return None;
+            }
         }
+        let reads = crate::structured::live_reads(&dag, &roots);
+        let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
         let state = |forms: &[&VPoly]| -> std::collections::BTreeSet<String> {
             coordinates::input_names(self.model, joints, forms, &axes)
                 .into_iter()
@@ -194,11 +200,10 @@ impl<'m> JointKernel<'m> {
                 .collect()
         };
         let own: Vec<&VPoly> = self.parts.iter().map(|(_, f)| f).collect();
-        let read: Vec<&VPoly> = reads.iter().collect();
-        if !state(&read).is_subset(&state(&own)) {
+        if !state(&[&reads]).is_subset(&state(&own)) {
             return None;
         }
-        Some((reads, dag, roots))
+        Some((vec![reads], dag, roots))
     }
 
     /// The coordinates, then `vdag` with its letters bound to them, then each root projected

@@ -387,14 +387,9 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
     let mut dag = VDag::new(true);
     let root = lowering.lower(&mut dag, eq.expr)?;
     let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
-    let forms: Vec<&VPoly> = lowering.reads.forms.iter().collect();
-    let read = inputs_of(model, &forms).ok()?;
-    let covered = read.iter().all(|i| kinds.contains(&i.kind))
-        && lowering
-            .reads
-            .scalars
-            .iter()
-            .all(|s| kinds.contains(&InputKind::Scalar(*s)));
+    let reads = crate::structured::live_reads(&dag, &[root]);
+    let read = inputs_of(model, &[&reads]).ok()?;
+    let covered = read.iter().all(|i| kinds.contains(&i.kind));
     covered.then_some((dag, root))
 }
 

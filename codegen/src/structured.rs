@@ -22,22 +22,64 @@
 //!
 //! [`Arena::resolve`]: dtilde_symbolic::Arena::resolve
 
-use crate::vector::{VDag, VId};
+use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::arena::{Expanded, Expander, Kind, Node};
 use dtilde_symbolic::mode::{degree, Mode, Truncation};
-use dtilde_symbolic::poly::{SFactor, VPoly, Q};
+use dtilde_symbolic::poly::{SFactor, SPoly, VPoly, Q};
 use dtilde_symbolic::{ExprId, Model};
 use num_traits::{One, Zero};
 use std::collections::{BTreeSet, HashMap};
 
-/// What a structured lowering reads: its letters and scalar symbols, to be checked against the
-/// kernel's inputs (a letter that cancels in the canonical form is no input of the kernel).
+/// What a structured lowering saw.
 #[derive(Debug, Default)]
 pub struct Reads {
-    /// The vector, applied-tensor and tensor letters of the expanded parts.
-    pub forms: Vec<VPoly>,
-    /// The scalar symbols of the scalar multiples, with those their reciprocals sum.
-    pub scalars: BTreeSet<dtilde_symbolic::symbols::ScalarId>,
+    /// Every letter of the expanded parts before the mode acted on them.
+    pub seen: BTreeSet<dtilde_symbolic::symbols::Letter>,
+}
+
+/// What the part of `dag` that `roots` reach reads, as one polynomial: a term for each input
+/// letter and one for each scalar monomial. Its inputs (as a kernel's are found) are those the
+/// program takes; a part built but not used (a product that reaches the truncation's degree)
+/// reads nothing.
+pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
+    let mut live = vec![false; dag.nodes.len()];
+    let mut stack: Vec<VId> = roots.to_vec();
+    let mut letters = Vec::new();
+    let mut monomials: Vec<Vec<SFactor>> = Vec::new();
+    while let Some(v) = stack.pop() {
+        if std::mem::replace(&mut live[v.0 as usize], true) {
+            continue;
+        }
+        match &dag.nodes[v.0 as usize] {
+            VNode::Input(l) => letters.push(*l),
+            VNode::Cross(a, b) => stack.extend([*a, *b]),
+            VNode::Lin(items) => stack.extend(items.iter().map(|(_, x)| *x)),
+            VNode::Scaled(m, x) => {
+                monomials.push(m.clone());
+                stack.push(*x);
+            }
+            VNode::Poly(ms, x) => {
+                monomials.extend(ms.iter().map(|(m, _)| m.clone()));
+                stack.push(*x);
+            }
+        }
+    }
+    let lim = dtilde_symbolic::poly::Limits::default();
+    let mut out = VPoly::zero();
+    for &l in &letters {
+        let _ = out.add_scaled(&VPoly::letter(l), &Q::one(), &lim);
+    }
+    if let Some(&l) = letters.first() {
+        for m in monomials {
+            let s = SPoly {
+                terms: std::collections::BTreeMap::from([(m, Q::one())]),
+            };
+            if let Ok(t) = VPoly::letter(l).scale(&s, &lim) {
+                let _ = out.add_scaled(&t, &Q::one(), &lim);
+            }
+        }
+    }
+    out
 }
 
 /// A value by its degree in the mode's small letters, below the truncation's degree (one part,
@@ -61,6 +103,24 @@ impl<'m> Lowering<'m> {
     /// truncation.
     pub fn new(model: &'m Model, mode: &'m Mode) -> Option<Self> {
         if mode.truncations.len() > 1 {
+            return None;
+        }
+        // The canonical form is reduced by the reciprocals' rules before the mode acts, and the
+        // rule m_lead μ = 1 − (others) μ moves a mass's degree: a mode that zeroes a mass of a
+        // reciprocal, or counts one as small, would act on the parts differently.
+        let masses: BTreeSet<_> = model
+            .recips
+            .recips
+            .iter()
+            .flat_map(|r| r.masses.iter().copied())
+            .collect();
+        let small = mode.truncations.iter().flat_map(|t| t.scalars.iter());
+        if mode
+            .zero_scalars
+            .iter()
+            .chain(small)
+            .any(|s| masses.contains(s))
+        {
             return None;
         }
         Some(Lowering {
@@ -116,6 +176,8 @@ impl<'m> Lowering<'m> {
                 }
             }
             Node::Mul(s, x) if self.model.arena.kind(x) == Kind::Vector => match self.scalar(s)? {
+                // Zero: what it multiplies is not read.
+                Some(monomials) if monomials.is_empty() => {}
                 Some(monomials) => {
                     let x = self.graded(dag, x)?;
                     // By the scalar's degree: a constant term scales `x` itself, the rest of a
@@ -172,20 +234,15 @@ impl<'m> Lowering<'m> {
             let mut zero = false;
             for f in &m {
                 match *f {
-                    SFactor::Sym(x) => {
-                        zero |= self.mode.zero_scalars.contains(&x);
-                        self.reads.scalars.insert(x);
-                    }
-                    SFactor::Recip(r) => self
-                        .reads
-                        .scalars
-                        .extend(self.model.recips.recips[r as usize].masses.iter().copied()),
+                    SFactor::Sym(x) => zero |= self.mode.zero_scalars.contains(&x),
+                    SFactor::Recip(_) => {}
                     _ => return Some(None),
                 }
             }
-            if !zero && !q.is_zero() {
-                out.push((m, q));
+            if zero || q.is_zero() {
+                continue;
             }
+            out.push((m, q));
         }
         Some(Some(out))
     }
@@ -195,6 +252,7 @@ impl<'m> Lowering<'m> {
     /// degree, each part factored.
     fn expanded(&mut self, dag: &mut VDag, id: ExprId) -> Option<Graded> {
         let form = self.expander.expand_vector(id).ok()?;
+        self.reads.seen.extend(form.letters());
         let kept = self.mode.apply(&form).kept;
         let mut parts = vec![VPoly::zero(); self.degrees()];
         match self.truncation {
@@ -208,13 +266,7 @@ impl<'m> Lowering<'m> {
         }
         let g: Graded = parts
             .into_iter()
-            .map(|p| {
-                (!p.is_empty()).then(|| {
-                    let v = dag.build(&p, true);
-                    self.reads.forms.push(p);
-                    v
-                })
-            })
+            .map(|p| (!p.is_empty()).then(|| dag.build(&p, true)))
             .collect();
         self.memo.insert(id, g.clone());
         Some(g)
@@ -264,5 +316,42 @@ mod tests {
                 "eq32_limited"
             ]
         );
+    }
+
+    /// A mode that zeroes a mass of a reciprocal, or counts one as small, acts on the canonical
+    /// form after the reciprocals' rules have moved the masses' degrees: those kernels keep the
+    /// canonical program.
+    #[test]
+    fn modes_on_the_masses_of_a_reciprocal_keep_the_canonical_kernel() {
+        let text = format!(
+            "{}\nmode light {{ small m_4 degree 1; }}\nmode still {{ zero m_C; }}\n",
+            include_str!("../../symbolic/models/paper.dtl")
+        );
+        let model = Model::parse(&text).unwrap();
+        for mode in ["light", "still"] {
+            let k = Kernel::new(&model, "eq24", mode).unwrap();
+            assert!(k.structured.is_none(), "{mode}");
+        }
+    }
+
+    /// Scalars that are no masses of a reciprocal, zeroed or small, are graded and zeroed in the
+    /// structured lowering as the mode does in the canonical form.
+    #[test]
+    fn zero_and_small_scalars_act_as_on_the_canonical_form() {
+        let model = Model::parse(
+            "frame A; frame 1 in A turns w1; vector a fixed in 1; vector c moves in A;
+             scalar m_1, k; tensor I_1 fixed in 1;
+             body B1 in 1 { mass m_1; at a; inertia I_1; }
+             mode still { zero k; }
+             mode slow { small w1, k degree 2; }
+             derive s = sum j in (B1) { (j ^ (m_j * dd[A](j))) + (m_j * k) * (c ^ (w1 ^ j)) };",
+        )
+        .unwrap();
+        let lim = Limits::default();
+        for mode in ["general", "still", "slow"] {
+            let k = Kernel::new(&model, "s", mode).unwrap();
+            let (dag, root) = k.structured.as_ref().expect(mode);
+            assert_eq!(dag.expand(*root, &lim).unwrap(), k.kept, "{mode}");
+        }
     }
 }

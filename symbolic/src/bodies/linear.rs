@@ -409,31 +409,36 @@ mod tests {
 
     #[test]
     fn a_summand_the_reduction_rejects_is_rejected_as_before() {
-        let model = |summand: &str| {
-            Model::parse(&format!(
-                "frame A; frame 1 in A turns w1; vector a fixed in 1; vector c moves in A;
-                 scalar m_1; tensor I_1 fixed in 1;
-                 body B1 in 1 {{ mass m_1; at a; inertia I_1; }}
-                 derive s = sum j in (B1) {{ {summand} }};"
-            ))
-            .unwrap()
-        };
-        for (summand, problem) in [
-            (
-                "m_j * c + c",
-                "proportional to the element's mass in every term",
-            ),
-            ("m_j * (m_j * j)", "not its square"),
-            (
-                "m_j * (I_1 * j)",
-                "applies a tensor to the element's position",
-            ),
-        ] {
-            let err = model(summand)
-                .derive("s", "general")
-                .unwrap_err()
-                .to_string();
-            assert!(err.contains(problem), "{summand}: {err}");
+        // Over a body with a centre of its own, and over one at the reference point.
+        for bodies in ["B1", "P"] {
+            let model = |summand: &str| {
+                Model::parse(&format!(
+                    "frame A; frame 1 in A turns w1; vector a fixed in 1; vector c moves in A;
+                     scalar m_1, k; tensor I_1 fixed in 1;
+                     body B1 in 1 {{ mass m_1; at a; inertia I_1; }}
+                     body P in 1 {{ mass k; inertia I_1; }}
+                     derive s = sum j in ({bodies}) {{ {summand} }};"
+                ))
+                .unwrap()
+            };
+            for (summand, problem) in [
+                (
+                    "m_j * c + c",
+                    "proportional to the element's mass in every term",
+                ),
+                ("m_j * (m_j * j)", "not its square"),
+                (
+                    "m_j * (I_1 * j)",
+                    "applies a tensor to the element's position",
+                ),
+                ("m_j * (dot(j, j) * j)", "moments above the second"),
+            ] {
+                let err = model(summand)
+                    .derive("s", "general")
+                    .unwrap_err()
+                    .to_string();
+                assert!(err.contains(problem), "{bodies} {summand}: {err}");
+            }
         }
     }
 }
