@@ -181,7 +181,7 @@ impl<'m> JointKernel<'m> {
             // The premise of zeroing from the acceleration letters' orders: no part holds a
             // higher derivative of those vectors (a model whose constants move with the joints
             // could); where one does, the forms' own kernel stays.
-            let higher = lowering.reads.seen.iter().any(|l| {
+            let higher = lowering.seen.iter().any(|l| {
                 joints.entries.iter().any(|e| {
                     let a = e.letter.0;
                     l.vector() == a.vector() && l.order() > a.order()

@@ -112,6 +112,9 @@ pub struct Kernel<'m> {
     /// The equation lowered by the model's structure ([`crate::structured`]), where the mode
     /// allows it and the lowering reads only the kernel's inputs.
     pub structured: Option<(VDag, VId)>,
+    /// Whether the kernel is emitted from `structured`: its program has fewer operations than
+    /// the canonical form's (decided once, when the kernel is made).
+    emits_structured: bool,
 }
 
 /// A kernel that cannot be emitted, and why.
@@ -211,7 +214,7 @@ impl<'m> Kernel<'m> {
         } else {
             structured(model, equation, mode, &inputs)
         };
-        Ok(Kernel {
+        let mut k = Kernel {
             model,
             equation: d.equation,
             mode: d.mode,
@@ -222,7 +225,12 @@ impl<'m> Kernel<'m> {
             companion_inputs,
             probe,
             structured,
-        })
+            emits_structured: false,
+        };
+        k.emits_structured = k
+            .structured_program()
+            .is_some_and(|s| total(&s) < total(&k.program(&[&k.kept], Options::OPTIMISED)));
+        Ok(k)
     }
 
     /// Whether the kernel returns a tensor (`Matrix3<T>`) rather than a vector.
@@ -282,20 +290,15 @@ impl<'m> Kernel<'m> {
     /// The program the kernel is emitted from under `options`: with every pass, the structured
     /// program where it has fewer operations than the canonical form's.
     pub fn program_of(&self, options: Options) -> (SDag, Vec<[SId; 3]>) {
-        let canonical = self.program(&[&self.kept], options);
-        if options != Options::OPTIMISED {
-            return canonical;
-        }
         match self.structured_program() {
-            Some(s) if total(&s) < total(&canonical) => s,
-            _ => canonical,
+            Some(s) if self.emits_structured && options == Options::OPTIMISED => s,
+            _ => self.program(&[&self.kept], options),
         }
     }
 
     /// Whether the kernel is emitted from its structured program.
     pub fn is_structured(&self) -> bool {
-        self.structured_program()
-            .is_some_and(|s| total(&s) < total(&self.program(&[&self.kept], Options::OPTIMISED)))
+        self.emits_structured
     }
 
     /// The operation count of the emitted kernel.
@@ -350,8 +353,7 @@ impl<'m> Kernel<'m> {
         if self.is_structured() {
             let c = self.emitted_count();
             s.push_str(&format!(
-                "| by the model's structure (emitted): products of sums kept, expanded only at \
-                 derivatives and sums over elements | {} | {} | {} |\n",
+                "| by the model's structure (emitted) | {} | {} | {} |\n",
                 c.mul, c.add, c.neg
             ));
         }

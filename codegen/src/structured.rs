@@ -30,13 +30,6 @@ use dtilde_symbolic::{ExprId, Model};
 use num_traits::{One, Zero};
 use std::collections::{BTreeSet, HashMap};
 
-/// What a structured lowering saw.
-#[derive(Debug, Default)]
-pub struct Reads {
-    /// Every letter of the expanded parts before the mode acted on them.
-    pub seen: BTreeSet<dtilde_symbolic::symbols::Letter>,
-}
-
 /// What the part of `dag` that `roots` reach reads, as one polynomial: a term for each input
 /// letter and one for each scalar monomial. Its inputs (as a kernel's are found) are those the
 /// program takes; a part built but not used (a product that reaches the truncation's degree)
@@ -94,8 +87,8 @@ pub struct Lowering<'m> {
     truncation: Option<&'m Truncation>,
     expander: Expander<'m>,
     memo: HashMap<ExprId, Graded>,
-    /// What the lowered nodes read.
-    pub reads: Reads,
+    /// Every letter of the expanded parts before the mode acted on them.
+    pub seen: BTreeSet<dtilde_symbolic::symbols::Letter>,
 }
 
 impl<'m> Lowering<'m> {
@@ -129,7 +122,7 @@ impl<'m> Lowering<'m> {
             truncation: mode.truncations.first(),
             expander: model.expander(),
             memo: HashMap::new(),
-            reads: Reads::default(),
+            seen: BTreeSet::new(),
         })
     }
 
@@ -252,7 +245,7 @@ impl<'m> Lowering<'m> {
     /// degree, each part factored.
     fn expanded(&mut self, dag: &mut VDag, id: ExprId) -> Option<Graded> {
         let form = self.expander.expand_vector(id).ok()?;
-        self.reads.seen.extend(form.letters());
+        self.seen.extend(form.letters());
         let kept = self.mode.apply(&form).kept;
         let mut parts = vec![VPoly::zero(); self.degrees()];
         match self.truncation {
