@@ -152,11 +152,32 @@ impl<'m> JointKernel<'m> {
     /// entry, with the forms the lowering read (whose letters the coordinates must give); `None`
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not.
+    /// Of the lowerings by each [`Grouping`](crate::structured::Grouping), the one whose
+    /// program has the fewest operations.
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         if !matches!(self.quantity, "tau" | "bias") {
             return None;
         }
+        let flat = crate::structured::Flat::new(&self.model.symbols);
+        crate::structured::Grouping::ALL
+            .into_iter()
+            .filter_map(|g| self.structured_by(g, flat.as_ref()))
+            .min_by_key(|(reads, dag, roots)| {
+                let reads: Vec<&VPoly> = reads.iter().collect();
+                let (p, outs) = self.assemble(Options::OPTIMISED, &reads, dag, roots);
+                let c = p.count(&outs);
+                c.mul + c.add + c.neg + c.trig
+            })
+    }
+
+    /// `tau` or `bias` lowered with one grouping of the derivatives.
+    #[allow(clippy::type_complexity)]
+    fn structured_by(
+        &self,
+        grouping: crate::structured::Grouping,
+        flat: Option<&crate::structured::Flat>,
+    ) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         let joints = self.model.joints().ok()?;
         let mut mode = joints.letter_mode(self.model.mode(&self.mode).ok()?)?;
         if self.quantity == "bias" {
@@ -168,7 +189,7 @@ impl<'m> JointKernel<'m> {
                 *z = (*z).min(l.order());
             }
         }
-        let mut lowering = crate::structured::Lowering::new(self.model, &mode)?;
+        let mut lowering = crate::structured::Lowering::new(self.model, &mode, flat, grouping)?;
         let mut dag = VDag::new(true);
         let mut roots = Vec::with_capacity(joints.entries.len());
         for e in &joints.entries {

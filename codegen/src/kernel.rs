@@ -381,18 +381,35 @@ fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
 }
 
 /// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
-/// scalar the lowering reads is an input of the canonical kernel.
+/// scalar the lowering reads is an input of the canonical kernel: of the lowerings by each
+/// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest operations.
 fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {
+    use crate::structured::{Flat, Grouping, Lowering};
     let eq = model.equation(equation).ok()?;
     let mode = model.mode(mode).ok()?;
-    let mut lowering = crate::structured::Lowering::new(model, mode)?;
-    let mut dag = VDag::new(true);
-    let root = lowering.lower(&mut dag, eq.expr)?;
+    let flat = Flat::new(&model.symbols);
     let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
-    let reads = crate::structured::live_reads(&dag, &[root]);
-    let read = inputs_of(model, &[&reads]).ok()?;
-    let covered = read.iter().all(|i| kinds.contains(&i.kind));
-    covered.then_some((dag, root))
+    Grouping::ALL
+        .into_iter()
+        .filter_map(|grouping| {
+            let mut lowering = Lowering::new(model, mode, flat.as_ref(), grouping)?;
+            let mut dag = VDag::new(true);
+            let root = lowering.lower(&mut dag, eq.expr)?;
+            let reads = crate::structured::live_reads(&dag, &[root]);
+            let read = inputs_of(model, &[&reads]).ok()?;
+            let covered = read.iter().all(|i| kinds.contains(&i.kind));
+            covered.then_some((dag, root))
+        })
+        .min_by_key(|(dag, root)| {
+            total(&program(
+                dag,
+                &[*root],
+                true,
+                true,
+                recip_masses(model),
+                None,
+            ))
+        })
 }
 
 /// The masses each reciprocal of a model sums, by index.

@@ -305,10 +305,7 @@ impl SDag {
         }
         if let Some((t, v)) = l.application() {
             let v = self.input(v);
-            return [0u8, 1, 2].map(|i| {
-                let row = [0u8, 1, 2].map(|j| self.tensor(t, i, j));
-                self.dot(row, v)
-            });
+            return self.apply(t, v);
         }
         if let Some((probe, column)) = self.probe {
             if l.vector() == probe {
@@ -319,6 +316,14 @@ impl SDag {
             }
         }
         [0, 1, 2].map(|i| self.push(SOp::Component(l, i)))
+    }
+
+    /// The tensor atom `t` applied to the components `v`.
+    fn apply(&mut self, t: TensorLetter, v: [SId; 3]) -> [SId; 3] {
+        [0u8, 1, 2].map(|i| {
+            let row = [0u8, 1, 2].map(|j| self.tensor(t, i, j));
+            self.dot(row, v)
+        })
     }
 
     fn tensor(&mut self, t: TensorLetter, i: u8, j: u8) -> SId {
@@ -400,6 +405,7 @@ impl SDag {
                     let v = out[v.0 as usize];
                     [0, 1, 2].map(|i| self.mul(s, v[i]))
                 }
+                VNode::Apply(t, v) => self.apply(*t, out[v.0 as usize]),
             };
             out.push(v);
         }

@@ -22,6 +22,12 @@
 //!
 //! [`Arena::resolve`]: dtilde_symbolic::Arena::resolve
 
+mod derivatives;
+mod flattened;
+
+pub use derivatives::Grouping;
+pub use flattened::Flat;
+
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::arena::{Expanded, Expander, Kind, Node};
 use dtilde_symbolic::mode::{degree, Mode, Truncation};
@@ -39,6 +45,7 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
     let mut stack: Vec<VId> = roots.to_vec();
     let mut letters = Vec::new();
     let mut monomials: Vec<Vec<SFactor>> = Vec::new();
+    let mut tensors = Vec::new();
     while let Some(v) = stack.pop() {
         if std::mem::replace(&mut live[v.0 as usize], true) {
             continue;
@@ -55,6 +62,10 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
                 monomials.extend(ms.iter().map(|(m, _)| m.clone()));
                 stack.push(*x);
             }
+            VNode::Apply(t, x) => {
+                tensors.push(*t);
+                stack.push(*x);
+            }
         }
     }
     let lim = dtilde_symbolic::poly::Limits::default();
@@ -63,6 +74,12 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
         let _ = out.add_scaled(&VPoly::letter(l), &Q::one(), &lim);
     }
     if let Some(&l) = letters.first() {
+        // A tensor applied to a node reads the tensor (and the node's letters).
+        for t in tensors {
+            if let Some(a) = dtilde_symbolic::symbols::Letter::applied(t, l) {
+                let _ = out.add_scaled(&VPoly::letter(a), &Q::one(), &lim);
+            }
+        }
         for m in monomials {
             let s = SPoly {
                 terms: std::collections::BTreeMap::from([(m, Q::one())]),
@@ -79,6 +96,13 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
 /// of degree 0, for a mode without a truncation); `None` where that part is zero.
 type Graded = Vec<Option<VId>>;
 
+/// Each degree's items as one node (`None` for a degree without any).
+fn join(dag: &mut VDag, by: Vec<Vec<(Q, VId)>>) -> Graded {
+    by.into_iter()
+        .map(|items| (!items.is_empty()).then(|| dag.lin(items)))
+        .collect()
+}
+
 /// Lowers equation expressions of one model by their structure.
 pub struct Lowering<'m> {
     model: &'m Model,
@@ -87,6 +111,13 @@ pub struct Lowering<'m> {
     truncation: Option<&'m Truncation>,
     expander: Expander<'m>,
     memo: HashMap<ExprId, Graded>,
+    /// The memos of [`derivatives`]: expressions, letters and relative angular velocities by
+    /// frame and order.
+    derivs: derivatives::Memo,
+    /// Which linear forms a derivative is taken of as one.
+    grouping: derivatives::Grouping,
+    /// The flattened tree and an expander in it, where the model has one.
+    flat: Option<(&'m Flat, Expander<'m>)>,
     /// Every letter of the expanded parts before the mode acted on them.
     pub seen: BTreeSet<dtilde_symbolic::symbols::Letter>,
 }
@@ -94,7 +125,12 @@ pub struct Lowering<'m> {
 impl<'m> Lowering<'m> {
     /// A lowering of `model`'s expressions under `mode`; `None` for a mode with more than one
     /// truncation.
-    pub fn new(model: &'m Model, mode: &'m Mode) -> Option<Self> {
+    pub fn new(
+        model: &'m Model,
+        mode: &'m Mode,
+        flat: Option<&'m Flat>,
+        grouping: Grouping,
+    ) -> Option<Self> {
         if mode.truncations.len() > 1 {
             return None;
         }
@@ -122,6 +158,18 @@ impl<'m> Lowering<'m> {
             truncation: mode.truncations.first(),
             expander: model.expander(),
             memo: HashMap::new(),
+            derivs: derivatives::Memo::default(),
+            grouping,
+            flat: flat.map(|f| {
+                let e = dtilde_symbolic::arena::Expander::new(
+                    &model.arena,
+                    &f.symbols,
+                    &model.bodies,
+                    model.limits.fresh(),
+                )
+                .with_recips(&model.recips.recips);
+                (f, e)
+            }),
             seen: BTreeSet::new(),
         })
     }
@@ -173,35 +221,20 @@ impl<'m> Lowering<'m> {
                 Some(monomials) if monomials.is_empty() => {}
                 Some(monomials) => {
                     let x = self.graded(dag, x)?;
-                    // By the scalar's degree: a constant term scales `x` itself, the rest of a
-                    // degree is one scalar times `x`.
-                    let mut scalars: Vec<Vec<(Vec<SFactor>, Q)>> = vec![Vec::new(); n];
-                    for (m, q) in monomials {
-                        let d = self.scalar_degree(&m);
-                        if d < n {
-                            scalars[d].push((m, q));
-                        }
-                    }
-                    for (ds, monomials) in scalars.into_iter().enumerate() {
-                        let (constant, monomials): (Vec<_>, Vec<_>) =
-                            monomials.into_iter().partition(|(m, _)| m.is_empty());
-                        for (dx, v) in x.iter().enumerate().take(n - ds) {
-                            let Some(v) = *v else { continue };
-                            by[ds + dx].extend(constant.iter().map(|(_, q)| (*q, v)));
-                            if !monomials.is_empty() {
-                                by[ds + dx].push((Q::one(), dag.poly(monomials.clone(), v)));
-                            }
-                        }
+                    for (d, v) in self.scaled(dag, monomials, &x).into_iter().enumerate() {
+                        by[d].extend(v.map(|v| (Q::one(), v)));
                     }
                 }
                 None => return self.expanded(dag, id),
             },
+            Node::Deriv { frame, order, expr } if self.derivable(expr, frame) => {
+                let g = self.deriv(dag, frame, order, expr)?;
+                self.memo.insert(id, g.clone());
+                return Some(g);
+            }
             _ => return self.expanded(dag, id),
         }
-        let g: Graded = by
-            .into_iter()
-            .map(|items| (!items.is_empty()).then(|| dag.lin(items)))
-            .collect();
+        let g = join(dag, by);
         self.memo.insert(id, g.clone());
         Some(g)
     }
@@ -212,6 +245,32 @@ impl<'m> Lowering<'m> {
         m.iter()
             .filter(|f| matches!(f, SFactor::Sym(s) if t.scalars.contains(s)))
             .count()
+    }
+
+    /// The scalar `monomials` (of symbols and reciprocals) times the value `x`, by degree: a
+    /// constant term scales `x` itself, the rest of a degree is one scalar times `x`.
+    fn scaled(&self, dag: &mut VDag, monomials: Vec<(Vec<SFactor>, Q)>, x: &Graded) -> Graded {
+        let n = self.degrees();
+        let mut by: Vec<Vec<(Q, VId)>> = vec![Vec::new(); n];
+        let mut scalars: Vec<Vec<(Vec<SFactor>, Q)>> = vec![Vec::new(); n];
+        for (m, q) in monomials {
+            let d = self.scalar_degree(&m);
+            if d < n {
+                scalars[d].push((m, q));
+            }
+        }
+        for (ds, monomials) in scalars.into_iter().enumerate() {
+            let (constant, monomials): (Vec<_>, Vec<_>) =
+                monomials.into_iter().partition(|(m, _)| m.is_empty());
+            for (dx, v) in x.iter().enumerate().take(n - ds) {
+                let Some(v) = *v else { continue };
+                by[ds + dx].extend(constant.iter().map(|(_, q)| (*q, v)));
+                if !monomials.is_empty() {
+                    by[ds + dx].push((Q::one(), dag.poly(monomials.clone(), v)));
+                }
+            }
+        }
+        join(dag, by)
     }
 
     /// The monomials of a scalar expression made of symbols and reciprocals (with the mode's zero
@@ -244,6 +303,9 @@ impl<'m> Lowering<'m> {
     /// which a term of a part keeps through every product only if it keeps it alone), split by
     /// degree, each part factored.
     fn expanded(&mut self, dag: &mut VDag, id: ExprId) -> Option<Graded> {
+        if let Some(g) = self.flat_expanded(dag, id) {
+            return Some(g);
+        }
         let form = self.expander.expand_vector(id).ok()?;
         self.seen.extend(form.letters());
         let kept = self.mode.apply(&form).kept;
@@ -268,9 +330,92 @@ impl<'m> Lowering<'m> {
 
 #[cfg(test)]
 mod tests {
+    use super::{Flat, Grouping, Lowering};
+    use crate::vector::{VDag, VNode};
     use crate::{Kernel, Options};
     use dtilde_symbolic::poly::Limits;
     use dtilde_symbolic::Model;
+
+    /// Lowers `eq` under `mode` by every grouping, with and without the flattened tree, and
+    /// checks that each expands back to the kernel's canonical form; returns how many of the
+    /// lowerings hold a tensor applied to a computed node (the flattened tree's expansions).
+    fn every_lowering_expands_back(model: &Model, eq: &str, mode: &str) -> usize {
+        let lim = Limits::default();
+        let k = Kernel::new(model, eq, mode).unwrap();
+        let (m, e) = (model.mode(mode).unwrap(), model.equation(eq).unwrap());
+        let flat = Flat::new(&model.symbols);
+        let mut applied = 0;
+        for flat in [flat.as_ref(), None] {
+            for g in Grouping::ALL {
+                let mut lowering = Lowering::new(model, m, flat, g).expect("a lowering");
+                let mut dag = VDag::new(true);
+                let root = lowering.lower(&mut dag, e.expr).expect("lowered");
+                let back = dag.expand(root, &lim).unwrap();
+                let back =
+                    dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim).unwrap();
+                // The canonical basis does not rewrite every identity of words of four letters
+                // (Jacobi's among them), so a lowering may expand to another polynomial of the
+                // same vector: compared then component by component.
+                assert!(
+                    back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
+                    "{eq} {mode} {g:?} flat: {}",
+                    flat.is_some()
+                );
+                applied += usize::from(dag.nodes.iter().any(|n| matches!(n, VNode::Apply(..))));
+            }
+        }
+        applied
+    }
+
+    /// Every lowering of the paper's equations, by each grouping and in either tree, is the
+    /// canonical form exactly; the dynamics use the flattened tree's expansions.
+    #[test]
+    fn every_grouping_and_tree_expands_back_on_the_paper() {
+        let model = Model::paper();
+        for eq in ["eq7", "eq21", "eq31", "eq16", "eq24", "eq32"] {
+            for mode in ["general", "fixed", "limited"] {
+                let applied = every_lowering_expands_back(&model, eq, mode);
+                if matches!(eq, "eq24" | "eq32") {
+                    assert!(applied > 0, "{eq} {mode}");
+                }
+            }
+        }
+    }
+
+    /// The same on a tree with two branches, derivatives seen from frames other than the root,
+    /// third derivatives (of a segment and of angular velocities, whose transport leaves the
+    /// letter itself out of ω at every order), a moving tensor with spin, a moving centre, and
+    /// truncations of degree 2 and 3 (where αₖ has parts of two degrees and the flattened tree
+    /// gives way to the model's own).
+    #[test]
+    fn every_grouping_and_tree_expands_back_on_a_branching_tree() {
+        let model = Model::parse(
+            "frame A; frame 0 in A turns Omega; frame 1 in 0 turns w1; frame 3 in 1 turns w3;
+             frame 4 in 0 turns w4;
+             vector a fixed in 3; vector b moves in 4; vector c moves in 1; vector h moves in 3;
+             scalar m_1, m_2; tensor I_1 moves in 3; tensor I_2 fixed in 4;
+             body B1 in 3 { mass m_1; at c + a; inertia I_1; spin h; }
+             body B2 in 4 { mass m_2; at b; inertia I_2; }
+             let p_O = centre(B1, B2);
+             mode still { zero w1, w3; fixed b; }
+             mode slow { small Omega, w1, w3, w4 degree 2; }
+             mode slower { small Omega, w1 degree 3; }
+             derive jerk = d[A](dd[A](a + c)) + dd[1](b) + d[4](a ^ (w1 ^ b));
+             derive spins = d[A](dd[A](w3)) + dd[3](w1) + d[A](d[A](Omega ^ w4));
+             derive moment = sum j in (B1, B2) { (j - p_O) ^ (m_j * dd[A](j - p_O)) };
+             derive seen = sum j in (B1, B2) { j ^ (m_j * dd[1](j)) };
+             derive force = sum j in (B1, B2) { m_j * d[A](dd[A](j)) };",
+        )
+        .unwrap();
+        for eq in ["jerk", "spins", "moment", "seen", "force"] {
+            for mode in ["general", "still", "slow", "slower"] {
+                let applied = every_lowering_expands_back(&model, eq, mode);
+                if eq == "moment" && mode != "slower" {
+                    assert!(applied > 0, "{eq} {mode}");
+                }
+            }
+        }
+    }
 
     /// Every structured lowering of the paper's kernels, expanded back from its DAG and reduced
     /// by the reciprocals' rules, is the kernel's canonical form exactly; and the dynamics

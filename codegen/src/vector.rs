@@ -8,7 +8,7 @@
 //! each of them, and every other repeated subexpression, once.
 
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
-use dtilde_symbolic::symbols::Letter;
+use dtilde_symbolic::symbols::{Letter, TensorLetter};
 use num_traits::One;
 use std::collections::{BTreeMap, HashMap};
 
@@ -30,6 +30,9 @@ pub enum VNode {
     /// A sum of such products, `Σ q · monomial`, times a vector: the scalar summed first (the
     /// total mass a sum over bodies multiplies its body-free part by).
     Poly(Vec<(Vec<SFactor>, Q)>, VId),
+    /// A tensor atom applied to a vector node (where a letter stands for a value the DAG
+    /// computes: [`VDag::build_substituted`]).
+    Apply(TensorLetter, VId),
 }
 
 /// The vector DAG; with `intern` equal nodes are one node (vector-level CSE).
@@ -39,6 +42,8 @@ pub struct VDag {
     pub nodes: Vec<VNode>,
     memo: HashMap<VNode, VId>,
     intern: bool,
+    /// Letters that stand for nodes while a form is built ([`VDag::build_substituted`]).
+    subst: HashMap<Letter, VId>,
 }
 
 impl VDag {
@@ -65,6 +70,14 @@ impl VDag {
     }
 
     fn input(&mut self, l: Letter) -> VId {
+        if let Some(&v) = self.subst.get(&l) {
+            return v;
+        }
+        if let Some((t, v)) = l.application() {
+            if let Some(&v) = self.subst.get(&v) {
+                return self.add(VNode::Apply(t, v));
+            }
+        }
         self.add(VNode::Input(l))
     }
 
@@ -110,6 +123,15 @@ impl VDag {
             acc = self.cross(x, acc);
         }
         acc
+    }
+
+    /// A canonical form as a DAG node, factored, with each letter of `subst` standing for its
+    /// node (and a tensor applied to one for the tensor applied to the node).
+    pub fn build_substituted(&mut self, p: &VPoly, subst: HashMap<Letter, VId>) -> VId {
+        self.subst = subst;
+        let v = self.build(p, true);
+        self.subst.clear();
+        v
     }
 
     /// A canonical form as a DAG node, term by term or factored.
@@ -246,6 +268,7 @@ impl VDag {
                     };
                     at(v).scale(&s, limits)?
                 }
+                VNode::Apply(t, v) => dtilde_symbolic::tensor::apply(*t, at(v), limits)?,
             };
             values.push(value);
         }
