@@ -589,16 +589,31 @@ mod tests {
         let urdf = include_str!("../../tests/fixtures/urdf/arm7.urdf");
         let lim = Limits::default();
         for base in [Base::Fixed, Base::Planar, Base::Floating] {
-            let model = Model::parse(&model_text(urdf, base).unwrap()).unwrap();
+            // A mode in which one joint's rate is small: the links below it have angular
+            // velocities of two degrees, so their bodies are expanded in the model's own tree
+            // beside the flattened tree's expansions of the bodies above.
+            let text = format!(
+                "{}\nmode partial {{ small qd_joint2 degree 2; }}\n",
+                model_text(urdf, base).unwrap()
+            );
+            let model = Model::parse(&text).unwrap();
             for mode in &model.modes {
                 let forms = kernel_forms(&model, &mode.name).unwrap();
                 for k in JointKernel::of_forms(&model, forms, true) {
-                    let Some((_, dag, roots)) = k.structured() else {
+                    let Some((reads, dag, roots)) = k.structured() else {
                         assert_eq!(k.quantity, "mass_matrix", "{base:?} {}", k.name);
                         continue;
                     };
                     for ((_, form), root) in k.parts.iter().zip(&roots) {
                         assert_eq!(&dag.expand(*root, &lim).unwrap(), form, "{}", k.name);
+                    }
+                    // What the lowering reads names every tensor it applies to a node, so the
+                    // coordinates rotate each one.
+                    let read = reads[0].tensor_letters();
+                    for node in &dag.nodes {
+                        if let crate::vector::VNode::Apply(t, _) = node {
+                            assert!(read.contains(t), "{base:?} {} {t:?}", k.name);
+                        }
                     }
                     if k.name == "tau_general" {
                         let canonical = {

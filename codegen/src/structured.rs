@@ -3,22 +3,27 @@
 //! The canonical form of a dynamics equation is a polynomial in which every product of sums is
 //! multiplied out: eq24's p_O × d̃²p_O is 1642 terms, where the structure is one cross product of
 //! two vectors, each a short polynomial. Here the equation's arena expression is lowered as
-//! written (sums stay sums, cross products and scalar multiples stay operations on vectors), down
-//! to the nodes that only an expansion gives a value (local derivatives, sums over the elements
-//! of one body, tensors applied, dot products). Those are expanded by the engine and factored as
-//! any canonical form is. A sum over bodies is lowered through the form the engine expands it by
-//! (the parts free of the element and linear in it summed once, [`Arena::resolve`]).
+//! written (sums stay sums, cross products and scalar multiples stay operations on vectors).
+//! Local derivatives are taken by the chain's structure (`structured/derivatives.rs`), and what
+//! only an expansion gives a value (sums over the elements of one body, tensors applied, dot
+//! products, and the derivatives that module does not take) is expanded by the engine, in the
+//! flattened tree where it applies (`structured/flattened.rs`), and factored as any canonical
+//! form is. A sum over bodies is lowered through the form the engine expands it by (the parts
+//! free of the element and linear in it summed once, [`Arena::resolve`]).
 //!
-//! A mode acts on each expanded part. Its zero assumptions are a homomorphism of the polynomials,
-//! so they commute with the sums and products between the parts. Its truncation by degree in the
-//! small letters is carried by grading: every value is lowered as its parts of each degree below
-//! the truncation's, a product of parts of degrees i and j is a part of degree i + j, and what
-//! would reach the truncation's degree is never formed. Degrees only add in a product, and every
-//! derivative (which lowers a degree) is inside an expanded part, so this is the truncation of
-//! the whole expansion. The `_with_neglected` companions keep the canonical program.
-//! Whether the structured or the canonical program is emitted is decided by their op counts
-//! ([`crate::Kernel::program_of`]); the two are equal as polynomials, which
-//! [`crate::vector::VDag::expand`] checks in the tests by expanding the DAG back.
+//! A mode acts on each expanded part and on each letter a derivative is taken of. Its zero
+//! assumptions are a homomorphism of the polynomials, so they commute with the sums and products
+//! between the parts. Its truncation by degree in the small letters is carried by grading: every
+//! value is lowered as its parts of each degree below the truncation's, a product of parts of
+//! degrees i and j is a part of degree i + j, and what would reach the truncation's degree is
+//! never formed. Degrees only add in a product, and every derivative (which lowers a degree) is
+//! taken of a letter or a linear form, or inside an expanded part, never of a truncated value,
+//! so this is the truncation of the whole expansion. The `_with_neglected` companions keep the
+//! canonical program. Whether the structured or the canonical program is emitted is decided by
+//! their op counts ([`crate::Kernel::program_of`]); the two are the same vector, which
+//! [`crate::vector::VDag::expand`] checks in the tests by expanding the DAG back (to the same
+//! polynomial, or to one with the same components where the canonical basis leaves Jacobi's
+//! identity on four-letter words unrewritten).
 //!
 //! [`Arena::resolve`]: dtilde_symbolic::Arena::resolve
 
@@ -73,7 +78,12 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
     for &l in &letters {
         let _ = out.add_scaled(&VPoly::letter(l), &Q::one(), &lim);
     }
-    if let Some(&l) = letters.first() {
+    // A plain vector atom (an applied letter's own, where the first letter is one) to carry
+    // the monomials and the tensors read.
+    let plain = letters
+        .first()
+        .map(|l| l.application().map_or(*l, |(_, v)| v));
+    if let Some(l) = plain {
         // A tensor applied to a node reads the tensor (and the node's letters).
         for t in tensors {
             if let Some(a) = dtilde_symbolic::symbols::Letter::applied(t, l) {
@@ -368,7 +378,8 @@ mod tests {
     }
 
     /// Every lowering of the paper's equations, by each grouping and in either tree, is the
-    /// canonical form exactly; the dynamics use the flattened tree's expansions.
+    /// canonical form (as a polynomial or component by component); the dynamics use the
+    /// flattened tree's expansions.
     #[test]
     fn every_grouping_and_tree_expands_back_on_the_paper() {
         let model = Model::paper();
@@ -454,6 +465,35 @@ mod tests {
                 "eq32_limited"
             ]
         );
+    }
+
+    /// What a DAG reads names every tensor it applies, also where the first letter it reaches is
+    /// itself an applied tensor (a part expanded in the model's own tree beside one of the
+    /// flattened tree's).
+    #[test]
+    fn live_reads_name_every_tensor_applied_to_a_node() {
+        use dtilde_symbolic::poly::VPoly;
+        use dtilde_symbolic::symbols::{Letter, TensorId, TensorLetter, VectorId};
+        let (a, b) = (
+            Letter::new(VectorId(0), false, 0),
+            Letter::new(VectorId(1), false, 0),
+        );
+        let (i, j) = (
+            TensorLetter::new(TensorId(0), 0),
+            TensorLetter::new(TensorId(1), 0),
+        );
+        let mut dag = VDag::new(true);
+        let x = dag.build(&VPoly::letter(Letter::applied(i, a).unwrap()), true);
+        let subst = std::collections::HashMap::from([(b, x)]);
+        let y = dag.build_substituted(&VPoly::letter(Letter::applied(j, b).unwrap()), subst);
+        assert!(matches!(dag.nodes[y.0 as usize], VNode::Apply(t, v) if t == j && v == x));
+        let root = dag.lin(vec![
+            (num_traits::One::one(), x),
+            (num_traits::One::one(), y),
+        ]);
+        let reads = super::live_reads(&dag, &[root]);
+        let tensors: Vec<_> = reads.tensor_letters().into_iter().collect();
+        assert_eq!(tensors, [i, j]);
     }
 
     /// A mode that zeroes a mass of a reciprocal, or counts one as small, acts on the canonical

@@ -183,7 +183,8 @@ impl Lowering<'_> {
             if matches!(t.word.as_slice(), [.., a, b] if a == b) {
                 continue;
             }
-            *terms.entry(t).or_default() += *q;
+            let sum = terms.entry(t).or_default();
+            *sum = num_traits::CheckedAdd::checked_add(&*sum, q)?;
         }
         let mut parts = vec![VPoly::zero(); self.degrees()];
         for (term, q) in &terms {
