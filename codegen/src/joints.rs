@@ -151,9 +151,9 @@ impl<'m> JointKernel<'m> {
     /// `tau` and `bias` lowered by the model's structure ([`crate::structured`]), one root per
     /// entry, with the forms the lowering read (whose letters the coordinates must give); `None`
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
-    /// lowering reads a state input the kernel's forms do not.
-    /// Of the lowerings by each [`Grouping`](crate::structured::Grouping), the one whose
-    /// program has the fewest operations.
+    /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
+    /// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest
+    /// operations.
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         if !matches!(self.quantity, "tau" | "bias") {

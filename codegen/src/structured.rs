@@ -218,12 +218,8 @@ impl<'m> Lowering<'m> {
             }
             Node::Cross(a, b) => {
                 let (a, b) = (self.graded(dag, a)?, self.graded(dag, b)?);
-                for (i, x) in a.iter().enumerate() {
-                    for (j, y) in b.iter().enumerate().take(n - i) {
-                        if let (Some(x), Some(y)) = (x, y) {
-                            by[i + j].push((Q::one(), dag.cross(*x, *y)));
-                        }
-                    }
+                for (d, v) in self.cross(dag, &a, &b).into_iter().enumerate() {
+                    by[d].extend(v.map(|v| (Q::one(), v)));
                 }
             }
             Node::Mul(s, x) if self.model.arena.kind(x) == Kind::Vector => match self.scalar(s)? {

@@ -371,7 +371,7 @@ impl Lowering<'_> {
     }
 
     /// `a × b` of graded values, below the truncation's degree.
-    fn cross(&mut self, dag: &mut VDag, a: &Graded, b: &Graded) -> Graded {
+    pub(super) fn cross(&mut self, dag: &mut VDag, a: &Graded, b: &Graded) -> Graded {
         let n = self.degrees();
         let mut by: Vec<Vec<(Q, VId)>> = vec![Vec::new(); n];
         for (i, x) in a.iter().enumerate() {
