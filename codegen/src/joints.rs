@@ -160,15 +160,24 @@ impl<'m> JointKernel<'m> {
             return None;
         }
         let flat = crate::structured::Flat::new(&self.model.symbols);
-        crate::structured::Grouping::ALL
+        let ops = |(reads, dag, roots): &(Vec<VPoly>, VDag, Vec<crate::vector::VId>)| {
+            let reads: Vec<&VPoly> = reads.iter().collect();
+            let (p, outs) = self.assemble(Options::OPTIMISED, &reads, dag, roots);
+            let c = p.count(&outs);
+            c.mul + c.add + c.neg + c.trig
+        };
+        let best = crate::structured::Grouping::ALL
             .into_iter()
             .filter_map(|g| self.structured_by(g, flat.as_ref()))
-            .min_by_key(|(reads, dag, roots)| {
-                let reads: Vec<&VPoly> = reads.iter().collect();
-                let (p, outs) = self.assemble(Options::OPTIMISED, &reads, dag, roots);
-                let c = p.count(&outs);
-                c.mul + c.add + c.neg + c.trig
-            })
+            .min_by_key(ops)?;
+        // The same DAG with its sums collected by shared operands, where that is smaller.
+        let (dag, roots) = best.1.distributed(&best.2);
+        let distributed = (best.0.clone(), dag, roots);
+        Some(if ops(&distributed) < ops(&best) {
+            distributed
+        } else {
+            best
+        })
     }
 
     /// `tau` or `bias` lowered with one grouping of the derivatives.
@@ -583,7 +592,9 @@ mod tests {
 
     /// The structured `tau` and `bias` of the 7-joint arm on every base, expanded back from their
     /// DAGs, are their joint-letter forms exactly, entry by entry; and `tau_general` is emitted
-    /// from its structured program, with fewer operations.
+    /// from its structured program, with fewer operations. The arm's flange is on a fixed joint:
+    /// a frame with no angular velocity of its own inside the flattened tree, whose new letter
+    /// has link7's value.
     #[test]
     fn structured_joint_kernels_expand_back_to_their_forms() {
         let urdf = include_str!("../../tests/fixtures/urdf/arm7.urdf");
@@ -611,7 +622,14 @@ mod tests {
                     // coordinates rotate each one.
                     let read = reads[0].tensor_letters();
                     for node in &dag.nodes {
-                        if let crate::vector::VNode::Apply(t, _) = node {
+                        let applied = match node {
+                            crate::vector::VNode::Apply(t, _) => vec![*t],
+                            crate::vector::VNode::ApplySum(ts, _) => {
+                                ts.iter().map(|(_, t)| *t).collect()
+                            }
+                            _ => Vec::new(),
+                        };
+                        for t in &applied {
                             assert!(read.contains(t), "{base:?} {} {t:?}", k.name);
                         }
                     }

@@ -382,14 +382,25 @@ fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
 
 /// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
 /// scalar the lowering reads is an input of the canonical kernel: of the lowerings by each
-/// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest operations.
+/// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest operations,
+/// with its sums collected by shared operands ([`VDag::distributed`]) where that has fewer.
 fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {
     use crate::structured::{Flat, Grouping, Lowering};
     let eq = model.equation(equation).ok()?;
     let mode = model.mode(mode).ok()?;
     let flat = Flat::new(&model.symbols);
     let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
-    Grouping::ALL
+    let ops = |(dag, root): &(VDag, VId)| {
+        total(&program(
+            dag,
+            &[*root],
+            true,
+            true,
+            recip_masses(model),
+            None,
+        ))
+    };
+    let best = Grouping::ALL
         .into_iter()
         .filter_map(|grouping| {
             let mut lowering = Lowering::new(model, mode, flat.as_ref(), grouping)?;
@@ -400,16 +411,15 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
             let covered = read.iter().all(|i| kinds.contains(&i.kind));
             covered.then_some((dag, root))
         })
-        .min_by_key(|(dag, root)| {
-            total(&program(
-                dag,
-                &[*root],
-                true,
-                true,
-                recip_masses(model),
-                None,
-            ))
-        })
+        .min_by_key(ops)?;
+    // The same DAG with its sums collected by shared operands, where that is smaller.
+    let (dag, roots) = best.0.distributed(&[best.1]);
+    let distributed = (dag, roots[0]);
+    Some(if ops(&distributed) < ops(&best) {
+        distributed
+    } else {
+        best
+    })
 }
 
 /// The masses each reciprocal of a model sums, by index.

@@ -326,6 +326,27 @@ impl SDag {
         })
     }
 
+    /// `(Σ q T) v`: the symmetric sum's six entries, then its rows dotted with `v`.
+    fn apply_sum(&mut self, tensors: &[(Q, TensorLetter)], v: [SId; 3]) -> [SId; 3] {
+        let entry = |s: &mut Self, i: u8, j: u8| {
+            let items: Vec<(Q, SId)> = tensors
+                .iter()
+                .map(|(q, t)| (*q, s.tensor(*t, i, j)))
+                .collect();
+            s.linear(&items, false)
+        };
+        let mut m = [[None::<SId>; 3]; 3];
+        for i in 0u8..3 {
+            for j in i..3 {
+                let e = entry(self, i, j);
+                m[i as usize][j as usize] = Some(e);
+                m[j as usize][i as usize] = Some(e);
+            }
+        }
+        let m = m.map(|row| row.map(|e| e.expect("every entry")));
+        [0, 1, 2].map(|i| self.dot(m[i], v))
+    }
+
     fn tensor(&mut self, t: TensorLetter, i: u8, j: u8) -> SId {
         if let Some(m) = self.bound.tensors.get(&t) {
             return m[i as usize][j as usize];
@@ -406,6 +427,7 @@ impl SDag {
                     [0, 1, 2].map(|i| self.mul(s, v[i]))
                 }
                 VNode::Apply(t, v) => self.apply(*t, out[v.0 as usize]),
+                VNode::ApplySum(tensors, v) => self.apply_sum(tensors, out[v.0 as usize]),
             };
             out.push(v);
         }

@@ -71,6 +71,10 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
                 tensors.push(*t);
                 stack.push(*x);
             }
+            VNode::ApplySum(ts, x) => {
+                tensors.extend(ts.iter().map(|(_, t)| *t));
+                stack.push(*x);
+            }
         }
     }
     let lim = dtilde_symbolic::poly::Limits::default();
@@ -356,18 +360,29 @@ mod tests {
                 let mut lowering = Lowering::new(model, m, flat, g).expect("a lowering");
                 let mut dag = VDag::new(true);
                 let root = lowering.lower(&mut dag, e.expr).expect("lowered");
-                let back = dag.expand(root, &lim).unwrap();
-                let back =
-                    dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim).unwrap();
-                // The canonical basis does not rewrite every identity of words of four letters
-                // (Jacobi's among them), so a lowering may expand to another polynomial of the
-                // same vector: compared then component by component.
-                assert!(
-                    back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
-                    "{eq} {mode} {g:?} flat: {}",
-                    flat.is_some()
+                // The lowering as it is and with its sums collected by shared operands.
+                let (distributed, roots) = dag.distributed(&[root]);
+                for (dag, root, how) in [
+                    (&dag, root, "as lowered"),
+                    (&distributed, roots[0], "distributed"),
+                ] {
+                    let back = dag.expand(root, &lim).unwrap();
+                    let back = dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim)
+                        .unwrap();
+                    // The canonical basis does not rewrite every identity of words of four
+                    // letters (Jacobi's among them), so a lowering may expand to another
+                    // polynomial of the same vector: compared then component by component.
+                    assert!(
+                        back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
+                        "{eq} {mode} {g:?} {how} flat: {}",
+                        flat.is_some()
+                    );
+                }
+                applied += usize::from(
+                    dag.nodes
+                        .iter()
+                        .any(|n| matches!(n, VNode::Apply(..) | VNode::ApplySum(..))),
                 );
-                applied += usize::from(dag.nodes.iter().any(|n| matches!(n, VNode::Apply(..))));
             }
         }
         applied
@@ -421,6 +436,28 @@ mod tests {
                     assert!(applied > 0, "{eq} {mode}");
                 }
             }
+        }
+    }
+
+    /// The same with tensors applied explicitly (`T * v`): to a computed vector, to a letter's
+    /// derivative, under a derivative in the root and in a moving frame, and to a second
+    /// derivative of a moving vector.
+    #[test]
+    fn every_grouping_and_tree_expands_back_with_applied_tensors() {
+        let model = Model::parse(
+            "frame A; frame 0 in A turns Omega; frame 1 in 0 turns w1; frame 2 in 1 turns w2;
+             frame 4 in 0 turns w4;
+             vector a fixed in 2; vector b moves in 4; vector c fixed in 1;
+             tensor I_1 fixed in 2; tensor I_2 moves in 4;
+             mode still { zero w1; fixed b; }
+             mode slow { small Omega, w1, w4 degree 2; }
+             derive applied = I_1 * (w1 ^ a) + d[A](I_2 * w4) + I_1 * d[0](w1)
+                 + I_2 * dd[A](b) + d[1](I_1 * (w2 ^ c));",
+        )
+        .unwrap();
+        for mode in ["general", "still", "slow"] {
+            let applied = every_lowering_expands_back(&model, "applied", mode);
+            assert!(applied > 0, "{mode}");
         }
     }
 

@@ -12,6 +12,8 @@ use dtilde_symbolic::symbols::{Letter, TensorLetter};
 use num_traits::One;
 use std::collections::{BTreeMap, HashMap};
 
+mod distribute;
+
 /// A node of the vector DAG.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VId(pub u32);
@@ -33,6 +35,10 @@ pub enum VNode {
     /// A tensor atom applied to a vector node (where a letter stands for a value the DAG
     /// computes: [`VDag::build_substituted`]).
     Apply(TensorLetter, VId),
+    /// `(Σ q T) v`: tensors applied to the same vector node, summed entry by entry first and
+    /// applied once (the bodies of a rigid assembly, each tensor applied to their common angular
+    /// velocity). Items sorted, at least two; made by [`VDag::distributed`].
+    ApplySum(Vec<(Q, TensorLetter)>, VId),
 }
 
 /// The vector DAG; with `intern` equal nodes are one node (vector-level CSE).
@@ -55,7 +61,7 @@ impl VDag {
         }
     }
 
-    fn add(&mut self, node: VNode) -> VId {
+    pub(crate) fn add(&mut self, node: VNode) -> VId {
         if self.intern {
             if let Some(&id) = self.memo.get(&node) {
                 return id;
@@ -269,6 +275,17 @@ impl VDag {
                     at(v).scale(&s, limits)?
                 }
                 VNode::Apply(t, v) => dtilde_symbolic::tensor::apply(*t, at(v), limits)?,
+                VNode::ApplySum(tensors, v) => {
+                    let mut acc = VPoly::zero();
+                    for (q, t) in tensors {
+                        acc.add_scaled(
+                            &dtilde_symbolic::tensor::apply(*t, at(v), limits)?,
+                            q,
+                            limits,
+                        )?;
+                    }
+                    acc
+                }
             };
             values.push(value);
         }

@@ -258,14 +258,14 @@ fn form(r: &Renderer<'_>, lhs: Option<&str>, items: &[String]) -> String {
 }
 
 /// The term and operation counts.
-fn counts(terms: usize, neglected: usize, optimised: OpCount, naive: OpCount) -> String {
+fn counts(terms: usize, neglected: usize, emitted: OpCount, naive: OpCount) -> String {
     let ops = |c: OpCount| format!("<td>{}</td><td>{}</td><td>{}</td>", c.mul, c.add, c.neg);
     format!(
         "<table class=\"counts\">\n\
          <tr><th>terms</th><th>neglected</th><th>kernel</th><th>mul</th><th>add</th><th>neg</th></tr>\n\
-         <tr><td rowspan=\"2\">{terms}</td><td rowspan=\"2\">{neglected}</td><td>optimised</td>{}</tr>\n\
+         <tr><td rowspan=\"2\">{terms}</td><td rowspan=\"2\">{neglected}</td><td>emitted</td>{}</tr>\n\
          <tr><td>naive</td>{}</tr>\n</table>\n",
-        ops(optimised),
+        ops(emitted),
         ops(naive)
     )
 }

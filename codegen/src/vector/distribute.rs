@@ -1,0 +1,265 @@
+//! The distributive law across a finished DAG.
+//!
+//! A structured lowering writes a sum part by part: one body's moment I₁ α + Ω × (I₁ Ω), then the
+//! next body's. Where those parts share an operand, [`VDag::distributed`] collects them into one
+//! sum, so that the shared operand is used once:
+//!
+//! - Σ qₖ a × bₖ = a × (Σ qₖ bₖ), and Σ qₖ aₖ × b = (Σ qₖ aₖ) × b;
+//! - Σ qₖ Tₖ v = (Σ qₖ Tₖ) v, the tensors summed entry by entry ([`VNode::ApplySum`]);
+//! - a sum inside a sum is one sum.
+//!
+//! Only a node that nothing else uses is taken apart, so that nothing is computed twice; each
+//! rule is exact (the cross product is bilinear, applying a tensor linear), which the tests show
+//! by expanding the DAG back.
+
+use super::{VDag, VId, VNode};
+use dtilde_symbolic::poly::Q;
+use dtilde_symbolic::symbols::TensorLetter;
+use num_traits::{CheckedAdd, CheckedMul, One, Zero};
+use std::collections::BTreeMap;
+
+impl VDag {
+    /// The DAG of `roots` with the distributive law applied across its sums, and the new roots.
+    pub fn distributed(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
+        let uses = self.uses(roots);
+        let mut d = Distributor {
+            old: self,
+            uses: &uses,
+            new: VDag::new(true),
+            map: vec![None; self.nodes.len()],
+        };
+        let roots = roots.iter().map(|r| d.node(*r)).collect();
+        (d.new, roots)
+    }
+
+    /// How many times each node is an operand of a node `roots` reach, or a root.
+    fn uses(&self, roots: &[VId]) -> Vec<u32> {
+        let mut uses = vec![0u32; self.nodes.len()];
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack = roots.to_vec();
+        for r in roots {
+            uses[r.0 as usize] += 1;
+        }
+        while let Some(v) = stack.pop() {
+            if std::mem::replace(&mut seen[v.0 as usize], true) {
+                continue;
+            }
+            let children: Vec<VId> = match &self.nodes[v.0 as usize] {
+                VNode::Input(_) => Vec::new(),
+                VNode::Cross(a, b) => vec![*a, *b],
+                VNode::Lin(items) => items.iter().map(|(_, x)| *x).collect(),
+                VNode::Scaled(_, x)
+                | VNode::Poly(_, x)
+                | VNode::Apply(_, x)
+                | VNode::ApplySum(_, x) => vec![*x],
+            };
+            for c in children {
+                uses[c.0 as usize] += 1;
+                stack.push(c);
+            }
+        }
+        uses
+    }
+}
+
+struct Distributor<'a> {
+    old: &'a VDag,
+    uses: &'a [u32],
+    new: VDag,
+    /// Each old node's new node, once made.
+    map: Vec<Option<VId>>,
+}
+
+/// How a term of a sum is collected with others.
+#[derive(PartialEq, Eq, PartialOrd, Ord)]
+enum Key {
+    /// `a × _`, by the old left operand.
+    Left(VId),
+    /// `_ × b`, by the old right operand.
+    Right(VId),
+    /// A tensor applied to the old node.
+    Applied(VId),
+}
+
+impl Distributor<'_> {
+    fn once(&self, x: VId) -> bool {
+        self.uses[x.0 as usize] == 1
+    }
+
+    /// The new node of old node `x`.
+    fn node(&mut self, x: VId) -> VId {
+        if let Some(v) = self.map[x.0 as usize] {
+            return v;
+        }
+        let v = match &self.old.nodes[x.0 as usize] {
+            VNode::Input(l) => self.new.add(VNode::Input(*l)),
+            VNode::Cross(a, b) => {
+                let (a, b) = (self.node(*a), self.node(*b));
+                self.new.cross(a, b)
+            }
+            VNode::Lin(items) => self.sum(items.clone()),
+            VNode::Scaled(f, y) => {
+                let y = self.node(*y);
+                self.new.scaled(f.clone(), y)
+            }
+            VNode::Poly(ms, y) => {
+                let y = self.node(*y);
+                self.new.add(VNode::Poly(ms.clone(), y))
+            }
+            VNode::Apply(t, y) => {
+                let y = self.node(*y);
+                self.new.add(VNode::Apply(*t, y))
+            }
+            VNode::ApplySum(ts, y) => {
+                let y = self.node(*y);
+                self.new.add(VNode::ApplySum(ts.clone(), y))
+            }
+        };
+        self.map[x.0 as usize] = Some(v);
+        v
+    }
+
+    /// `items` (old nodes) with the sums used only here spliced in; an item whose coefficient
+    /// would overflow stays as it is.
+    fn flatten(&self, items: Vec<(Q, VId)>, out: &mut Vec<(Q, VId)>) {
+        for (q, x) in items {
+            match &self.old.nodes[x.0 as usize] {
+                VNode::Lin(inner) if self.once(x) => {
+                    let scaled: Option<Vec<(Q, VId)>> = inner
+                        .iter()
+                        .map(|(p, y)| q.checked_mul(p).map(|c| (c, *y)))
+                        .collect();
+                    match scaled {
+                        Some(s) => self.flatten(s, out),
+                        None => out.push((q, x)),
+                    }
+                }
+                _ => out.push((q, x)),
+            }
+        }
+    }
+
+    /// The new node of the old sum `items`, its terms collected by shared operands.
+    fn sum(&mut self, items: Vec<(Q, VId)>) -> VId {
+        let mut flat = Vec::new();
+        self.flatten(items, &mut flat);
+        // Group the terms used only here: cross products by their left operand, then those left
+        // alone by their right operand; applied tensors by what they are applied to.
+        let mut groups: BTreeMap<Key, Vec<(Q, VId)>> = BTreeMap::new();
+        let mut rest = Vec::new();
+        for (q, x) in flat {
+            match &self.old.nodes[x.0 as usize] {
+                VNode::Cross(a, _) if self.once(x) => {
+                    groups.entry(Key::Left(*a)).or_default().push((q, x))
+                }
+                VNode::Apply(_, v) | VNode::ApplySum(_, v) if self.once(x) => {
+                    groups.entry(Key::Applied(*v)).or_default().push((q, x))
+                }
+                _ => rest.push((q, x)),
+            }
+        }
+        let lone: Vec<Key> = groups
+            .iter()
+            .filter(|(k, g)| matches!(k, Key::Left(_)) && g.len() == 1)
+            .map(|(k, _)| match k {
+                Key::Left(a) => Key::Left(*a),
+                _ => unreachable!(),
+            })
+            .collect();
+        for k in lone {
+            let (q, x) = groups.remove(&k).expect("a lone group").remove(0);
+            let VNode::Cross(_, b) = self.old.nodes[x.0 as usize] else {
+                unreachable!("grouped as a cross product")
+            };
+            groups.entry(Key::Right(b)).or_default().push((q, x));
+        }
+        let mut terms = Vec::new();
+        for (key, group) in groups {
+            if group.len() == 1 {
+                let (q, x) = group[0];
+                terms.push((q, self.node(x)));
+                continue;
+            }
+            let node = match key {
+                Key::Left(a) => {
+                    let rights = group
+                        .iter()
+                        .map(|(q, x)| (*q, self.operand(*x, 1)))
+                        .collect();
+                    let (a, b) = (self.node(a), self.sum(rights));
+                    self.new.cross(a, b)
+                }
+                Key::Right(b) => {
+                    let lefts = group
+                        .iter()
+                        .map(|(q, x)| (*q, self.operand(*x, 0)))
+                        .collect();
+                    let (a, b) = (self.sum(lefts), self.node(b));
+                    self.new.cross(a, b)
+                }
+                Key::Applied(v) => match self.tensor_sum(&group) {
+                    Some(ts) if ts.is_empty() => continue,
+                    Some(ts) if ts.len() == 1 => {
+                        let v = self.node(v);
+                        let (q, t) = ts[0];
+                        let x = self.new.add(VNode::Apply(t, v));
+                        terms.push((q, x));
+                        continue;
+                    }
+                    Some(ts) => {
+                        let v = self.node(v);
+                        self.new.add(VNode::ApplySum(ts, v))
+                    }
+                    None => {
+                        for (q, x) in group {
+                            let x = self.node(x);
+                            terms.push((q, x));
+                        }
+                        continue;
+                    }
+                },
+            };
+            terms.push((Q::one(), node));
+        }
+        for (q, x) in rest {
+            let x = self.node(x);
+            terms.push((q, x));
+        }
+        self.new.lin(terms)
+    }
+
+    /// Operand `i` (0 left, 1 right) of the old cross product `x`.
+    fn operand(&self, x: VId, i: usize) -> VId {
+        match self.old.nodes[x.0 as usize] {
+            VNode::Cross(a, b) => [a, b][i],
+            _ => unreachable!("grouped as a cross product"),
+        }
+    }
+
+    /// Σ q T over the tensors `group`'s items apply, equal tensors collected, zeros dropped;
+    /// `None` on an overflow.
+    fn tensor_sum(&self, group: &[(Q, VId)]) -> Option<Vec<(Q, TensorLetter)>> {
+        let mut sum: BTreeMap<TensorLetter, Q> = BTreeMap::new();
+        for (q, x) in group {
+            let one;
+            let tensors = match &self.old.nodes[x.0 as usize] {
+                VNode::Apply(t, _) => {
+                    one = [(Q::one(), *t)];
+                    &one[..]
+                }
+                VNode::ApplySum(ts, _) => &ts[..],
+                _ => unreachable!("grouped as an applied tensor"),
+            };
+            for (p, t) in tensors {
+                let c = sum.entry(*t).or_insert_with(Q::zero);
+                *c = c.checked_add(&q.checked_mul(p)?)?;
+            }
+        }
+        Some(
+            sum.into_iter()
+                .filter(|(_, q)| !q.is_zero())
+                .map(|(t, q)| (q, t))
+                .collect(),
+        )
+    }
+}
