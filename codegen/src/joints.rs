@@ -153,7 +153,8 @@ impl<'m> JointKernel<'m> {
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
     /// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest
-    /// operations.
+    /// operations, with its sums collected by shared operands
+    /// ([`VDag::distributed`](crate::vector::VDag::distributed)) where that has fewer.
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         if !matches!(self.quantity, "tau" | "bias") {

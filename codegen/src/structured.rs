@@ -378,11 +378,8 @@ mod tests {
                         flat.is_some()
                     );
                 }
-                applied += usize::from(
-                    dag.nodes
-                        .iter()
-                        .any(|n| matches!(n, VNode::Apply(..) | VNode::ApplySum(..))),
-                );
+                // As lowered (the distributed DAG only regroups these).
+                applied += usize::from(dag.nodes.iter().any(|n| matches!(n, VNode::Apply(..))));
             }
         }
         applied

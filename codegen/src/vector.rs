@@ -37,7 +37,7 @@ pub enum VNode {
     Apply(TensorLetter, VId),
     /// `(Σ q T) v`: tensors applied to the same vector node, summed entry by entry first and
     /// applied once (the bodies of a rigid assembly, each tensor applied to their common angular
-    /// velocity). Items sorted, at least two; made by [`VDag::distributed`].
+    /// velocity). At least two, sorted by tensor; made by [`VDag::distributed`].
     ApplySum(Vec<(Q, TensorLetter)>, VId),
 }
 

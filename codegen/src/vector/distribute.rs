@@ -263,3 +263,102 @@ impl Distributor<'_> {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{VDag, VId, VNode};
+    use crate::scalar::{program, SOp};
+    use dtilde_symbolic::poly::{Limits, Q};
+    use dtilde_symbolic::symbols::{Letter, TensorId, TensorLetter, VectorId};
+
+    /// The program's outputs with every vector component, tensor entry and scalar a value in
+    /// [-1, 1] fixed by which input it is (the same in either program).
+    fn evaluate(dag: &VDag, root: VId) -> [f64; 3] {
+        let (p, outs) = program(dag, &[root], true, true, Vec::new(), None);
+        // A value in [-1, 1] that depends only on which input it is.
+        let draw = |op: &SOp| {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            op.hash(&mut h);
+            (h.finish() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let q = |q: &Q| *q.numer() as f64 / *q.denom() as f64;
+        let mut v: Vec<f64> = Vec::with_capacity(p.ops.len());
+        for op in &p.ops {
+            let at = |s: &crate::scalar::SId| v[s.0 as usize];
+            let x = match op {
+                SOp::Component(..) | SOp::TensorComponent(..) | SOp::Scalar(_) => draw(op),
+                SOp::Const(c) => q(c),
+                SOp::Add(a, b) => at(a) + at(b),
+                SOp::Sub(a, b) => at(a) - at(b),
+                SOp::Mul(a, b) => at(a) * at(b),
+                SOp::Div(a, b) => at(a) / at(b),
+                SOp::Neg(a) => -at(a),
+                other => unreachable!("not in this test's DAGs: {other:?}"),
+            };
+            v.push(x);
+        }
+        outs[0].map(|s| v[s.0 as usize])
+    }
+
+    /// Sums of tensors applied to one vector, of cross products sharing an operand, and of sums,
+    /// distributed: the same polynomial (expanded back) and the same numbers (the scalar
+    /// programs, which sum the tensors' entries before they are applied, evaluated).
+    #[test]
+    fn distributed_dags_compute_the_same_vector() {
+        let lim = Limits::default();
+        let (a, b) = (
+            Letter::new(VectorId(0), false, 0),
+            Letter::new(VectorId(1), false, 0),
+        );
+        let t = |k: u32| TensorLetter::new(TensorId(k), 0);
+        for intern in [true, false] {
+            let mut dag = VDag::new(intern);
+            let (xa, xb) = (dag.add(VNode::Input(a)), dag.add(VNode::Input(b)));
+            let t0a = dag.add(VNode::Apply(t(0), xa));
+            let t1a = dag.add(VNode::Apply(t(1), xa));
+            let t2a = dag.add(VNode::Apply(t(2), xa));
+            // Not interned, one tensor applied twice is two nodes, which collect into that
+            // tensor alone with the coefficients summed (3 + 1); interned, it is one node used
+            // twice, which stays.
+            let t5a = dag.add(VNode::Apply(t(5), xa));
+            let t5a_again = dag.add(VNode::Apply(t(5), xa));
+            let b_t2a = dag.cross(xb, t2a);
+            let b_a = dag.cross(xb, xa);
+            let t5a_b = dag.cross(t5a, xb);
+            let t5a_again_b = dag.cross(t5a_again, xb);
+            let a_b = dag.cross(xa, xb);
+            let inner = dag.lin(vec![
+                (Q::from(3), t5a_b),
+                (Q::from(1), t5a_again_b),
+                (Q::from(-1), a_b),
+            ]);
+            let root = dag.lin(vec![
+                (Q::from(2), t0a),
+                (Q::from(-3), t1a),
+                (Q::new(1, 2), b_t2a),
+                (Q::from(5), b_a),
+                (Q::from(2), inner),
+            ]);
+            let (d, roots) = dag.distributed(&[root]);
+            assert_eq!(
+                d.expand(roots[0], &lim).unwrap(),
+                dag.expand(root, &lim).unwrap(),
+                "intern: {intern}"
+            );
+            let sums = d
+                .nodes
+                .iter()
+                .filter(|n| matches!(n, VNode::ApplySum(..)))
+                .count();
+            assert_eq!(sums, 1, "intern: {intern}");
+            let (want, got) = (evaluate(&dag, root), evaluate(&d, roots[0]));
+            for i in 0..3 {
+                assert!(
+                    (want[i] - got[i]).abs() < 1e-12,
+                    "intern: {intern}: {want:?} {got:?}"
+                );
+            }
+        }
+    }
+}
