@@ -1,9 +1,9 @@
 //! The kernels of a jointed model (SPEC section 9): `tau` and `bias` under every mode and the
-//! `mass_matrix`, each a function of a [`JointState`]-like struct of joint coordinates.
+//! `mass_matrix`, each a function of the emitted `JointState` struct of joint coordinates.
 //!
 //! The program of a kernel starts with the coordinates: the rotations of the link frames from
 //! the joint angles and the common-basis components of every link constant, computed by
-//! [`dtilde_symbolic::joints::coordinates`] over the scalar program itself ([`Program`]), so
+//! [`dtilde_symbolic::joints::coordinates`] over the scalar program itself (`Program`), so
 //! that the sine and cosine of each angle are taken once and the rotations of the constants fold
 //! where they are numbers. The forms are then lowered as any kernel's are, their letters bound
 //! to those components, and each entry is its axis · its form.
