@@ -170,14 +170,16 @@ impl<'m> JointKernel<'m> {
         let best = crate::structured::Grouping::ALL
             .into_iter()
             .filter_map(|g| self.structured_by(g, flat.as_ref()))
-            .min_by_key(ops)?;
+            .map(|lowered| (ops(&lowered), lowered))
+            .min_by_key(|(n, _)| *n)?;
         // The same DAG with its sums collected by shared operands, where that is smaller.
-        let (dag, roots) = best.1.distributed(&best.2);
-        let distributed = (best.0.clone(), dag, roots);
-        Some(if ops(&distributed) < ops(&best) {
+        let (n, (reads, dag, roots)) = best;
+        let (distributed, droots) = dag.distributed(&roots);
+        let distributed = (reads.clone(), distributed, droots);
+        Some(if ops(&distributed) < n {
             distributed
         } else {
-            best
+            (reads, dag, roots)
         })
     }
 

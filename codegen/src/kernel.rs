@@ -411,14 +411,16 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
             let covered = read.iter().all(|i| kinds.contains(&i.kind));
             covered.then_some((dag, root))
         })
-        .min_by_key(ops)?;
+        .map(|lowered| (ops(&lowered), lowered))
+        .min_by_key(|(n, _)| *n)?;
     // The same DAG with its sums collected by shared operands, where that is smaller.
-    let (dag, roots) = best.0.distributed(&[best.1]);
-    let distributed = (dag, roots[0]);
-    Some(if ops(&distributed) < ops(&best) {
+    let (n, (dag, root)) = best;
+    let (distributed, roots) = dag.distributed(&[root]);
+    let distributed = (distributed, roots[0]);
+    Some(if ops(&distributed) < n {
         distributed
     } else {
-        best
+        (dag, root)
     })
 }
 

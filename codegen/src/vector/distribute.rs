@@ -158,19 +158,16 @@ impl Distributor<'_> {
                 _ => rest.push((q, x)),
             }
         }
-        let lone: Vec<Key> = groups
+        let lone: Vec<VId> = groups
             .iter()
-            .filter(|(k, g)| matches!(k, Key::Left(_)) && g.len() == 1)
-            .map(|(k, _)| match k {
-                Key::Left(a) => Key::Left(*a),
-                _ => unreachable!(),
+            .filter_map(|(k, g)| match k {
+                Key::Left(a) if g.len() == 1 => Some(*a),
+                _ => None,
             })
             .collect();
-        for k in lone {
-            let (q, x) = groups.remove(&k).expect("a lone group").remove(0);
-            let VNode::Cross(_, b) = self.old.nodes[x.0 as usize] else {
-                unreachable!("grouped as a cross product")
-            };
+        for a in lone {
+            let (q, x) = groups.remove(&Key::Left(a)).expect("a lone group")[0];
+            let b = self.operand(x, 1);
             groups.entry(Key::Right(b)).or_default().push((q, x));
         }
         let mut terms = Vec::new();
@@ -181,21 +178,19 @@ impl Distributor<'_> {
                 continue;
             }
             let node = match key {
-                Key::Left(a) => {
-                    let rights = group
+                Key::Left(shared) | Key::Right(shared) => {
+                    // The operand the group's terms differ in: the right one of a left group.
+                    let other = usize::from(matches!(key, Key::Left(_)));
+                    let rest = group
                         .iter()
-                        .map(|(q, x)| (*q, self.operand(*x, 1)))
+                        .map(|(q, x)| (*q, self.operand(*x, other)))
                         .collect();
-                    let (a, b) = (self.node(a), self.sum(rights));
-                    self.new.cross(a, b)
-                }
-                Key::Right(b) => {
-                    let lefts = group
-                        .iter()
-                        .map(|(q, x)| (*q, self.operand(*x, 0)))
-                        .collect();
-                    let (a, b) = (self.sum(lefts), self.node(b));
-                    self.new.cross(a, b)
+                    let (shared, rest) = (self.node(shared), self.sum(rest));
+                    if other == 1 {
+                        self.new.cross(shared, rest)
+                    } else {
+                        self.new.cross(rest, shared)
+                    }
                 }
                 Key::Applied(v) => match self.tensor_sum(&group) {
                     Some(ts) if ts.is_empty() => continue,
