@@ -153,8 +153,8 @@ impl<'m> JointKernel<'m> {
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
     /// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest
-    /// operations, with its sums collected by shared operands
-    /// ([`VDag::distributed`](crate::vector::VDag::distributed)) where that has fewer.
+    /// operations, rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums
+    /// collected by shared operands, its parallel-axis terms as tensors) where that has fewer.
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         if !matches!(self.quantity, "tau" | "bias") {
@@ -172,12 +172,22 @@ impl<'m> JointKernel<'m> {
             .filter_map(|g| self.structured_by(g, flat.as_ref()))
             .map(|lowered| (ops(&lowered), lowered))
             .min_by_key(|(n, _)| *n)?;
-        // The same DAG with its sums collected by shared operands, where that is smaller.
+        // The same DAG rewritten (its sums collected by shared operands, its parallel-axis terms
+        // as tensors), where that is smaller.
         let (n, (reads, dag, roots)) = best;
-        let (distributed, droots) = dag.distributed(&roots);
-        let distributed = (reads.clone(), distributed, droots);
-        Some(if ops(&distributed) < n {
-            distributed
+        let rewritten = dag
+            .rewritings(
+                &roots,
+                &dtilde_symbolic::recip::factor_rules(&self.model.recips.recips),
+            )
+            .into_iter()
+            .map(|(d, r)| {
+                let d = (reads.clone(), d, r);
+                (ops(&d), d)
+            })
+            .min_by_key(|(n, _)| *n)?;
+        Some(if rewritten.0 < n {
+            rewritten.1
         } else {
             (reads, dag, roots)
         })
@@ -628,7 +638,7 @@ mod tests {
                         let applied = match node {
                             crate::vector::VNode::Apply(t, _) => vec![*t],
                             crate::vector::VNode::ApplySum(ts, _) => {
-                                ts.iter().map(|(_, t)| *t).collect()
+                                ts.atoms.iter().map(|(_, t)| *t).collect()
                             }
                             _ => Vec::new(),
                         };

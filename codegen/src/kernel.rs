@@ -383,7 +383,8 @@ fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
 /// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
 /// scalar the lowering reads is an input of the canonical kernel: of the lowerings by each
 /// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest operations,
-/// with its sums collected by shared operands ([`VDag::distributed`]) where that has fewer.
+/// rewritten ([`VDag::rewritings`]: its sums collected by shared operands, its parallel-axis terms
+/// as tensors) where that has fewer.
 fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {
     use crate::structured::{Flat, Grouping, Lowering};
     let eq = model.equation(equation).ok()?;
@@ -413,12 +414,22 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
         })
         .map(|lowered| (ops(&lowered), lowered))
         .min_by_key(|(n, _)| *n)?;
-    // The same DAG with its sums collected by shared operands, where that is smaller.
+    // The same DAG rewritten (its sums collected by shared operands, its parallel-axis terms as
+    // tensors), where that is smaller.
     let (n, (dag, root)) = best;
-    let (distributed, roots) = dag.distributed(&[root]);
-    let distributed = (distributed, roots[0]);
-    Some(if ops(&distributed) < n {
-        distributed
+    let rewritten = dag
+        .rewritings(
+            &[root],
+            &dtilde_symbolic::recip::factor_rules(&model.recips.recips),
+        )
+        .into_iter()
+        .map(|(d, roots)| {
+            let d = (d, roots[0]);
+            (ops(&d), d)
+        })
+        .min_by_key(|(n, _)| *n)?;
+    Some(if rewritten.0 < n {
+        rewritten.1
     } else {
         (dag, root)
     })

@@ -1,7 +1,7 @@
 //! The component level: the vector DAG lowered to scalar operations, with component-level CSE
 //! (interning, commutative operands ordered) and folding of ones, signs and small constants.
 
-use crate::vector::{VDag, VId, VNode};
+use crate::vector::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
 use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use num_traits::{CheckedAdd, CheckedMul, CheckedSub, One, Signed, ToPrimitive, Zero};
@@ -326,21 +326,59 @@ impl SDag {
         })
     }
 
-    /// `(Σ q T) v`: the symmetric sum's six entries, then its rows dotted with `v`.
-    fn apply_sum(&mut self, tensors: &[(Q, TensorLetter)], v: [SId; 3]) -> [SId; 3] {
-        let entry = |s: &mut Self, i: u8, j: u8| {
-            let items: Vec<(Q, SId)> = tensors
-                .iter()
-                .map(|(q, t)| (*q, s.tensor(*t, i, j)))
-                .collect();
-            s.linear(&items, false)
-        };
-        let mut m = [[None::<SId>; 3]; 3];
+    /// `(Σ q T + Σ c G(u)) v`: the symmetric sum's six entries, then its rows dotted with `v`.
+    /// A parallel-axis tensor c G(u), with w = c u, adds w_j u_j + w_k u_k to entry (i, i) and
+    /// −w_i u_j to entry (i, j): six products.
+    fn apply_sum(&mut self, ts: &TensorSum, v: [SId; 3], out: &[[SId; 3]]) -> [SId; 3] {
+        let mut entries: [[Vec<(Q, SId)>; 3]; 3] = Default::default();
         for i in 0u8..3 {
             for j in i..3 {
-                let e = entry(self, i, j);
-                m[i as usize][j as usize] = Some(e);
-                m[j as usize][i as usize] = Some(e);
+                entries[i as usize][j as usize] = ts
+                    .atoms
+                    .iter()
+                    .map(|(q, t)| (*q, self.tensor(*t, i, j)))
+                    .collect();
+            }
+        }
+        for (c, u) in &ts.grams {
+            let u = out[u.0 as usize];
+            let (q, w) = match c.as_slice() {
+                [(m, q)] if m.is_empty() => (*q, u),
+                _ => {
+                    let terms: Vec<(Q, SId)> = c
+                        .iter()
+                        .map(|(m, q)| {
+                            let x = if m.is_empty() {
+                                self.push(SOp::Const(Q::one()))
+                            } else {
+                                self.monomial(m)
+                            };
+                            (*q, x)
+                        })
+                        .collect();
+                    let s = self.linear(&terms, false);
+                    (Q::one(), [0, 1, 2].map(|i| self.mul(s, u[i])))
+                }
+            };
+            let d = [0, 1, 2].map(|i| self.mul(w[i], u[i]));
+            for i in 0..3 {
+                for j in i..3 {
+                    if i == j {
+                        let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+                        entries[i][i].extend([(q, d[a]), (q, d[b])]);
+                    } else {
+                        let p = self.mul(w[i], u[j]);
+                        entries[i][j].push((-q, p));
+                    }
+                }
+            }
+        }
+        let mut m = [[None::<SId>; 3]; 3];
+        for i in 0..3 {
+            for j in i..3 {
+                let e = self.linear(&entries[i][j], false);
+                m[i][j] = Some(e);
+                m[j][i] = Some(e);
             }
         }
         let m = m.map(|row| row.map(|e| e.expect("every entry")));
@@ -427,7 +465,7 @@ impl SDag {
                     [0, 1, 2].map(|i| self.mul(s, v[i]))
                 }
                 VNode::Apply(t, v) => self.apply(*t, out[v.0 as usize]),
-                VNode::ApplySum(tensors, v) => self.apply_sum(tensors, out[v.0 as usize]),
+                VNode::ApplySum(ts, v) => self.apply_sum(ts, out[v.0 as usize], &out),
             };
             out.push(v);
         }

@@ -72,7 +72,11 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
                 stack.push(*x);
             }
             VNode::ApplySum(ts, x) => {
-                tensors.extend(ts.iter().map(|(_, t)| *t));
+                tensors.extend(ts.atoms.iter().map(|(_, t)| *t));
+                for (c, u) in &ts.grams {
+                    monomials.extend(c.iter().map(|(m, _)| m.clone()).filter(|m| !m.is_empty()));
+                    stack.push(*u);
+                }
                 stack.push(*x);
             }
         }
@@ -360,11 +364,16 @@ mod tests {
                 let mut lowering = Lowering::new(model, m, flat, g).expect("a lowering");
                 let mut dag = VDag::new(true);
                 let root = lowering.lower(&mut dag, e.expr).expect("lowered");
-                // The lowering as it is and with its sums collected by shared operands.
-                let (distributed, roots) = dag.distributed(&[root]);
+                // The lowering as it is, with its parallel-axis terms as tensors, and each
+                // rewriting the kernels choose among.
+                let (tensors, troots) = dag.parallel_axis(&[root]);
+                let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
+                let [(distributed, roots), (both, broots)] = dag.rewritings(&[root], &rules);
                 for (dag, root, how) in [
                     (&dag, root, "as lowered"),
+                    (&tensors, troots[0], "parallel axis"),
                     (&distributed, roots[0], "distributed"),
+                    (&both, broots[0], "parallel axis, distributed"),
                 ] {
                     let back = dag.expand(root, &lim).unwrap();
                     let back = dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim)
@@ -459,7 +468,8 @@ mod tests {
     }
 
     /// Every structured lowering of the paper's kernels, expanded back from its DAG and reduced
-    /// by the reciprocals' rules, is the kernel's canonical form exactly; and the dynamics
+    /// by the reciprocals' rules, is the kernel's canonical form (exactly, or component by
+    /// component); and the dynamics
     /// kernels are emitted from it, with fewer operations.
     #[test]
     fn structured_kernels_expand_back_to_their_canonical_forms() {
@@ -473,7 +483,13 @@ mod tests {
                 let back = dag.expand(*root, &lim).unwrap();
                 let back =
                     dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim).unwrap();
-                assert_eq!(back, k.kept, "{eq} {mode}");
+                // The parallel-axis tensors write u × (Ω × (Ω × u)) as Ω × (u × (Ω × u)), another
+                // word of the canonical basis for the same vector (Jacobi's identity on four
+                // letters): compared then component by component.
+                assert!(
+                    back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
+                    "{eq} {mode}"
+                );
                 if k.is_structured() {
                     let (c, s) = (k.count(Options::OPTIMISED), k.emitted_count());
                     assert!(s.mul + s.add + s.neg < c.mul + c.add + c.neg);

@@ -9,10 +9,11 @@
 
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
 use dtilde_symbolic::symbols::{Letter, TensorLetter};
-use num_traits::One;
+use num_traits::{CheckedAdd, One, Zero};
 use std::collections::{BTreeMap, HashMap};
 
 mod distribute;
+mod parallel_axis;
 
 /// A node of the vector DAG.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -35,10 +36,39 @@ pub enum VNode {
     /// A tensor atom applied to a vector node (where a letter stands for a value the DAG
     /// computes: [`VDag::build_substituted`]).
     Apply(TensorLetter, VId),
-    /// `(Σ q T) v`: tensors applied to the same vector node, summed entry by entry first and
-    /// applied once (the bodies of a rigid assembly, each tensor applied to their common angular
-    /// velocity). At least two, sorted by tensor; made by [`VDag::distributed`].
-    ApplySum(Vec<(Q, TensorLetter)>, VId),
+    /// `(Σ q T + Σ c G(u)) v`: tensors applied to the same vector node, summed entry by entry
+    /// first and applied once (the bodies of a rigid assembly, each tensor applied to their
+    /// common angular velocity); made by [`VDag::distributed`] and [`VDag::parallel_axis`].
+    ApplySum(TensorSum, VId),
+}
+
+/// A sum of symmetric tensors: tensor atoms with rational coefficients, and the parallel-axis
+/// tensors G(u) = |u|² E − u uᵀ of vector nodes u, each times a scalar polynomial
+/// (u × (x × u) = G(u) x).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
+pub struct TensorSum {
+    /// `Σ q T`, sorted by tensor.
+    pub atoms: Vec<(Q, TensorLetter)>,
+    /// `Σ c G(u)`: each coefficient and its node `u`, sorted by node.
+    pub grams: Vec<(Coefficient, VId)>,
+}
+
+/// A scalar polynomial `Σ q · monomial`, sorted by monomial (the empty monomial is a constant).
+pub type Coefficient = Vec<(Vec<SFactor>, Q)>;
+
+impl VNode {
+    /// The nodes this one reads, in order.
+    pub fn operands(&self) -> Vec<VId> {
+        match self {
+            VNode::Input(_) => Vec::new(),
+            VNode::Cross(a, b) => vec![*a, *b],
+            VNode::Lin(items) => items.iter().map(|(_, x)| *x).collect(),
+            VNode::Scaled(_, x) | VNode::Poly(_, x) | VNode::Apply(_, x) => vec![*x],
+            VNode::ApplySum(ts, x) => std::iter::once(*x)
+                .chain(ts.grams.iter().map(|(_, u)| *u))
+                .collect(),
+        }
+    }
 }
 
 /// The vector DAG; with `intern` equal nodes are one node (vector-level CSE).
@@ -111,13 +141,26 @@ impl VDag {
         self.add(VNode::Scaled(factors, v))
     }
 
-    /// `Σ q · v`; a single item with coefficient one is the item itself.
+    /// `Σ q · v`, the items of one node collected (where their coefficients' sum does not
+    /// overflow); a single item with coefficient one is the item itself.
     pub fn lin(&mut self, mut items: Vec<(Q, VId)>) -> VId {
-        if items.len() == 1 && items[0].0.is_one() {
-            return items[0].1;
+        items.sort_by_key(|(_, v)| *v);
+        let mut merged: Vec<(Q, VId)> = Vec::with_capacity(items.len());
+        for (q, v) in items {
+            match merged.last_mut() {
+                Some((p, w)) if *w == v => match p.checked_add(&q) {
+                    Some(s) => *p = s,
+                    None => merged.push((q, v)),
+                },
+                _ => merged.push((q, v)),
+            }
         }
-        items.sort();
-        self.add(VNode::Lin(items))
+        merged.retain(|(q, _)| !q.is_zero());
+        if merged.len() == 1 && merged[0].0.is_one() {
+            return merged[0].1;
+        }
+        merged.sort();
+        self.add(VNode::Lin(merged))
     }
 
     /// The right-nested cross product of a word.
@@ -242,6 +285,22 @@ impl VDag {
 }
 
 impl VDag {
+    /// The rewritings of a finished DAG that the kernels choose among by their programs' op
+    /// counts: its sums distributed ([`VDag::distributed`]), and its parallel-axis terms written
+    /// as tensors, then distributed with the tensors' coefficients reduced by the reciprocals'
+    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]).
+    pub fn rewritings(
+        &self,
+        roots: &[VId],
+        rules: &[dtilde_symbolic::recip::Rule<SFactor>],
+    ) -> [(VDag, Vec<VId>); 2] {
+        let (tensors, troots) = self.parallel_axis(roots);
+        [
+            self.distributed(roots),
+            tensors.distributed_by(&troots, rules),
+        ]
+    }
+
     /// Node `root` expanded back into a canonical polynomial (not reduced by the reciprocals'
     /// rules): how the tests prove a program equal to the form it was made from.
     pub fn expand(
@@ -275,14 +334,22 @@ impl VDag {
                     at(v).scale(&s, limits)?
                 }
                 VNode::Apply(t, v) => dtilde_symbolic::tensor::apply(*t, at(v), limits)?,
-                VNode::ApplySum(tensors, v) => {
+                VNode::ApplySum(ts, v) => {
                     let mut acc = VPoly::zero();
-                    for (q, t) in tensors {
+                    for (q, t) in &ts.atoms {
                         acc.add_scaled(
                             &dtilde_symbolic::tensor::apply(*t, at(v), limits)?,
                             q,
                             limits,
                         )?;
+                    }
+                    for (c, u) in &ts.grams {
+                        // G(u) v = u × (v × u).
+                        let g = at(u).cross(&at(v).cross(at(u), limits)?, limits)?;
+                        let c = SPoly {
+                            terms: c.iter().cloned().collect(),
+                        };
+                        acc.add_scaled(&g.scale(&c, limits)?, &Q::one(), limits)?;
                     }
                     acc
                 }

@@ -12,8 +12,9 @@
 //! rule is exact (the cross product is bilinear, applying a tensor linear), which the tests show
 //! by expanding the DAG back.
 
-use super::{VDag, VId, VNode};
-use dtilde_symbolic::poly::Q;
+use super::{TensorSum, VDag, VId, VNode};
+use dtilde_symbolic::poly::{SFactor, Q};
+use dtilde_symbolic::recip::{reduce, Rule};
 use dtilde_symbolic::symbols::TensorLetter;
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
 use std::collections::BTreeMap;
@@ -21,10 +22,17 @@ use std::collections::BTreeMap;
 impl VDag {
     /// The DAG of `roots` with the distributive law applied across its sums, and the new roots.
     pub fn distributed(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
+        self.distributed_by(roots, &[])
+    }
+
+    /// [`VDag::distributed`], with the coefficients of the parallel-axis tensors it sums reduced
+    /// by the reciprocals' `rules` (so that M μ² − 2 μ, μ = 1 / M, is −μ).
+    pub fn distributed_by(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> (VDag, Vec<VId>) {
         let uses = self.uses(roots);
         let mut d = Distributor {
             old: self,
             uses: &uses,
+            rules,
             new: VDag::new(true),
             map: vec![None; self.nodes.len()],
         };
@@ -44,15 +52,7 @@ impl VDag {
             if std::mem::replace(&mut seen[v.0 as usize], true) {
                 continue;
             }
-            let children: Vec<VId> = match &self.nodes[v.0 as usize] {
-                VNode::Input(_) => Vec::new(),
-                VNode::Cross(a, b) => vec![*a, *b],
-                VNode::Lin(items) => items.iter().map(|(_, x)| *x).collect(),
-                VNode::Scaled(_, x)
-                | VNode::Poly(_, x)
-                | VNode::Apply(_, x)
-                | VNode::ApplySum(_, x) => vec![*x],
-            };
+            let children = self.nodes[v.0 as usize].operands();
             for c in children {
                 uses[c.0 as usize] += 1;
                 stack.push(c);
@@ -65,6 +65,7 @@ impl VDag {
 struct Distributor<'a> {
     old: &'a VDag,
     uses: &'a [u32],
+    rules: &'a [Rule<SFactor>],
     new: VDag,
     /// Each old node's new node, once made.
     map: Vec<Option<VId>>,
@@ -112,7 +113,8 @@ impl Distributor<'_> {
             }
             VNode::ApplySum(ts, y) => {
                 let y = self.node(*y);
-                self.new.add(VNode::ApplySum(ts.clone(), y))
+                let ts = self.gram_nodes(ts);
+                self.new.add(VNode::ApplySum(ts, y))
             }
         };
         self.map[x.0 as usize] = Some(v);
@@ -193,16 +195,17 @@ impl Distributor<'_> {
                     }
                 }
                 Key::Applied(v) => match self.tensor_sum(&group) {
-                    Some(ts) if ts.is_empty() => continue,
-                    Some(ts) if ts.len() == 1 => {
+                    Some(ts) if ts.atoms.is_empty() && ts.grams.is_empty() => continue,
+                    Some(ts) if ts.atoms.len() == 1 && ts.grams.is_empty() => {
                         let v = self.node(v);
-                        let (q, t) = ts[0];
+                        let (q, t) = ts.atoms[0];
                         let x = self.new.add(VNode::Apply(t, v));
                         terms.push((q, x));
                         continue;
                     }
                     Some(ts) => {
                         let v = self.node(v);
+                        let ts = self.gram_nodes(&ts);
                         self.new.add(VNode::ApplySum(ts, v))
                     }
                     None => {
@@ -231,36 +234,84 @@ impl Distributor<'_> {
         }
     }
 
-    /// Σ q T over the tensors `group`'s items apply, equal tensors collected, zeros dropped;
-    /// `None` on an overflow.
-    fn tensor_sum(&self, group: &[(Q, VId)]) -> Option<Vec<(Q, TensorLetter)>> {
-        let mut sum: BTreeMap<TensorLetter, Q> = BTreeMap::new();
+    /// Σ q T over the tensors `group`'s items apply, equal tensors collected, zeros dropped
+    /// (the parallel-axis tensors of one node too, their coefficients summed); its nodes are
+    /// still the old DAG's. `None` on an overflow.
+    fn tensor_sum(&self, group: &[(Q, VId)]) -> Option<TensorSum> {
+        let mut atoms: BTreeMap<TensorLetter, Q> = BTreeMap::new();
+        let mut grams: BTreeMap<VId, BTreeMap<Vec<SFactor>, Q>> = BTreeMap::new();
         for (q, x) in group {
             let one;
-            let tensors = match &self.old.nodes[x.0 as usize] {
+            let ts = match &self.old.nodes[x.0 as usize] {
                 VNode::Apply(t, _) => {
-                    one = [(Q::one(), *t)];
-                    &one[..]
+                    one = TensorSum {
+                        atoms: vec![(Q::one(), *t)],
+                        grams: Vec::new(),
+                    };
+                    &one
                 }
-                VNode::ApplySum(ts, _) => &ts[..],
+                VNode::ApplySum(ts, _) => ts,
                 _ => unreachable!("grouped as an applied tensor"),
             };
-            for (p, t) in tensors {
-                let c = sum.entry(*t).or_insert_with(Q::zero);
+            for (p, t) in &ts.atoms {
+                let c = atoms.entry(*t).or_insert_with(Q::zero);
                 *c = c.checked_add(&q.checked_mul(p)?)?;
             }
+            for (coefficient, u) in &ts.grams {
+                let sum = grams.entry(*u).or_default();
+                for (m, p) in coefficient {
+                    let c = sum.entry(m.clone()).or_insert_with(Q::zero);
+                    *c = c.checked_add(&q.checked_mul(p)?)?;
+                }
+            }
         }
-        Some(
-            sum.into_iter()
+        Some(TensorSum {
+            atoms: atoms
+                .into_iter()
                 .filter(|(_, q)| !q.is_zero())
                 .map(|(t, q)| (q, t))
                 .collect(),
-        )
+            grams: grams
+                .into_iter()
+                .map(|(u, c)| Some((self.reduced(c)?, u)))
+                .collect::<Option<Vec<_>>>()?
+                .into_iter()
+                .filter(|(c, _)| !c.is_empty())
+                .collect(),
+        })
+    }
+
+    /// A coefficient reduced by the reciprocals' rules, its zeros dropped; `None` on an overflow.
+    fn reduced(&self, c: BTreeMap<Vec<SFactor>, Q>) -> Option<Vec<(Vec<SFactor>, Q)>> {
+        let mut terms = Vec::new();
+        for (m, q) in c {
+            reduce(m, q, self.rules, &mut terms);
+        }
+        let mut sum: BTreeMap<Vec<SFactor>, Q> = BTreeMap::new();
+        for (m, q) in terms {
+            let c = sum.entry(m).or_insert_with(Q::zero);
+            *c = c.checked_add(&q)?;
+        }
+        Some(sum.into_iter().filter(|(_, q)| !q.is_zero()).collect())
+    }
+
+    /// `ts` with the nodes of its parallel-axis tensors in the new DAG, sorted by them.
+    fn gram_nodes(&mut self, ts: &TensorSum) -> TensorSum {
+        let mut grams: Vec<_> = ts
+            .grams
+            .iter()
+            .map(|(c, u)| (c.clone(), self.node(*u)))
+            .collect();
+        grams.sort_by_key(|(_, u)| *u);
+        TensorSum {
+            atoms: ts.atoms.clone(),
+            grams,
+        }
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::{VDag, VId, VNode};
     use crate::scalar::{program, SOp};
     use dtilde_symbolic::poly::{Limits, Q};
@@ -268,7 +319,7 @@ mod tests {
 
     /// The program's outputs with every vector component, tensor entry and scalar a value in
     /// [-1, 1] fixed by which input it is (the same in either program).
-    fn evaluate(dag: &VDag, root: VId) -> [f64; 3] {
+    pub(crate) fn evaluate(dag: &VDag, root: VId) -> [f64; 3] {
         let (p, outs) = program(dag, &[root], true, true, Vec::new(), None);
         // A value in [-1, 1] that depends only on which input it is.
         let draw = |op: &SOp| {

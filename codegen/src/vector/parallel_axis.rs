@@ -1,0 +1,540 @@
+//! The parallel-axis terms of bodies that turn together, as tensors.
+//!
+//! A body's centre at u, fixed in a frame that turns with Ω and α, contributes to a moment
+//! m u × (α × u + Ω × (Ω × u)). Written as cross products that is four of them per body. It is
+//! also m G(u) α + Ω × (m G(u) Ω), with the parallel-axis tensor G(u) = |u|² E − u uᵀ:
+//!
+//! - u × (x × u) = (u · u) x − (u · x) u = G(u) x;
+//! - u × (Ω × (Ω × u)) = Ω × (u × (Ω × u)) = Ω × (G(u) Ω), by Jacobi's identity with
+//!   (Ω × u) × (u × Ω) = 0.
+//!
+//! [`VDag::parallel_axis`] finds, in each cross product U × W, the terms of W that are
+//! x × (s u) or x × (x × (s u)) for U = c u (s and c scalar polynomials, the sums compared as
+//! linear forms in the DAG's non-linear nodes, so that Σ mₖ rₖ / M is seen to be the centre's
+//! Σ mₖ rₖ times 1 / M), and writes them with u's tensor ([`VNode::ApplySum`]). Alone that is
+//! no cheaper; [`VDag::distributed`] then sums the tensors of every body applied to the same
+//! α and Ω with the bodies' own inertia tensors, so that the composite tensor is formed once and
+//! applied twice, as the rigid-body form a person writes. The kernels keep the result only
+//! where its program is smaller.
+
+use super::{TensorSum, VDag, VId, VNode};
+use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Q};
+use num_traits::{CheckedDiv, One};
+use std::collections::{BTreeMap, HashMap};
+use std::rc::Rc;
+
+/// A node as a linear form Σ c · b over the nodes b that are not sums or scalar multiples.
+type Linear = BTreeMap<VId, SPoly>;
+
+impl VDag {
+    /// The DAG of `roots` with the parallel-axis terms of its cross products written as tensors
+    /// applied, and the new roots.
+    pub fn parallel_axis(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
+        let mut r = Rewriter {
+            old: self,
+            new: VDag::new(true),
+            map: vec![None; self.nodes.len()],
+            linear: vec![None; self.nodes.len()],
+            forms: HashMap::new(),
+            limits: Limits::default(),
+        };
+        let roots = roots.iter().map(|x| r.node(*x)).collect();
+        (r.new, roots)
+    }
+}
+
+struct Rewriter<'a> {
+    old: &'a VDag,
+    new: VDag,
+    /// Each old node's new node, once made.
+    map: Vec<Option<VId>>,
+    /// Each old node's linear form, once found (`None` inside: it overflowed).
+    linear: Vec<Option<Option<Rc<Linear>>>>,
+    /// The new node of each linear form made so far, so that a sum written two ways (the
+    /// centre's Σ mₖ rₖ, and the same sum gathered from W's terms) is one node.
+    forms: HashMap<FormKey, VId>,
+    limits: Limits,
+}
+
+/// A linear form as a hashable key.
+type FormKey = Vec<(VId, Vec<(Vec<SFactor>, Q)>)>;
+
+fn form_key(l: &Linear) -> FormKey {
+    l.iter()
+        .map(|(b, c)| (*b, c.terms.iter().map(|(m, q)| (m.clone(), *q)).collect()))
+        .collect()
+}
+
+/// A parallel-axis term found in W: x × (s u) (`twice` false) or x × (x × (s u)).
+struct Found {
+    x: VId,
+    twice: bool,
+    s: SPoly,
+}
+
+impl Rewriter<'_> {
+    fn node(&mut self, x: VId) -> VId {
+        if let Some(v) = self.map[x.0 as usize] {
+            return v;
+        }
+        let v = match &self.old.nodes[x.0 as usize] {
+            VNode::Input(l) => self.new.add(VNode::Input(*l)),
+            VNode::Cross(a, b) => match self.rewritten(x, &SPoly::constant(Q::one())) {
+                Some(v) => v,
+                None => {
+                    let (a, b) = (self.grouped(*a), self.grouped(*b));
+                    self.new.cross(a, b)
+                }
+            },
+            VNode::Lin(items) => {
+                let items = items.clone();
+                self.shared(x, |r| {
+                    let items = items.into_iter().map(|(q, y)| (q, r.node(y))).collect();
+                    r.new.lin(items)
+                })
+            }
+            VNode::Scaled(f, y) => {
+                let c = monomial(f.clone());
+                let (f, y) = (f.clone(), *y);
+                match self.rewritten(y, &c) {
+                    Some(v) => v,
+                    None => self.shared(x, |r| {
+                        let y = r.node(y);
+                        r.new.scaled(f, y)
+                    }),
+                }
+            }
+            VNode::Poly(ms, y) => {
+                let c = SPoly {
+                    terms: ms.iter().cloned().collect(),
+                };
+                let (ms, y) = (ms.clone(), *y);
+                match self.rewritten(y, &c) {
+                    Some(v) => v,
+                    None => self.shared(x, |r| {
+                        let y = r.node(y);
+                        r.new.add(VNode::Poly(ms, y))
+                    }),
+                }
+            }
+            VNode::Apply(t, y) => {
+                let y = self.node(*y);
+                self.new.add(VNode::Apply(*t, y))
+            }
+            VNode::ApplySum(ts, y) => {
+                let y = self.node(*y);
+                let mut grams: Vec<_> = ts
+                    .grams
+                    .iter()
+                    .map(|(c, u)| (c.clone(), self.node(*u)))
+                    .collect();
+                grams.sort_by_key(|(_, u)| *u);
+                let ts = TensorSum {
+                    atoms: ts.atoms.clone(),
+                    grams,
+                };
+                self.new.add(VNode::ApplySum(ts, y))
+            }
+        };
+        self.map[x.0 as usize] = Some(v);
+        v
+    }
+
+    /// `c` times the old node `x`, with its parallel-axis terms as tensors, where `x` is a
+    /// cross product that has any.
+    fn rewritten(&mut self, x: VId, c: &SPoly) -> Option<VId> {
+        let VNode::Cross(a, b) = self.old.nodes[x.0 as usize] else {
+            return None;
+        };
+        self.side(a, b, true, c)
+            .or_else(|| self.side(b, a, false, c))
+    }
+
+    /// `c · (U × W)` (or `c · (W × U)` where `!left`) with the terms of W that are parallel-axis
+    /// terms of U's node as tensors; `None` where there are none.
+    fn side(&mut self, u_side: VId, w_side: VId, left: bool, c: &SPoly) -> Option<VId> {
+        let (cu, u) = self.scalar_part(u_side)?;
+        let lu = self.linear(u)?;
+        let lw = self.linear(w_side)?;
+        // W's terms grouped by their outer operand x, as x × (Σ k w) or x × (x × (Σ k w)).
+        type Group = Vec<(SPoly, VId, VId)>;
+        let mut groups: BTreeMap<(VId, bool), Group> = BTreeMap::new();
+        let mut rest: Vec<(SPoly, VId)> = Vec::new();
+        for (y, k) in lw.iter() {
+            match self.outer(*y) {
+                Some((x, twice, w)) => {
+                    groups
+                        .entry((x, twice))
+                        .or_default()
+                        .push((k.clone(), w, *y))
+                }
+                None => rest.push((k.clone(), *y)),
+            }
+        }
+        let mut found = Vec::new();
+        for ((x, twice), items) in groups {
+            let mut sum = Linear::new();
+            let mut ok = true;
+            for (k, w, _) in &items {
+                ok &= self
+                    .linear(*w)
+                    .is_some_and(|lw| add_scaled(&mut sum, &lw, k, &self.limits).is_some());
+            }
+            match ok.then(|| proportional(&lu, &sum, &self.limits)).flatten() {
+                Some(s) => found.push(Found { x, twice, s }),
+                None => rest.extend(items.into_iter().map(|(k, _, y)| (k, y))),
+            }
+        }
+        if found.is_empty() {
+            return None;
+        }
+        let sign = if left { Q::one() } else { -Q::one() };
+        let scale = c.mul(&cu, &self.limits).ok()?;
+        let mut terms = Vec::new();
+        let un = self.node(u);
+        for f in found {
+            let mut coefficient = scale.mul(&f.s, &self.limits).ok()?;
+            for q in coefficient.terms.values_mut() {
+                *q *= sign;
+            }
+            let x = self.node(f.x);
+            let ts = TensorSum {
+                atoms: Vec::new(),
+                grams: vec![(coefficient.terms.into_iter().collect(), un)],
+            };
+            let applied = self.new.add(VNode::ApplySum(ts, x));
+            let term = if f.twice {
+                self.new.cross(x, applied)
+            } else {
+                applied
+            };
+            terms.push((Q::one(), term));
+        }
+        if !rest.is_empty() {
+            let w = self.sum_of(rest);
+            let un = self.node(u_side);
+            let cross = if left {
+                self.new.cross(un, w)
+            } else {
+                self.new.cross(w, un)
+            };
+            terms.push((Q::one(), self.times(c, cross)));
+        }
+        Some(self.new.lin(terms))
+    }
+
+    /// The new node of the old sum or multiple `x`, made by `make` unless a node of the same
+    /// linear form was made before.
+    fn shared(&mut self, x: VId, make: impl FnOnce(&mut Self) -> VId) -> VId {
+        let Some(l) = self.linear(x) else {
+            return make(self);
+        };
+        let key = form_key(&l);
+        if let Some(&v) = self.forms.get(&key) {
+            return v;
+        }
+        let v = make(self);
+        self.forms.insert(key, v);
+        v
+    }
+
+    /// The old node `x`, with its terms that are cross products with one outer operand x
+    /// (x × wₖ, or x × (x × wₖ)) gathered into one, x × Σ kₖ wₖ, where there are several.
+    fn grouped(&mut self, x: VId) -> VId {
+        let Some(l) = self.linear(x) else {
+            return self.node(x);
+        };
+        let items: Vec<(SPoly, VId)> = l.iter().map(|(y, k)| (k.clone(), *y)).collect();
+        let mut outer: BTreeMap<VId, usize> = BTreeMap::new();
+        for (_, y) in &items {
+            if let VNode::Cross(a, _) = self.old.nodes[y.0 as usize] {
+                *outer.entry(a).or_default() += 1;
+            }
+        }
+        if outer.values().all(|n| *n < 2) {
+            return self.node(x);
+        }
+        self.sum_of(items)
+    }
+
+    /// `Σ k · y` over old nodes, the cross products among them with one outer operand gathered.
+    fn sum_of(&mut self, items: Vec<(SPoly, VId)>) -> VId {
+        let mut groups: BTreeMap<(VId, bool), Vec<(SPoly, VId)>> = BTreeMap::new();
+        let mut terms = Vec::new();
+        for (k, y) in items {
+            match self.outer(y) {
+                Some((x, twice, w)) => groups.entry((x, twice)).or_default().push((k, w)),
+                None => {
+                    let y = self.node(y);
+                    terms.push((Q::one(), self.times(&k, y)));
+                }
+            }
+        }
+        for ((x, twice), items) in groups {
+            let inner = self.combination(&items);
+            let xn = self.node(x);
+            let once = self.new.cross(xn, inner);
+            let term = if twice {
+                self.new.cross(xn, once)
+            } else {
+                once
+            };
+            terms.push((Q::one(), term));
+        }
+        self.new.lin(terms)
+    }
+
+    /// `Σ k · w` over old nodes as one new node, shared with any node of its linear form.
+    fn combination(&mut self, items: &[(SPoly, VId)]) -> VId {
+        let mut form = Some(Linear::new());
+        for (k, w) in items {
+            let l = self.linear(*w);
+            form = form.zip(l).and_then(|(mut f, l)| {
+                add_scaled(&mut f, &l, k, &self.limits)?;
+                Some(f)
+            });
+        }
+        let key = form.as_ref().map(form_key);
+        if let Some(v) = key.as_ref().and_then(|k| self.forms.get(k)) {
+            return *v;
+        }
+        let terms = items
+            .iter()
+            .map(|(k, w)| {
+                let w = self.node(*w);
+                (Q::one(), self.times(k, w))
+            })
+            .collect();
+        let v = self.new.lin(terms);
+        if let Some(k) = key {
+            self.forms.insert(k, v);
+        }
+        v
+    }
+
+    /// The old node `y` as x × w (`twice` false) or x × (x × w): `(x, twice, w)`, where it is a
+    /// cross product.
+    fn outer(&self, y: VId) -> Option<(VId, bool, VId)> {
+        let VNode::Cross(x, inner) = self.old.nodes[y.0 as usize] else {
+            return None;
+        };
+        Some(match self.old.nodes[inner.0 as usize] {
+            VNode::Cross(x2, w) if x2 == x => (x, true, w),
+            _ => (x, false, inner),
+        })
+    }
+
+    /// `c · v` in the new DAG: the constant part as a coefficient, the rest as a polynomial.
+    fn times(&mut self, c: &SPoly, v: VId) -> VId {
+        let mut items = Vec::new();
+        let mut monomials = Vec::new();
+        for (m, q) in &c.terms {
+            if m.is_empty() {
+                items.push((*q, v));
+            } else {
+                monomials.push((m.clone(), *q));
+            }
+        }
+        if !monomials.is_empty() {
+            items.push((Q::one(), self.new.poly(monomials, v)));
+        }
+        self.new.lin(items)
+    }
+
+    /// The old node `x` as a scalar polynomial times a node that is not a scalar multiple.
+    fn scalar_part(&self, mut x: VId) -> Option<(SPoly, VId)> {
+        let mut c = SPoly::constant(Q::one());
+        loop {
+            let s = match &self.old.nodes[x.0 as usize] {
+                VNode::Scaled(f, y) => (monomial(f.clone()), *y),
+                VNode::Poly(ms, y) => (
+                    SPoly {
+                        terms: ms.iter().cloned().collect(),
+                    },
+                    *y,
+                ),
+                VNode::Lin(items) if items.len() == 1 => (SPoly::constant(items[0].0), items[0].1),
+                _ => return Some((c, x)),
+            };
+            c = c.mul(&s.0, &self.limits).ok()?;
+            x = s.1;
+        }
+    }
+
+    /// The old node `x` as a linear form in the nodes that are not sums or scalar multiples.
+    fn linear(&mut self, x: VId) -> Option<Rc<Linear>> {
+        if let Some(l) = &self.linear[x.0 as usize] {
+            return l.clone();
+        }
+        let l = self.linear_of(x).map(Rc::new);
+        self.linear[x.0 as usize] = Some(l.clone());
+        l
+    }
+
+    fn linear_of(&mut self, x: VId) -> Option<Linear> {
+        let mut out = Linear::new();
+        match &self.old.nodes[x.0 as usize] {
+            VNode::Lin(items) => {
+                for (q, y) in items.clone() {
+                    let l = self.linear(y)?;
+                    add_scaled(&mut out, &l, &SPoly::constant(q), &self.limits)?;
+                }
+            }
+            VNode::Scaled(f, y) => {
+                let (c, y) = (monomial(f.clone()), *y);
+                let l = self.linear(y)?;
+                add_scaled(&mut out, &l, &c, &self.limits)?;
+            }
+            VNode::Poly(ms, y) => {
+                let c = SPoly {
+                    terms: ms.iter().cloned().collect(),
+                };
+                let l = self.linear(*y)?;
+                add_scaled(&mut out, &l, &c, &self.limits)?;
+            }
+            _ => {
+                out.insert(x, SPoly::constant(Q::one()));
+            }
+        }
+        Some(out)
+    }
+}
+
+fn monomial(factors: Vec<SFactor>) -> SPoly {
+    SPoly {
+        terms: BTreeMap::from([(factors, Q::one())]),
+    }
+}
+
+/// `out += k · l`, dropping what cancels; `None` on an overflow.
+fn add_scaled(out: &mut Linear, l: &Linear, k: &SPoly, limits: &Limits) -> Option<()> {
+    for (b, c) in l {
+        let kc = k.mul(c, limits).ok()?;
+        let e = out.entry(*b).or_default();
+        e.add_scaled(&kc, &Q::one(), limits).ok()?;
+        if e.terms.is_empty() {
+            out.remove(b);
+        }
+    }
+    Some(())
+}
+
+/// The scalar s with `b = s · a`, where s is one monomial times a rational and such an s exists.
+fn proportional(a: &Linear, b: &Linear, limits: &Limits) -> Option<SPoly> {
+    if a.is_empty() || a.len() != b.len() || a.keys().ne(b.keys()) {
+        return None;
+    }
+    let (first, ca) = a.iter().next()?;
+    let (mb, qb) = b[first].terms.iter().next()?;
+    // s times one of a's first coefficient's terms is b's first coefficient's first term.
+    ca.terms.iter().find_map(|(ma, qa)| {
+        let s = SPoly {
+            terms: BTreeMap::from([(divide(mb, ma)?, qb.checked_div(qa)?)]),
+        };
+        a.iter()
+            .all(|(x, c)| c.mul(&s, limits).is_ok_and(|sc| sc == b[x]))
+            .then_some(s)
+    })
+}
+
+/// The monomial `a / b` (both sorted), where `b` divides `a`.
+fn divide(a: &[SFactor], b: &[SFactor]) -> Option<Vec<SFactor>> {
+    let mut rest = a.to_vec();
+    for f in b {
+        let i = rest.iter().position(|g| g == f)?;
+        rest.remove(i);
+    }
+    Some(rest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dtilde_symbolic::poly::VPoly;
+    use dtilde_symbolic::symbols::{Letter, ScalarId, VectorId};
+
+    fn letter(i: u32) -> Letter {
+        Letter::new(VectorId(i), false, 0)
+    }
+
+    /// m r × (α × r + Ω × (Ω × r)) for two bodies, and the centre term c × (α × c) with
+    /// c = m₁ r₁ + m₂ r₂ written through its parts: all become tensors, and expand back to the
+    /// same polynomial.
+    #[test]
+    fn parallel_axis_terms_expand_back() {
+        let lim = Limits::default();
+        let mut d = VDag::new(true);
+        let (omega, alpha) = (
+            d.add(VNode::Input(letter(0))),
+            d.add(VNode::Input(letter(1))),
+        );
+        let r: Vec<VId> = (2..4).map(|i| d.add(VNode::Input(letter(i)))).collect();
+        let m = |i: u32| vec![SFactor::Sym(ScalarId(i))];
+        let mut terms = Vec::new();
+        let mut scaled = Vec::new();
+        for (i, &ri) in r.iter().enumerate() {
+            let a = d.cross(alpha, ri);
+            let o = d.cross(omega, ri);
+            let oo = d.cross(omega, o);
+            let acc = d.lin(vec![(Q::one(), a), (Q::one(), oo)]);
+            let macc = d.scaled(m(i as u32), acc);
+            terms.push((Q::one(), d.cross(ri, macc)));
+            scaled.push((Q::one(), d.scaled(m(i as u32), ri)));
+        }
+        // c × (α × (−c / 2)) and (α × c) × c, the second with u on the right.
+        let c = d.lin(scaled.clone());
+        let parts: Vec<(Q, VId)> = r
+            .iter()
+            .enumerate()
+            .map(|(i, &ri)| {
+                let a = d.cross(alpha, ri);
+                (Q::new(-1, 2), d.scaled(m(i as u32), a))
+            })
+            .collect();
+        let w = d.lin(parts);
+        terms.push((Q::one(), d.cross(c, w)));
+        let ac = d.cross(alpha, c);
+        terms.push((Q::from(3), d.cross(ac, c)));
+        // Coefficients that sum to a polynomial (m₀ + m₁ + m₀) and to one with a constant
+        // (2 + m₁), which the scalar program forms with a constant one.
+        let a0 = d.cross(alpha, r[0]);
+        let r0a0 = d.cross(r[0], a0);
+        terms.push((
+            Q::one(),
+            d.poly(vec![(m(0), Q::one()), (m(1), Q::one())], r0a0),
+        ));
+        let a1 = d.cross(alpha, r[1]);
+        terms.push((Q::from(2), d.cross(r[1], a1)));
+        let root = d.lin(terms);
+        let (p, roots) = d.parallel_axis(&[root]);
+        let tensors = p
+            .nodes
+            .iter()
+            .filter(|n| matches!(n, VNode::ApplySum(ts, _) if !ts.grams.is_empty()))
+            .count();
+        // Two bodies' α and Ω terms, and c's α term twice (once each side).
+        assert!(tensors >= 5, "{:?}", p.nodes);
+        // Equal as vectors: Ω × (u × (Ω × u)) and u × (Ω × (Ω × u)) are different words of the
+        // canonical basis (Jacobi's identity on four letters), so compared component by
+        // component.
+        let want = d.expand(root, &lim).unwrap();
+        let equal = |v: &VPoly| *v == want || dtilde_symbolic::equiv::equivalent(v, &want);
+        assert!(equal(&p.expand(roots[0], &lim).unwrap()));
+        let (q, roots) = p.distributed(&roots);
+        assert!(equal(&q.expand(roots[0], &lim).unwrap()));
+        // After the distributive law, the α terms are one tensor sum applied once.
+        let on_alpha = q
+            .nodes
+            .iter()
+            .filter(|n| matches!(n, VNode::ApplySum(_, x) if q.nodes[x.0 as usize] == VNode::Input(letter(1))))
+            .count();
+        assert_eq!(on_alpha, 1, "{:?}", q.nodes);
+        // And the scalar programs, which form each c G(u) from its six products, give the same
+        // numbers as the cross products.
+        let evaluate = crate::vector::distribute::tests::evaluate;
+        let (want, got) = (evaluate(&d, root), evaluate(&q, roots[0]));
+        for i in 0..3 {
+            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
+        }
+    }
+}
