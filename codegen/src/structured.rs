@@ -366,8 +366,8 @@ mod tests {
                 let root = lowering.lower(&mut dag, e.expr).expect("lowered");
                 // The lowering as it is, with its parallel-axis terms as tensors, and each
                 // rewriting the kernels choose among.
-                let (tensors, troots) = dag.parallel_axis(&[root]);
                 let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
+                let (tensors, troots) = dag.parallel_axis(&[root], &rules);
                 let [(distributed, roots), (both, broots)] = dag.rewritings(&[root], &rules);
                 for (dag, root, how) in [
                     (&dag, root, "as lowered"),

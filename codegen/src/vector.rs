@@ -294,7 +294,7 @@ impl VDag {
         roots: &[VId],
         rules: &[dtilde_symbolic::recip::Rule<SFactor>],
     ) -> [(VDag, Vec<VId>); 2] {
-        let (tensors, troots) = self.parallel_axis(roots);
+        let (tensors, troots) = self.parallel_axis(roots, rules);
         [
             self.distributed(roots),
             tensors.distributed_by(&troots, rules),

@@ -19,6 +19,7 @@
 
 use super::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Q};
+use dtilde_symbolic::recip::{reduce, Rule};
 use num_traits::{CheckedDiv, One};
 use std::collections::{BTreeMap, HashMap};
 use std::rc::Rc;
@@ -29,9 +30,10 @@ type Linear = BTreeMap<VId, SPoly>;
 impl VDag {
     /// The DAG of `roots` with the parallel-axis terms of its cross products written as tensors
     /// applied, and the new roots.
-    pub fn parallel_axis(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
+    pub fn parallel_axis(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> (VDag, Vec<VId>) {
         let mut r = Rewriter {
             old: self,
+            rules,
             new: VDag::new(true),
             map: vec![None; self.nodes.len()],
             linear: vec![None; self.nodes.len()],
@@ -45,6 +47,8 @@ impl VDag {
 
 struct Rewriter<'a> {
     old: &'a VDag,
+    /// The reciprocals' rules, which reduce the coefficients of collected products.
+    rules: &'a [Rule<SFactor>],
     new: VDag,
     /// Each old node's new node, once made.
     map: Vec<Option<VId>>,
@@ -86,6 +90,9 @@ impl Rewriter<'_> {
                     self.new.cross(a, b)
                 }
             },
+            VNode::Lin(_) if self.collected(x).is_some() => {
+                self.collected(x).expect("collected just now")
+            }
             VNode::Lin(items) => {
                 let items = items.clone();
                 self.shared(x, |r| {
@@ -221,6 +228,81 @@ impl Rewriter<'_> {
             terms.push((Q::one(), self.times(c, cross)));
         }
         Some(self.new.lin(terms))
+    }
+
+    /// The old sum `x` with its cross products of the same two nodes up to scalars collected,
+    /// Σ kᵢ (sᵢ a) × (tᵢ b) = (Σ kᵢ sᵢ tᵢ) a × b (the coefficient reduced by the reciprocals'
+    /// rules: the linear split of Σ m (p − p_O) × d̃²(p − p_O) writes −μ c × A three ways,
+    /// with M μ² − 2 μ); `None` where no two are such. Made once: a second call finds it.
+    fn collected(&mut self, x: VId) -> Option<VId> {
+        if let Some(v) = self.map[x.0 as usize] {
+            return Some(v);
+        }
+        let l = self.linear(x)?;
+        type Products = Vec<(SPoly, VId)>;
+        let mut products: BTreeMap<(VId, VId), Products> = BTreeMap::new();
+        let mut others = Vec::new();
+        for (y, k) in l.iter() {
+            let VNode::Cross(a, b) = self.old.nodes[y.0 as usize] else {
+                others.push((k.clone(), *y));
+                continue;
+            };
+            let ((sa, a), (sb, b)) = (self.scalar_part(a)?, self.scalar_part(b)?);
+            let mut c = k.mul(&sa, &self.limits).ok()?.mul(&sb, &self.limits).ok()?;
+            // b × a = −a × b: one key for either order.
+            let key = if a <= b {
+                (a, b)
+            } else {
+                for q in c.terms.values_mut() {
+                    *q = -*q;
+                }
+                (b, a)
+            };
+            products.entry(key).or_default().push((c, *y));
+        }
+        if products.values().all(|p| p.len() < 2) {
+            return None;
+        }
+        let mut terms = Vec::new();
+        for ((a, b), group) in products {
+            if let [(_, y)] = group.as_slice() {
+                let (k, y) = (l[y].clone(), *y);
+                let y = self.node(y);
+                terms.push((Q::one(), self.times(&k, y)));
+                continue;
+            }
+            let mut sum = SPoly::default();
+            for (c, _) in &group {
+                sum.add_scaled(c, &Q::one(), &self.limits).ok()?;
+            }
+            let sum = self.reduced(&sum)?;
+            if sum.terms.is_empty() {
+                continue;
+            }
+            let (a, b) = (self.node(a), self.node(b));
+            let cross = self.new.cross(a, b);
+            terms.push((Q::one(), self.times(&sum, cross)));
+        }
+        for (k, y) in others {
+            let y = self.node(y);
+            terms.push((Q::one(), self.times(&k, y)));
+        }
+        let v = self.new.lin(terms);
+        self.map[x.0 as usize] = Some(v);
+        Some(v)
+    }
+
+    /// `c` reduced by the reciprocals' rules; `None` on an overflow.
+    fn reduced(&self, c: &SPoly) -> Option<SPoly> {
+        let mut terms = Vec::new();
+        for (m, q) in &c.terms {
+            reduce(m.clone(), *q, self.rules, &mut terms);
+        }
+        let mut out = SPoly::default();
+        for (m, q) in terms {
+            out.add_scaled(&monomial(m), &q, &self.limits).ok()?;
+        }
+        Some(out)
     }
 
     /// The new node of the old sum or multiple `x`, made by `make` unless a node of the same
@@ -457,6 +539,48 @@ mod tests {
         Letter::new(VectorId(i), false, 0)
     }
 
+    /// Cross products of the same two nodes up to scalars, either way round, are one:
+    /// 2 (3 a) × b − (b × a) + (m a) × (−b / 2) = (7 − m / 2) a × b.
+    #[test]
+    fn proportional_products_are_collected() {
+        let lim = Limits::default();
+        let mut d = VDag::new(true);
+        let (a, b) = (
+            d.add(VNode::Input(letter(0))),
+            d.add(VNode::Input(letter(1))),
+        );
+        let a3 = d.lin(vec![(Q::from(3), a)]);
+        let ma = d.scaled(vec![SFactor::Sym(ScalarId(0))], a);
+        let half_b = d.lin(vec![(Q::new(-1, 2), b)]);
+        let (p, q, r) = (d.cross(a3, b), d.cross(b, a), d.cross(ma, half_b));
+        let root = d.lin(vec![(Q::from(2), p), (Q::from(-1), q), (Q::one(), r)]);
+        let (n, roots) = d.parallel_axis(&[root], &[]);
+        let crosses = |dag: &VDag, root: VId| {
+            let mut seen = vec![false; dag.nodes.len()];
+            let mut stack = vec![root];
+            let mut n = 0;
+            while let Some(v) = stack.pop() {
+                if std::mem::replace(&mut seen[v.0 as usize], true) {
+                    continue;
+                }
+                n += usize::from(matches!(dag.nodes[v.0 as usize], VNode::Cross(..)));
+                stack.extend(dag.nodes[v.0 as usize].operands());
+            }
+            n
+        };
+        assert_eq!(crosses(&d, root), 3);
+        assert_eq!(crosses(&n, roots[0]), 1, "{:?}", n.nodes);
+        assert_eq!(
+            n.expand(roots[0], &lim).unwrap(),
+            d.expand(root, &lim).unwrap()
+        );
+        let evaluate = crate::vector::distribute::tests::evaluate;
+        let (want, got) = (evaluate(&d, root), evaluate(&n, roots[0]));
+        for i in 0..3 {
+            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
+        }
+    }
+
     /// m r × (α × r + Ω × (Ω × r)) for two bodies, and the centre term c × (α × c) with
     /// c = m₁ r₁ + m₂ r₂ written through its parts: all become tensors, and expand back to the
     /// same polynomial.
@@ -506,7 +630,7 @@ mod tests {
         let a1 = d.cross(alpha, r[1]);
         terms.push((Q::from(2), d.cross(r[1], a1)));
         let root = d.lin(terms);
-        let (p, roots) = d.parallel_axis(&[root]);
+        let (p, roots) = d.parallel_axis(&[root], &[]);
         let tensors = p
             .nodes
             .iter()
