@@ -629,7 +629,14 @@ mod tests {
                         continue;
                     };
                     for ((_, form), root) in k.parts.iter().zip(&roots) {
-                        assert_eq!(&dag.expand(*root, &lim).unwrap(), form, "{}", k.name);
+                        // Component by component where the rewritings write a four-letter word
+                        // another way (the parallel-axis terms, Jacobi's identity).
+                        let back = dag.expand(*root, &lim).unwrap();
+                        assert!(
+                            &back == form || dtilde_symbolic::equiv::equivalent(&back, form),
+                            "{}",
+                            k.name
+                        );
                     }
                     // What the lowering reads names every tensor it applies to a node, so the
                     // coordinates rotate each one.

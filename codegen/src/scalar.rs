@@ -328,7 +328,7 @@ impl SDag {
 
     /// `(Σ q T + Σ c G(u)) v`: the symmetric sum's six entries, then its rows dotted with `v`.
     /// A parallel-axis tensor c G(u), with w = c u, adds w_j u_j + w_k u_k to entry (i, i) and
-    /// −w_i u_j to entry (i, j): six products.
+    /// −w_i u_j to entry (i, j): six products, and three more for w where c is not a constant.
     fn apply_sum(&mut self, ts: &TensorSum, v: [SId; 3], out: &[[SId; 3]]) -> [SId; 3] {
         let mut entries: [[Vec<(Q, SId)>; 3]; 3] = Default::default();
         for i in 0u8..3 {
@@ -340,7 +340,7 @@ impl SDag {
                     .collect();
             }
         }
-        for (c, u) in &ts.grams {
+        for (c, u) in &ts.offsets {
             let u = out[u.0 as usize];
             let (q, w) = match c.as_slice() {
                 [(m, q)] if m.is_empty() => (*q, u),

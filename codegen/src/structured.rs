@@ -73,7 +73,7 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
             }
             VNode::ApplySum(ts, x) => {
                 tensors.extend(ts.atoms.iter().map(|(_, t)| *t));
-                for (c, u) in &ts.grams {
+                for (c, u) in &ts.offsets {
                     monomials.extend(c.iter().map(|(m, _)| m.clone()).filter(|m| !m.is_empty()));
                     stack.push(*u);
                 }

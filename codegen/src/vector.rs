@@ -43,18 +43,52 @@ pub enum VNode {
 }
 
 /// A sum of symmetric tensors: tensor atoms with rational coefficients, and the parallel-axis
-/// tensors G(u) = |u|² E − u uᵀ of vector nodes u, each times a scalar polynomial
-/// (u × (x × u) = G(u) x).
+/// tensors G(u) = |u|² E − u uᵀ = −[u]×² of offsets u (vector nodes), each times a scalar
+/// polynomial (u × (x × u) = G(u) x).
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
 pub struct TensorSum {
     /// `Σ q T`, sorted by tensor.
     pub atoms: Vec<(Q, TensorLetter)>,
-    /// `Σ c G(u)`: each coefficient and its node `u`, sorted by node.
-    pub grams: Vec<(Coefficient, VId)>,
+    /// `Σ c G(u)`: each coefficient and its offset `u`, sorted by node.
+    pub offsets: Vec<(Coefficient, VId)>,
 }
 
 /// A scalar polynomial `Σ q · monomial`, sorted by monomial (the empty monomial is a constant).
 pub type Coefficient = Vec<(Vec<SFactor>, Q)>;
+
+impl TensorSum {
+    /// The same sum with each offset's node `u` replaced by `f(u)`, sorted by the new nodes.
+    pub(crate) fn map_nodes(&self, mut f: impl FnMut(VId) -> VId) -> TensorSum {
+        let mut offsets: Vec<_> = self
+            .offsets
+            .iter()
+            .map(|(c, u)| (c.clone(), f(*u)))
+            .collect();
+        offsets.sort_by_key(|(_, u)| *u);
+        TensorSum {
+            atoms: self.atoms.clone(),
+            offsets,
+        }
+    }
+}
+
+/// `Σ q · monomial` reduced by the reciprocals' `rules` (M μ² − 2 μ is −μ for μ = 1 / M), its
+/// zeros dropped, sorted; `None` on an overflow.
+pub(crate) fn reduced(
+    terms: impl IntoIterator<Item = (Vec<SFactor>, Q)>,
+    rules: &[dtilde_symbolic::recip::Rule<SFactor>],
+) -> Option<Coefficient> {
+    let mut out = Vec::new();
+    for (m, q) in terms {
+        dtilde_symbolic::recip::reduce(m, q, rules, &mut out);
+    }
+    let mut sum: BTreeMap<Vec<SFactor>, Q> = BTreeMap::new();
+    for (m, q) in out {
+        let c = sum.entry(m).or_insert_with(Q::zero);
+        *c = c.checked_add(&q)?;
+    }
+    Some(sum.into_iter().filter(|(_, q)| !q.is_zero()).collect())
+}
 
 impl VNode {
     /// The nodes this one reads, in order.
@@ -65,7 +99,7 @@ impl VNode {
             VNode::Lin(items) => items.iter().map(|(_, x)| *x).collect(),
             VNode::Scaled(_, x) | VNode::Poly(_, x) | VNode::Apply(_, x) => vec![*x],
             VNode::ApplySum(ts, x) => std::iter::once(*x)
-                .chain(ts.grams.iter().map(|(_, u)| *u))
+                .chain(ts.offsets.iter().map(|(_, u)| *u))
                 .collect(),
         }
     }
@@ -343,7 +377,7 @@ impl VDag {
                             limits,
                         )?;
                     }
-                    for (c, u) in &ts.grams {
+                    for (c, u) in &ts.offsets {
                         // G(u) v = u × (v × u).
                         let g = at(u).cross(&at(v).cross(at(u), limits)?, limits)?;
                         let c = SPoly {

@@ -5,7 +5,9 @@
 //! sum, so that the shared operand is used once:
 //!
 //! - Σ qₖ a × bₖ = a × (Σ qₖ bₖ), and Σ qₖ aₖ × b = (Σ qₖ aₖ) × b;
-//! - Σ qₖ Tₖ v = (Σ qₖ Tₖ) v, the tensors summed entry by entry ([`VNode::ApplySum`]);
+//! - Σ qₖ Tₖ v = (Σ qₖ Tₖ) v, the tensors summed entry by entry ([`VNode::ApplySum`]), the
+//!   parallel-axis tensors of one offset too, their coefficients summed and reduced by the
+//!   reciprocals' rules ([`VDag::distributed_by`]);
 //! - a sum inside a sum is one sum.
 //!
 //! Only a node that nothing else uses is taken apart, so that nothing is computed twice; each
@@ -14,7 +16,7 @@
 
 use super::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
-use dtilde_symbolic::recip::{reduce, Rule};
+use dtilde_symbolic::recip::Rule;
 use dtilde_symbolic::symbols::TensorLetter;
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
 use std::collections::BTreeMap;
@@ -113,7 +115,7 @@ impl Distributor<'_> {
             }
             VNode::ApplySum(ts, y) => {
                 let y = self.node(*y);
-                let ts = self.gram_nodes(ts);
+                let ts = ts.map_nodes(|u| self.node(u));
                 self.new.add(VNode::ApplySum(ts, y))
             }
         };
@@ -195,8 +197,8 @@ impl Distributor<'_> {
                     }
                 }
                 Key::Applied(v) => match self.tensor_sum(&group) {
-                    Some(ts) if ts.atoms.is_empty() && ts.grams.is_empty() => continue,
-                    Some(ts) if ts.atoms.len() == 1 && ts.grams.is_empty() => {
+                    Some(ts) if ts.atoms.is_empty() && ts.offsets.is_empty() => continue,
+                    Some(ts) if ts.atoms.len() == 1 && ts.offsets.is_empty() => {
                         let v = self.node(v);
                         let (q, t) = ts.atoms[0];
                         let x = self.new.add(VNode::Apply(t, v));
@@ -205,7 +207,7 @@ impl Distributor<'_> {
                     }
                     Some(ts) => {
                         let v = self.node(v);
-                        let ts = self.gram_nodes(&ts);
+                        let ts = ts.map_nodes(|u| self.node(u));
                         self.new.add(VNode::ApplySum(ts, v))
                     }
                     None => {
@@ -239,14 +241,14 @@ impl Distributor<'_> {
     /// still the old DAG's. `None` on an overflow.
     fn tensor_sum(&self, group: &[(Q, VId)]) -> Option<TensorSum> {
         let mut atoms: BTreeMap<TensorLetter, Q> = BTreeMap::new();
-        let mut grams: BTreeMap<VId, BTreeMap<Vec<SFactor>, Q>> = BTreeMap::new();
+        let mut offsets: BTreeMap<VId, BTreeMap<Vec<SFactor>, Q>> = BTreeMap::new();
         for (q, x) in group {
             let one;
             let ts = match &self.old.nodes[x.0 as usize] {
                 VNode::Apply(t, _) => {
                     one = TensorSum {
                         atoms: vec![(Q::one(), *t)],
-                        grams: Vec::new(),
+                        offsets: Vec::new(),
                     };
                     &one
                 }
@@ -257,8 +259,8 @@ impl Distributor<'_> {
                 let c = atoms.entry(*t).or_insert_with(Q::zero);
                 *c = c.checked_add(&q.checked_mul(p)?)?;
             }
-            for (coefficient, u) in &ts.grams {
-                let sum = grams.entry(*u).or_default();
+            for (coefficient, u) in &ts.offsets {
+                let sum = offsets.entry(*u).or_default();
                 for (m, p) in coefficient {
                     let c = sum.entry(m.clone()).or_insert_with(Q::zero);
                     *c = c.checked_add(&q.checked_mul(p)?)?;
@@ -271,42 +273,14 @@ impl Distributor<'_> {
                 .filter(|(_, q)| !q.is_zero())
                 .map(|(t, q)| (q, t))
                 .collect(),
-            grams: grams
+            offsets: offsets
                 .into_iter()
-                .map(|(u, c)| Some((self.reduced(c)?, u)))
+                .map(|(u, c)| Some((super::reduced(c, self.rules)?, u)))
                 .collect::<Option<Vec<_>>>()?
                 .into_iter()
                 .filter(|(c, _)| !c.is_empty())
                 .collect(),
         })
-    }
-
-    /// A coefficient reduced by the reciprocals' rules, its zeros dropped; `None` on an overflow.
-    fn reduced(&self, c: BTreeMap<Vec<SFactor>, Q>) -> Option<Vec<(Vec<SFactor>, Q)>> {
-        let mut terms = Vec::new();
-        for (m, q) in c {
-            reduce(m, q, self.rules, &mut terms);
-        }
-        let mut sum: BTreeMap<Vec<SFactor>, Q> = BTreeMap::new();
-        for (m, q) in terms {
-            let c = sum.entry(m).or_insert_with(Q::zero);
-            *c = c.checked_add(&q)?;
-        }
-        Some(sum.into_iter().filter(|(_, q)| !q.is_zero()).collect())
-    }
-
-    /// `ts` with the nodes of its parallel-axis tensors in the new DAG, sorted by them.
-    fn gram_nodes(&mut self, ts: &TensorSum) -> TensorSum {
-        let mut grams: Vec<_> = ts
-            .grams
-            .iter()
-            .map(|(c, u)| (c.clone(), self.node(*u)))
-            .collect();
-        grams.sort_by_key(|(_, u)| *u);
-        TensorSum {
-            atoms: ts.atoms.clone(),
-            grams,
-        }
     }
 }
 
@@ -320,7 +294,16 @@ pub(crate) mod tests {
     /// The program's outputs with every vector component, tensor entry and scalar a value in
     /// [-1, 1] fixed by which input it is (the same in either program).
     pub(crate) fn evaluate(dag: &VDag, root: VId) -> [f64; 3] {
-        let (p, outs) = program(dag, &[root], true, true, Vec::new(), None);
+        evaluate_with(dag, root, Vec::new())
+    }
+
+    /// [`evaluate`] with the masses each reciprocal sums.
+    pub(crate) fn evaluate_with(
+        dag: &VDag,
+        root: VId,
+        recips: Vec<Vec<dtilde_symbolic::symbols::ScalarId>>,
+    ) -> [f64; 3] {
+        let (p, outs) = program(dag, &[root], true, true, recips, None);
         // A value in [-1, 1] that depends only on which input it is.
         let draw = |op: &SOp| {
             use std::hash::{Hash, Hasher};
@@ -365,8 +348,8 @@ pub(crate) mod tests {
             let t1a = dag.add(VNode::Apply(t(1), xa));
             let t2a = dag.add(VNode::Apply(t(2), xa));
             // Not interned, one tensor applied twice is two nodes, which collect into that
-            // tensor alone with the coefficients summed (3 + 1); interned, it is one node used
-            // twice, which stays.
+            // tensor alone with the coefficients summed (3 + 1); interned, it is one node,
+            // which the sum holds once with coefficient 4.
             let t5a = dag.add(VNode::Apply(t(5), xa));
             let t5a_again = dag.add(VNode::Apply(t(5), xa));
             let b_t2a = dag.cross(xb, t2a);

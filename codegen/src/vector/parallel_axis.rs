@@ -9,18 +9,26 @@
 //!   (Ω × u) × (u × Ω) = 0.
 //!
 //! [`VDag::parallel_axis`] finds, in each cross product U × W, the terms of W that are
-//! x × (s u) or x × (x × (s u)) for U = c u (s and c scalar polynomials, the sums compared as
+//! x × (s u) or x × (x × (s u)) for U = c u (c a scalar polynomial, s a monomial, or a polynomial
+//! where the first coefficient of u's linear form is one term; the sums compared as
 //! linear forms in the DAG's non-linear nodes, so that Σ mₖ rₖ / M is seen to be the centre's
 //! Σ mₖ rₖ times 1 / M), and writes them with u's tensor ([`VNode::ApplySum`]). Alone that is
-//! no cheaper; [`VDag::distributed`] then sums the tensors of every body applied to the same
+//! no cheaper; [`VDag::distributed_by`] then sums the tensors of every body applied to the same
 //! α and Ω with the bodies' own inertia tensors, so that the composite tensor is formed once and
 //! applied twice, as the rigid-body form a person writes. The kernels keep the result only
 //! where its program is smaller.
+//!
+//! Two rewritings go with it. In a sum, the cross products of the same two nodes up to scalars
+//! are one, Σ kᵢ (sᵢ a) × (tᵢ b) = (Σ kᵢ sᵢ tᵢ) a × b, its coefficient reduced by the
+//! reciprocals' rules (the linear split of a moment about the system's centre writes −μ c × A
+//! three ways, with M μ² − 2 μ = −μ), and the result rewritten as above where it holds
+//! parallel-axis terms. The terms of a sum that are cross products with one outer operand are
+//! gathered, x × Σ kᵢ wᵢ, and a sum of one linear form is one node wherever it is written.
 
 use super::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Q};
-use dtilde_symbolic::recip::{reduce, Rule};
-use num_traits::{CheckedDiv, One};
+use dtilde_symbolic::recip::Rule;
+use num_traits::{CheckedDiv, CheckedSub, One, Zero};
 use std::collections::{BTreeMap, HashMap};
 use std::rc::Rc;
 
@@ -29,7 +37,8 @@ type Linear = BTreeMap<VId, SPoly>;
 
 impl VDag {
     /// The DAG of `roots` with the parallel-axis terms of its cross products written as tensors
-    /// applied, and the new roots.
+    /// applied, and the new roots; `rules` (the reciprocals') reduce the coefficients of the
+    /// products it collects.
     pub fn parallel_axis(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> (VDag, Vec<VId>) {
         let mut r = Rewriter {
             old: self,
@@ -90,16 +99,16 @@ impl Rewriter<'_> {
                     self.new.cross(a, b)
                 }
             },
-            VNode::Lin(_) if self.collected(x).is_some() => {
-                self.collected(x).expect("collected just now")
-            }
-            VNode::Lin(items) => {
-                let items = items.clone();
-                self.shared(x, |r| {
-                    let items = items.into_iter().map(|(q, y)| (q, r.node(y))).collect();
-                    r.new.lin(items)
-                })
-            }
+            VNode::Lin(items) => match self.collected(x) {
+                Some(v) => v,
+                None => {
+                    let items = items.clone();
+                    self.shared(x, |r| {
+                        let items = items.into_iter().map(|(q, y)| (q, r.node(y))).collect();
+                        r.new.lin(items)
+                    })
+                }
+            },
             VNode::Scaled(f, y) => {
                 let c = monomial(f.clone());
                 let (f, y) = (f.clone(), *y);
@@ -130,16 +139,7 @@ impl Rewriter<'_> {
             }
             VNode::ApplySum(ts, y) => {
                 let y = self.node(*y);
-                let mut grams: Vec<_> = ts
-                    .grams
-                    .iter()
-                    .map(|(c, u)| (c.clone(), self.node(*u)))
-                    .collect();
-                grams.sort_by_key(|(_, u)| *u);
-                let ts = TensorSum {
-                    atoms: ts.atoms.clone(),
-                    grams,
-                };
+                let ts = ts.map_nodes(|u| self.node(u));
                 self.new.add(VNode::ApplySum(ts, y))
             }
         };
@@ -195,19 +195,18 @@ impl Rewriter<'_> {
         if found.is_empty() {
             return None;
         }
-        let sign = if left { Q::one() } else { -Q::one() };
         let scale = c.mul(&cu, &self.limits).ok()?;
         let mut terms = Vec::new();
         let un = self.node(u);
         for f in found {
             let mut coefficient = scale.mul(&f.s, &self.limits).ok()?;
-            for q in coefficient.terms.values_mut() {
-                *q *= sign;
+            if !left {
+                coefficient = negated(&coefficient)?;
             }
             let x = self.node(f.x);
             let ts = TensorSum {
                 atoms: Vec::new(),
-                grams: vec![(coefficient.terms.into_iter().collect(), un)],
+                offsets: vec![(coefficient.terms.into_iter().collect(), un)],
             };
             let applied = self.new.add(VNode::ApplySum(ts, x));
             let term = if f.twice {
@@ -248,15 +247,12 @@ impl Rewriter<'_> {
                 continue;
             };
             let ((sa, a), (sb, b)) = (self.scalar_part(a)?, self.scalar_part(b)?);
-            let mut c = k.mul(&sa, &self.limits).ok()?.mul(&sb, &self.limits).ok()?;
+            let c = k.mul(&sa, &self.limits).ok()?.mul(&sb, &self.limits).ok()?;
             // b × a = −a × b: one key for either order.
-            let key = if a <= b {
-                (a, b)
+            let (key, c) = if a <= b {
+                ((a, b), c)
             } else {
-                for q in c.terms.values_mut() {
-                    *q = -*q;
-                }
-                (b, a)
+                ((b, a), negated(&c)?)
             };
             products.entry(key).or_default().push((c, *y));
         }
@@ -279,9 +275,19 @@ impl Rewriter<'_> {
             if sum.terms.is_empty() {
                 continue;
             }
-            let (a, b) = (self.node(a), self.node(b));
-            let cross = self.new.cross(a, b);
-            terms.push((Q::one(), self.times(&sum, cross)));
+            // The collected product may itself hold parallel-axis terms.
+            let term = match self.side(a, b, true, &sum) {
+                Some(v) => v,
+                None => match self.side(b, a, false, &sum) {
+                    Some(v) => v,
+                    None => {
+                        let (a, b) = (self.node(a), self.node(b));
+                        let cross = self.new.cross(a, b);
+                        self.times(&sum, cross)
+                    }
+                },
+            };
+            terms.push((Q::one(), term));
         }
         for (k, y) in others {
             let y = self.node(y);
@@ -294,15 +300,10 @@ impl Rewriter<'_> {
 
     /// `c` reduced by the reciprocals' rules; `None` on an overflow.
     fn reduced(&self, c: &SPoly) -> Option<SPoly> {
-        let mut terms = Vec::new();
-        for (m, q) in &c.terms {
-            reduce(m.clone(), *q, self.rules, &mut terms);
-        }
-        let mut out = SPoly::default();
-        for (m, q) in terms {
-            out.add_scaled(&monomial(m), &q, &self.limits).ok()?;
-        }
-        Some(out)
+        let terms = super::reduced(c.terms.iter().map(|(m, q)| (m.clone(), *q)), self.rules)?;
+        Some(SPoly {
+            terms: terms.into_iter().collect(),
+        })
     }
 
     /// The new node of the old sum or multiple `x`, made by `make` unless a node of the same
@@ -488,6 +489,16 @@ fn monomial(factors: Vec<SFactor>) -> SPoly {
     }
 }
 
+/// `−c`; `None` on an overflow.
+fn negated(c: &SPoly) -> Option<SPoly> {
+    let terms = c
+        .terms
+        .iter()
+        .map(|(m, q)| Some((m.clone(), Q::zero().checked_sub(q)?)))
+        .collect::<Option<_>>()?;
+    Some(SPoly { terms })
+}
+
 /// `out += k · l`, dropping what cancels; `None` on an overflow.
 fn add_scaled(out: &mut Linear, l: &Linear, k: &SPoly, limits: &Limits) -> Option<()> {
     for (b, c) in l {
@@ -501,21 +512,35 @@ fn add_scaled(out: &mut Linear, l: &Linear, k: &SPoly, limits: &Limits) -> Optio
     Some(())
 }
 
-/// The scalar s with `b = s · a`, where s is one monomial times a rational and such an s exists.
+/// The scalar s with `b = s · a`, where one exists that is a monomial times a rational, or that
+/// is b's first coefficient divided by a's where a's is one term; `None` otherwise.
 fn proportional(a: &Linear, b: &Linear, limits: &Limits) -> Option<SPoly> {
     if a.is_empty() || a.len() != b.len() || a.keys().ne(b.keys()) {
         return None;
     }
     let (first, ca) = a.iter().next()?;
-    let (mb, qb) = b[first].terms.iter().next()?;
-    // s times one of a's first coefficient's terms is b's first coefficient's first term.
+    let cb = &b[first];
+    let holds = |s: &SPoly| {
+        a.iter()
+            .all(|(x, c)| c.mul(s, limits).is_ok_and(|sc| sc == b[x]))
+    };
+    // a's first coefficient one term: s is b's divided by it, term by term.
+    if let [(ma, qa)] = ca.terms.iter().collect::<Vec<_>>().as_slice() {
+        let s = cb
+            .terms
+            .iter()
+            .map(|(mb, qb)| Some((divide(mb, ma)?, qb.checked_div(qa)?)))
+            .collect::<Option<BTreeMap<_, _>>>()
+            .map(|terms| SPoly { terms });
+        return s.filter(holds);
+    }
+    // Otherwise a monomial s times one of a's first coefficient's terms is b's first term.
+    let (mb, qb) = cb.terms.iter().next()?;
     ca.terms.iter().find_map(|(ma, qa)| {
         let s = SPoly {
             terms: BTreeMap::from([(divide(mb, ma)?, qb.checked_div(qa)?)]),
         };
-        a.iter()
-            .all(|(x, c)| c.mul(&s, limits).is_ok_and(|sc| sc == b[x]))
-            .then_some(s)
+        holds(&s).then_some(s)
     })
 }
 
@@ -581,6 +606,126 @@ mod tests {
         }
     }
 
+    /// A product collected from two copies is still a parallel-axis term (I α + u × (α × u) +
+    /// (2 u) × (α × u) is (I + 3 G(u)) α), and with u on the right, (Ω × (Ω × u)) × u is
+    /// −Ω × (G(u) Ω): both end in tensor sums.
+    #[test]
+    fn collected_products_and_right_hand_offsets_become_tensors() {
+        use dtilde_symbolic::symbols::{TensorId, TensorLetter};
+        let lim = Limits::default();
+        let mut d = VDag::new(true);
+        let (omega, alpha, u) = (
+            d.add(VNode::Input(letter(0))),
+            d.add(VNode::Input(letter(1))),
+            d.add(VNode::Input(letter(2))),
+        );
+        let t = d.add(VNode::Apply(TensorLetter::new(TensorId(0), 0), alpha));
+        let au = d.cross(alpha, u);
+        let u2 = d.lin(vec![(Q::from(2), u)]);
+        let (p, q) = (d.cross(u, au), d.cross(u2, au));
+        let ou = d.cross(omega, u);
+        let oou = d.cross(omega, ou);
+        let r = d.cross(oou, u);
+        let root = d.lin(vec![
+            (Q::one(), t),
+            (Q::one(), p),
+            (Q::one(), q),
+            (Q::one(), r),
+        ]);
+        let (n, roots) = d.parallel_axis(&[root], &[]);
+        let (n, roots) = n.distributed(&roots);
+        let want = d.expand(root, &lim).unwrap();
+        let back = n.expand(roots[0], &lim).unwrap();
+        assert!(back == want || dtilde_symbolic::equiv::equivalent(&back, &want));
+        let sums: Vec<&TensorSum> = n
+            .nodes
+            .iter()
+            .filter_map(|x| match x {
+                VNode::ApplySum(ts, _) => Some(ts),
+                _ => None,
+            })
+            .collect();
+        let un = VId(n
+            .nodes
+            .iter()
+            .position(|x| *x == VNode::Input(letter(2)))
+            .expect("u in the new DAG") as u32);
+        let on_alpha = TensorSum {
+            atoms: vec![(Q::one(), TensorLetter::new(TensorId(0), 0))],
+            offsets: vec![(vec![(Vec::new(), Q::from(3))], un)],
+        };
+        assert!(sums.contains(&&on_alpha), "{:?}", n.nodes);
+        assert!(
+            sums.iter()
+                .any(|ts| ts.offsets == vec![(vec![(Vec::new(), Q::from(-1))], un)]),
+            "{:?}",
+            n.nodes
+        );
+        let evaluate = crate::vector::distribute::tests::evaluate;
+        let (want, got) = (evaluate(&d, root), evaluate(&n, roots[0]));
+        for i in 0..3 {
+            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
+        }
+    }
+
+    /// With μ = 1 / (m₀ + m₁), the three products the linear split writes for the centre,
+    /// M (−μ c) × (−μ A) + (−μ c) × A + c × (−μ A), are one, −μ c × A: the coefficient
+    /// M μ² − 2 μ is reduced by the reciprocal's rule. Expanded back and evaluated.
+    #[test]
+    fn collected_coefficients_are_reduced_by_the_reciprocals_rules() {
+        use dtilde_symbolic::recip::{factor_rules, normalize, Recip};
+        let lim = Limits::default();
+        let recips = vec![Recip {
+            masses: vec![ScalarId(0), ScalarId(1)],
+        }];
+        let rules = factor_rules(&recips);
+        let mut d = VDag::new(true);
+        let (c, a) = (
+            d.add(VNode::Input(letter(0))),
+            d.add(VNode::Input(letter(1))),
+        );
+        let mu = vec![SFactor::Recip(0)];
+        let mu_c = d.scaled(mu.clone(), c);
+        let minus_mu_c = d.lin(vec![(-Q::one(), mu_c)]);
+        let mu_a = d.scaled(mu, a);
+        let minus_mu_a = d.lin(vec![(-Q::one(), mu_a)]);
+        let both = d.cross(minus_mu_c, minus_mu_a);
+        let total = vec![
+            (vec![SFactor::Sym(ScalarId(0))], Q::one()),
+            (vec![SFactor::Sym(ScalarId(1))], Q::one()),
+        ];
+        let p = d.add(VNode::Poly(total, both));
+        let (q, r) = (d.cross(minus_mu_c, a), d.cross(c, minus_mu_a));
+        let root = d.lin(vec![(Q::one(), p), (Q::one(), q), (Q::one(), r)]);
+        let (n, roots) = d.parallel_axis(&[root], &rules);
+        let reduce = |v: VPoly| normalize(&v, &recips, &lim).unwrap();
+        assert_eq!(
+            reduce(n.expand(roots[0], &lim).unwrap()),
+            reduce(d.expand(root, &lim).unwrap())
+        );
+        // One product, times −μ alone: no mass and no μ² left in any coefficient.
+        let mut products = 0;
+        for x in &n.nodes {
+            match x {
+                VNode::Cross(..) => products += 1,
+                VNode::Poly(..) => panic!("a polynomial coefficient is left: {:?}", n.nodes),
+                VNode::Scaled(f, _) => assert_eq!(f, &vec![SFactor::Recip(0)]),
+                _ => {}
+            }
+        }
+        assert_eq!(products, 1, "{:?}", n.nodes);
+        let evaluate = crate::vector::distribute::tests::evaluate_with;
+        let masses = vec![vec![ScalarId(0), ScalarId(1)]];
+        let (want, got) = (
+            evaluate(&d, root, masses.clone()),
+            evaluate(&n, roots[0], masses),
+        );
+        for i in 0..3 {
+            let scale = want[i].abs().max(1.0);
+            assert!((want[i] - got[i]).abs() < 1e-12 * scale, "{want:?} {got:?}");
+        }
+    }
+
     /// m r × (α × r + Ω × (Ω × r)) for two bodies, and the centre term c × (α × c) with
     /// c = m₁ r₁ + m₂ r₂ written through its parts: all become tensors, and expand back to the
     /// same polynomial.
@@ -634,7 +779,7 @@ mod tests {
         let tensors = p
             .nodes
             .iter()
-            .filter(|n| matches!(n, VNode::ApplySum(ts, _) if !ts.grams.is_empty()))
+            .filter(|n| matches!(n, VNode::ApplySum(ts, _) if !ts.offsets.is_empty()))
             .count();
         // Two bodies' α and Ω terms, and c's α term twice (once each side).
         assert!(tensors >= 5, "{:?}", p.nodes);
