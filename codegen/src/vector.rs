@@ -91,6 +91,22 @@ pub(crate) fn reduced(
 }
 
 impl VNode {
+    /// The same node with each operand `y` replaced by `f(y)` (a node copied into another DAG).
+    pub(crate) fn map_operands(&self, mut f: impl FnMut(VId) -> VId) -> VNode {
+        match self {
+            VNode::Input(l) => VNode::Input(*l),
+            VNode::Cross(a, b) => VNode::Cross(f(*a), f(*b)),
+            VNode::Lin(items) => VNode::Lin(items.iter().map(|(q, y)| (*q, f(*y))).collect()),
+            VNode::Scaled(m, y) => VNode::Scaled(m.clone(), f(*y)),
+            VNode::Poly(ms, y) => VNode::Poly(ms.clone(), f(*y)),
+            VNode::Apply(t, y) => VNode::Apply(*t, f(*y)),
+            VNode::ApplySum(ts, y) => {
+                let y = f(*y);
+                VNode::ApplySum(ts.map_nodes(f), y)
+            }
+        }
+    }
+
     /// The nodes this one reads, in order.
     pub fn operands(&self) -> Vec<VId> {
         match self {

@@ -94,29 +94,12 @@ impl Distributor<'_> {
         if let Some(v) = self.map[x.0 as usize] {
             return v;
         }
-        let v = match &self.old.nodes[x.0 as usize] {
-            VNode::Input(l) => self.new.add(VNode::Input(*l)),
-            VNode::Cross(a, b) => {
-                let (a, b) = (self.node(*a), self.node(*b));
-                self.new.cross(a, b)
-            }
+        let old = self.old;
+        let v = match &old.nodes[x.0 as usize] {
             VNode::Lin(items) => self.sum(items.clone()),
-            VNode::Scaled(f, y) => {
-                let y = self.node(*y);
-                self.new.scaled(f.clone(), y)
-            }
-            VNode::Poly(ms, y) => {
-                let y = self.node(*y);
-                self.new.add(VNode::Poly(ms.clone(), y))
-            }
-            VNode::Apply(t, y) => {
-                let y = self.node(*y);
-                self.new.add(VNode::Apply(*t, y))
-            }
-            VNode::ApplySum(ts, y) => {
-                let y = self.node(*y);
-                let ts = ts.map_nodes(|u| self.node(u));
-                self.new.add(VNode::ApplySum(ts, y))
+            node => {
+                let node = node.map_operands(|y| self.node(y));
+                self.new.add(node)
             }
         };
         self.map[x.0 as usize] = Some(v);

@@ -91,7 +91,6 @@ impl Rewriter<'_> {
             return v;
         }
         let v = match &self.old.nodes[x.0 as usize] {
-            VNode::Input(l) => self.new.add(VNode::Input(*l)),
             VNode::Cross(a, b) => match self.rewritten(x, &SPoly::constant(Q::one())) {
                 Some(v) => v,
                 None => {
@@ -133,14 +132,9 @@ impl Rewriter<'_> {
                     }),
                 }
             }
-            VNode::Apply(t, y) => {
-                let y = self.node(*y);
-                self.new.add(VNode::Apply(*t, y))
-            }
-            VNode::ApplySum(ts, y) => {
-                let y = self.node(*y);
-                let ts = ts.map_nodes(|u| self.node(u));
-                self.new.add(VNode::ApplySum(ts, y))
+            node => {
+                let node = node.map_operands(|y| self.node(y));
+                self.new.add(node)
             }
         };
         self.map[x.0 as usize] = Some(v);
@@ -564,6 +558,16 @@ mod tests {
         Letter::new(VectorId(i), false, 0)
     }
 
+    /// The two DAGs' scalar programs give the same numbers on the same inputs.
+    fn same_numbers(a: &VDag, ra: VId, b: &VDag, rb: VId, recips: Vec<Vec<ScalarId>>) {
+        let evaluate = crate::vector::distribute::tests::evaluate_with;
+        let (want, got) = (evaluate(a, ra, recips.clone()), evaluate(b, rb, recips));
+        for i in 0..3 {
+            let scale = want[i].abs().max(1.0);
+            assert!((want[i] - got[i]).abs() < 1e-12 * scale, "{want:?} {got:?}");
+        }
+    }
+
     /// Cross products of the same two nodes up to scalars, either way round, are one:
     /// 2 (3 a) × b − (b × a) + (m a) × (−b / 2) = (7 − m / 2) a × b.
     #[test]
@@ -599,11 +603,7 @@ mod tests {
             n.expand(roots[0], &lim).unwrap(),
             d.expand(root, &lim).unwrap()
         );
-        let evaluate = crate::vector::distribute::tests::evaluate;
-        let (want, got) = (evaluate(&d, root), evaluate(&n, roots[0]));
-        for i in 0..3 {
-            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
-        }
+        same_numbers(&d, root, &n, roots[0], Vec::new());
     }
 
     /// A product collected from two copies is still a parallel-axis term (I α + u × (α × u) +
@@ -661,11 +661,7 @@ mod tests {
             "{:?}",
             n.nodes
         );
-        let evaluate = crate::vector::distribute::tests::evaluate;
-        let (want, got) = (evaluate(&d, root), evaluate(&n, roots[0]));
-        for i in 0..3 {
-            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
-        }
+        same_numbers(&d, root, &n, roots[0], Vec::new());
     }
 
     /// With μ = 1 / (m₀ + m₁), the three products the linear split writes for the centre,
@@ -714,16 +710,7 @@ mod tests {
             }
         }
         assert_eq!(products, 1, "{:?}", n.nodes);
-        let evaluate = crate::vector::distribute::tests::evaluate_with;
-        let masses = vec![vec![ScalarId(0), ScalarId(1)]];
-        let (want, got) = (
-            evaluate(&d, root, masses.clone()),
-            evaluate(&n, roots[0], masses),
-        );
-        for i in 0..3 {
-            let scale = want[i].abs().max(1.0);
-            assert!((want[i] - got[i]).abs() < 1e-12 * scale, "{want:?} {got:?}");
-        }
+        same_numbers(&d, root, &n, roots[0], vec![vec![ScalarId(0), ScalarId(1)]]);
     }
 
     /// m r × (α × r + Ω × (Ω × r)) for two bodies, and the centre term c × (α × c) with
@@ -800,10 +787,6 @@ mod tests {
         assert_eq!(on_alpha, 1, "{:?}", q.nodes);
         // And the scalar programs, which form each c G(u) from its six products, give the same
         // numbers as the cross products.
-        let evaluate = crate::vector::distribute::tests::evaluate;
-        let (want, got) = (evaluate(&d, root), evaluate(&q, roots[0]));
-        for i in 0..3 {
-            assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
-        }
+        same_numbers(&d, root, &q, roots[0], Vec::new());
     }
 }
