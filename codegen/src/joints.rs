@@ -152,8 +152,8 @@ impl<'m> JointKernel<'m> {
     /// entry, with the forms the lowering read (whose letters the coordinates must give); `None`
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
-    /// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest
-    /// operations, rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums
+    /// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity or
+    /// taken body by body, the one whose program has the fewest operations, or its form rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums
     /// collected by shared operands, its parallel-axis terms as tensors) where that has fewer.
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
@@ -167,30 +167,31 @@ impl<'m> JointKernel<'m> {
             let c = p.count(&outs);
             c.mul + c.add + c.neg + c.trig
         };
-        let best = crate::structured::Grouping::ALL
+        let rules = dtilde_symbolic::recip::factor_rules(&self.model.recips.recips);
+        // For either form of the sums over bodies (split by linearity, body by body), the best
+        // grouping's DAG and its rewritings; the smallest of them.
+        [false, true]
             .into_iter()
-            .filter_map(|g| self.structured_by(g, flat.as_ref()))
-            .map(|lowered| (ops(&lowered), lowered))
-            .min_by_key(|(n, _)| *n)?;
-        // The same DAG rewritten (its sums collected by shared operands, its parallel-axis terms
-        // as tensors), where that is smaller.
-        let (n, (reads, dag, roots)) = best;
-        let rewritten = dag
-            .rewritings(
-                &roots,
-                &dtilde_symbolic::recip::factor_rules(&self.model.recips.recips),
-            )
-            .into_iter()
-            .map(|(d, r)| {
-                let d = (reads.clone(), d, r);
-                (ops(&d), d)
+            .filter_map(|per_body| {
+                crate::structured::Grouping::ALL
+                    .into_iter()
+                    .filter_map(|g| self.structured_by(g, flat.as_ref(), per_body))
+                    .map(|lowered| (ops(&lowered), lowered))
+                    .min_by_key(|(n, _)| *n)
             })
-            .min_by_key(|(n, _)| *n)?;
-        Some(if rewritten.0 < n {
-            rewritten.1
-        } else {
-            (reads, dag, roots)
-        })
+            .flat_map(|(n, (reads, dag, roots))| {
+                let rewritten: Vec<_> = dag
+                    .rewritings(&roots, &rules)
+                    .into_iter()
+                    .map(|(d, r)| {
+                        let d = (reads.clone(), d, r);
+                        (ops(&d), d)
+                    })
+                    .collect();
+                std::iter::once((n, (reads, dag, roots))).chain(rewritten)
+            })
+            .min_by_key(|(n, _)| *n)
+            .map(|(_, lowered)| lowered)
     }
 
     /// `tau` or `bias` lowered with one grouping of the derivatives.
@@ -199,6 +200,7 @@ impl<'m> JointKernel<'m> {
         &self,
         grouping: crate::structured::Grouping,
         flat: Option<&crate::structured::Flat>,
+        per_body: bool,
     ) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         let joints = self.model.joints().ok()?;
         let mut mode = joints.letter_mode(self.model.mode(&self.mode).ok()?)?;
@@ -212,6 +214,9 @@ impl<'m> JointKernel<'m> {
             }
         }
         let mut lowering = crate::structured::Lowering::new(self.model, &mode, flat, grouping)?;
+        if per_body {
+            lowering = lowering.body_by_body();
+        }
         let mut dag = VDag::new(true);
         let mut roots = Vec::with_capacity(joints.entries.len());
         for e in &joints.entries {

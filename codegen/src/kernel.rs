@@ -382,9 +382,10 @@ fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
 
 /// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
 /// scalar the lowering reads is an input of the canonical kernel: of the lowerings by each
-/// [`Grouping`](crate::structured::Grouping), the one whose program has the fewest operations,
-/// rewritten ([`VDag::rewritings`]: its sums collected by shared operands, its parallel-axis terms
-/// as tensors) where that has fewer.
+/// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity or
+/// taken body by body, the one whose program has the fewest operations, as lowered or rewritten
+/// ([`VDag::rewritings`]: its sums collected by shared operands, its parallel-axis terms as
+/// tensors).
 fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {
     use crate::structured::{Flat, Grouping, Lowering};
     let eq = model.equation(equation).ok()?;
@@ -401,38 +402,46 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
             None,
         ))
     };
-    let best = Grouping::ALL
+    let lowered = |per_body: bool| {
+        Grouping::ALL
+            .into_iter()
+            .filter_map(|grouping| {
+                let mut lowering = Lowering::new(model, mode, flat.as_ref(), grouping)?;
+                if per_body {
+                    lowering = lowering.body_by_body();
+                }
+                let mut dag = VDag::new(true);
+                let root = lowering.lower(&mut dag, eq.expr)?;
+                let reads = crate::structured::live_reads(&dag, &[root]);
+                let read = inputs_of(model, &[&reads]).ok()?;
+                let covered = read.iter().all(|i| kinds.contains(&i.kind));
+                covered.then_some((dag, root))
+            })
+            .map(|lowered| (ops(&lowered), lowered))
+            .min_by_key(|(n, _)| *n)
+    };
+    let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
+    // For either form of the sums over bodies, the best grouping's DAG, and the same DAG
+    // rewritten (its sums collected by shared operands, its parallel-axis terms as tensors);
+    // the smallest of them. The two forms are rewritten apart: the linear split leaves
+    // eq32 fixed's parallel-axis terms for the rewriting to collect, the body-by-body form
+    // leaves fewer products in general.
+    [false, true]
         .into_iter()
-        .filter_map(|grouping| {
-            let mut lowering = Lowering::new(model, mode, flat.as_ref(), grouping)?;
-            let mut dag = VDag::new(true);
-            let root = lowering.lower(&mut dag, eq.expr)?;
-            let reads = crate::structured::live_reads(&dag, &[root]);
-            let read = inputs_of(model, &[&reads]).ok()?;
-            let covered = read.iter().all(|i| kinds.contains(&i.kind));
-            covered.then_some((dag, root))
+        .filter_map(lowered)
+        .flat_map(|(n, (dag, root))| {
+            let rewritten: Vec<_> = dag
+                .rewritings(&[root], &rules)
+                .into_iter()
+                .map(|(d, roots)| {
+                    let d = (d, roots[0]);
+                    (ops(&d), d)
+                })
+                .collect();
+            std::iter::once((n, (dag, root))).chain(rewritten)
         })
-        .map(|lowered| (ops(&lowered), lowered))
-        .min_by_key(|(n, _)| *n)?;
-    // The same DAG rewritten (its sums collected by shared operands, its parallel-axis terms as
-    // tensors), where that is smaller.
-    let (n, (dag, root)) = best;
-    let rewritten = dag
-        .rewritings(
-            &[root],
-            &dtilde_symbolic::recip::factor_rules(&model.recips.recips),
-        )
-        .into_iter()
-        .map(|(d, roots)| {
-            let d = (d, roots[0]);
-            (ops(&d), d)
-        })
-        .min_by_key(|(n, _)| *n)?;
-    Some(if rewritten.0 < n {
-        rewritten.1
-    } else {
-        (dag, root)
-    })
+        .min_by_key(|(n, _)| *n)
+        .map(|(_, lowered)| lowered)
 }
 
 /// The masses each reciprocal of a model sums, by index.

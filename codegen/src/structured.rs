@@ -134,6 +134,11 @@ pub struct Lowering<'m> {
     derivs: derivatives::Memo,
     /// Which linear forms a derivative is taken of as one.
     grouping: derivatives::Grouping,
+    /// Whether a sum over bodies is lowered body by body ([`Arena::resolve_per_body`]) rather
+    /// than by linearity.
+    ///
+    /// [`Arena::resolve_per_body`]: dtilde_symbolic::Arena::resolve_per_body
+    per_body: bool,
     /// The flattened tree and an expander in it, where the model has one.
     flat: Option<(&'m Flat, Expander<'m>)>,
     /// Every letter of the expanded parts before the mode acted on them.
@@ -178,6 +183,7 @@ impl<'m> Lowering<'m> {
             memo: HashMap::new(),
             derivs: derivatives::Memo::default(),
             grouping,
+            per_body: false,
             flat: flat.map(|f| {
                 let e = dtilde_symbolic::arena::Expander::new(
                     &model.arena,
@@ -190,6 +196,23 @@ impl<'m> Lowering<'m> {
             }),
             seen: BTreeSet::new(),
         })
+    }
+
+    /// The same lowering with every sum over bodies taken body by body: each body's summand at
+    /// its centre (eq32's (p_O1Gk) × m_k (a_C + d²p_CGk), one product a body), where the default
+    /// sums the parts free of the body and linear in it once for all of them.
+    pub fn body_by_body(mut self) -> Self {
+        self.per_body = true;
+        self
+    }
+
+    /// What `id` is lowered as: the form of a sum over bodies this lowering takes.
+    fn resolve(&self, id: ExprId) -> ExprId {
+        if self.per_body {
+            self.model.arena.resolve_per_body(id)
+        } else {
+            self.model.arena.resolve(id)
+        }
     }
 
     /// The number of degrees kept.
@@ -210,7 +233,7 @@ impl<'m> Lowering<'m> {
     }
 
     fn graded(&mut self, dag: &mut VDag, id: ExprId) -> Option<Graded> {
-        let id = self.model.arena.resolve(id);
+        let id = self.resolve(id);
         if let Some(v) = self.memo.get(&id) {
             return Some(v.clone());
         }
@@ -350,7 +373,8 @@ mod tests {
     use dtilde_symbolic::poly::Limits;
     use dtilde_symbolic::Model;
 
-    /// Lowers `eq` under `mode` by every grouping, with and without the flattened tree, and
+    /// Lowers `eq` under `mode` by every grouping, with the sums over bodies split by linearity
+    /// and body by body, with and without the flattened tree, and
     /// checks that each expands back to the kernel's canonical form; returns how many of the
     /// lowerings hold a tensor applied to a computed node (the flattened tree's expansions).
     fn every_lowering_expands_back(model: &Model, eq: &str, mode: &str) -> usize {
@@ -359,9 +383,15 @@ mod tests {
         let (m, e) = (model.mode(mode).unwrap(), model.equation(eq).unwrap());
         let flat = Flat::new(&model.symbols);
         let mut applied = 0;
+        let lowerings = Grouping::ALL
+            .into_iter()
+            .flat_map(|g| [(g, false), (g, true)]);
         for flat in [flat.as_ref(), None] {
-            for g in Grouping::ALL {
+            for (g, per_body) in lowerings.clone() {
                 let mut lowering = Lowering::new(model, m, flat, g).expect("a lowering");
+                if per_body {
+                    lowering = lowering.body_by_body();
+                }
                 let mut dag = VDag::new(true);
                 let root = lowering.lower(&mut dag, e.expr).expect("lowered");
                 // The lowering as it is, with its parallel-axis terms as tensors, and each
@@ -383,7 +413,7 @@ mod tests {
                     // polynomial of the same vector: compared then component by component.
                     assert!(
                         back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
-                        "{eq} {mode} {g:?} {how} flat: {}",
+                        "{eq} {mode} {g:?} {how} flat: {} body by body: {per_body}",
                         flat.is_some()
                     );
                 }

@@ -9,7 +9,7 @@
 
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
 use dtilde_symbolic::symbols::{Letter, TensorLetter};
-use num_traits::{CheckedAdd, One, Zero};
+use num_traits::{CheckedAdd, CheckedMul, One, Zero};
 use std::collections::{BTreeMap, HashMap};
 
 mod distribute;
@@ -206,11 +206,50 @@ impl VDag {
             }
         }
         merged.retain(|(q, _)| !q.is_zero());
+        if let Some(flat) = self.flattened(&merged) {
+            merged = flat;
+        }
         if merged.len() == 1 && merged[0].0.is_one() {
             return merged[0].1;
         }
         merged.sort();
         self.add(VNode::Lin(merged))
+    }
+
+    /// The items of a sum with every item that is itself a sum written out, where that leaves
+    /// no more items than there are (a term cancels or two merge: (p + s) − p is s); `None`
+    /// where no item is a sum, where more items would be left, or on an overflow.
+    fn flattened(&self, items: &[(Q, VId)]) -> Option<Vec<(Q, VId)>> {
+        fn form(dag: &VDag, q: Q, v: VId, out: &mut BTreeMap<VId, Q>) -> Option<()> {
+            match &dag.nodes[v.0 as usize] {
+                VNode::Lin(items) => {
+                    for (p, w) in items {
+                        form(dag, q.checked_mul(p)?, *w, out)?;
+                    }
+                }
+                _ => {
+                    let c = out.entry(v).or_insert_with(Q::zero);
+                    *c = c.checked_add(&q)?;
+                }
+            }
+            Some(())
+        }
+        if !items
+            .iter()
+            .any(|(_, v)| matches!(self.nodes[v.0 as usize], VNode::Lin(_)))
+        {
+            return None;
+        }
+        let mut out = BTreeMap::new();
+        for (q, v) in items {
+            form(self, *q, *v, &mut out)?;
+        }
+        let flat: Vec<(Q, VId)> = out
+            .into_iter()
+            .filter(|(_, q)| !q.is_zero())
+            .map(|(v, q)| (q, v))
+            .collect();
+        (flat.len() <= items.len()).then_some(flat)
     }
 
     /// The right-nested cross product of a word.

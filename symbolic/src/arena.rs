@@ -91,6 +91,9 @@ pub struct Arena {
     memo: HashMap<Node, ExprId>,
     /// Nodes the expander expands in place of others, equal to them by an exact rule.
     equivalents: HashMap<ExprId, ExprId>,
+    /// Further exact forms of an expression, which a reader may lower in its place (a sum over
+    /// bodies body by body, [`crate::bodies`]).
+    per_body: HashMap<ExprId, ExprId>,
 }
 
 impl Arena {
@@ -127,6 +130,22 @@ impl Arena {
             return id;
         }
         self.equivalents.get(&id).copied().unwrap_or(id)
+    }
+
+    /// Records `form` as equal to the sum over bodies `id`, written body by body: each body's
+    /// summand at its centre times its mass, and the rest of it reduced to its second moments
+    /// ([`crate::bodies`]). The expander expands [`Self::resolve`]'s form; a lowering that
+    /// evaluates the bodies one by one may take this one.
+    pub fn set_per_body(&mut self, id: ExprId, form: ExprId) {
+        self.per_body.insert(id, form);
+    }
+
+    /// The body-by-body form of `id` ([`Self::set_per_body`]), or [`Self::resolve`]'s.
+    pub fn resolve_per_body(&self, id: ExprId) -> ExprId {
+        self.per_body
+            .get(&id)
+            .copied()
+            .unwrap_or_else(|| self.resolve(id))
     }
 
     /// The id of `node`, if the arena holds it.

@@ -18,7 +18,7 @@
 
 mod linear;
 
-pub(crate) use linear::{by_linearity, BodySummand};
+pub(crate) use linear::{body_by_body, by_linearity, BodySummand};
 
 use crate::error::DeriveError;
 use crate::poly::{flatten, mono_mul, Flat, Limits, SFactor, SMono, SPoly, VPoly, Q};

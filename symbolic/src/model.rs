@@ -834,6 +834,12 @@ impl Lowering {
         if let Some(equivalent) = split {
             self.arena.set_equivalent(sum, equivalent);
         }
+        let per_body =
+            crate::bodies::body_by_body(&mut self.arena, &self.bodies, &lowered_sums, element_mass)
+                .map_err(kind_err)?;
+        if let Some(form) = per_body {
+            self.arena.set_per_body(sum, form);
+        }
         Ok(sum)
     }
 

@@ -107,7 +107,7 @@ impl Lowering<'_> {
     /// made of such parts by sums, cross products, multiples by constant scalars (symbols,
     /// reciprocals) and local derivatives seen from the same frame.
     pub(super) fn derivable(&mut self, id: ExprId, frame: FrameId) -> bool {
-        let id = self.model.arena.resolve(id);
+        let id = self.resolve(id);
         if let Some(&b) = self.derivs.derivable.get(&(id, frame)) {
             return b;
         }
@@ -180,7 +180,7 @@ impl Lowering<'_> {
         if n == 0 {
             return self.graded(dag, id);
         }
-        let id = self.model.arena.resolve(id);
+        let id = self.resolve(id);
         if let Some(g) = self.derivs.exprs.get(&(id, frame, n)) {
             return Some(g.clone());
         }

@@ -128,6 +128,32 @@ pub(crate) fn by_linearity(
     Ok(Some(arena.sum(items)?))
 }
 
+/// Σ_B MassSum(B, summand_B) body by body: each body's summand at its centre times its mass, and
+/// the rest of it (of degree 2 and more in the element's offset from the centre) reduced to the
+/// second moments ([`body_by_degree`] on the whole summand). Where the linear split sums the
+/// parts that hold no offset once for all the bodies, this form keeps each body's as written
+/// (eq32's (j − p_CO1) × m_j (a_C + d²j) stays one product a body, its position from O₁).
+/// `None` where no body has a centre away from the reference point.
+pub(crate) fn body_by_body(
+    arena: &mut Arena,
+    bodies: &[Body],
+    sums: &[BodySummand],
+    element_mass: ScalarId,
+) -> Result<Option<ExprId>, KindError> {
+    if !sums.iter().any(|s| bodies[s.body as usize].at.is_some()) {
+        return Ok(None);
+    }
+    let mut items = Vec::new();
+    for s in sums {
+        let body = &bodies[s.body as usize];
+        items.extend(body_by_degree(arena, body, s, s.summand, element_mass)?);
+    }
+    if items.is_empty() {
+        return Ok(None);
+    }
+    Ok(Some(arena.sum(items)?))
+}
+
 /// What one body's `rest` (its summand's parts of degree 2 and more in the element) sums to,
 /// split once more by degree in the element's offset r from the centre, its position being
 /// `at + r`: the part free of r is the body's mass times the part at the centre, the part linear
@@ -377,6 +403,16 @@ mod tests {
                     .unwrap();
             }
             assert_eq!(model.expand(eq.expr).unwrap(), by_body, "{}", eq.name);
+            // The body-by-body form (each body's summand at its centre times its mass, and its
+            // second moments) is the same polynomial.
+            let per_body = model.arena.resolve_per_body(eq.expr);
+            assert_ne!(per_body, model.arena.resolve(eq.expr), "{}", eq.name);
+            let per_body = model.expand(per_body).unwrap();
+            let (a, b) = (
+                crate::recip::normalize(&per_body, &model.recips.recips, &lim).unwrap(),
+                crate::recip::normalize(&by_body, &model.recips.recips, &lim).unwrap(),
+            );
+            assert_eq!(a, b, "{} body by body", eq.name);
         }
         split
     }
