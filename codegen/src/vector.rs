@@ -485,3 +485,51 @@ pub fn from_arena(
         Node::Dot(..) | Node::Scalar(_) | Node::Const(_) => return Err(err("a scalar")),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dtilde_symbolic::symbols::VectorId;
+
+    /// A sum of sums is written out where a term cancels or merges, and kept where writing it
+    /// out would add items; either way it expands to the same polynomial.
+    #[test]
+    fn sums_of_sums_are_written_out_where_a_term_cancels() {
+        let lim = Limits::default();
+        let mut d = VDag::new(true);
+        let [p, s, t, u] = [0, 1, 2, 3].map(|i| d.input(Letter::new(VectorId(i), false, 0)));
+        // (p + s) − p = s, one input and no addition.
+        let ps = d.lin(vec![(Q::one(), p), (Q::one(), s)]);
+        assert_eq!(d.lin(vec![(Q::one(), ps), (Q::from(-1), p)]), s);
+        // (p + s + t) − (p + u) / 2 = p / 2 + s + t − u / 2: four items from two, kept.
+        let pst = d.lin(vec![(Q::one(), p), (Q::one(), s), (Q::one(), t)]);
+        let pu = d.lin(vec![(Q::one(), p), (Q::one(), u)]);
+        let kept = d.lin(vec![(Q::one(), pst), (Q::new(-1, 2), pu)]);
+        let sorted = |mut items: Vec<(Q, VId)>| {
+            items.sort();
+            VNode::Lin(items)
+        };
+        assert_eq!(
+            d.nodes[kept.0 as usize],
+            sorted(vec![(Q::one(), pst), (Q::new(-1, 2), pu)])
+        );
+        // 2 (p + s) − (2 p + t) = 2 s − t: two items from two, written out.
+        let pt = d.lin(vec![(Q::from(2), p), (Q::one(), t)]);
+        let out = d.lin(vec![(Q::from(2), ps), (Q::from(-1), pt)]);
+        assert_eq!(
+            d.nodes[out.0 as usize],
+            sorted(vec![(Q::from(2), s), (Q::from(-1), t)])
+        );
+        for (v, items) in [
+            (kept, vec![(Q::one(), pst), (Q::new(-1, 2), pu)]),
+            (out, vec![(Q::from(2), ps), (Q::from(-1), pt)]),
+        ] {
+            let mut want = VPoly::zero();
+            for (q, x) in items {
+                want.add_scaled(&d.expand(x, &lim).unwrap(), &q, &lim)
+                    .unwrap();
+            }
+            assert_eq!(d.expand(v, &lim).unwrap(), want);
+        }
+    }
+}
