@@ -152,9 +152,10 @@ impl<'m> JointKernel<'m> {
     /// entry, with the forms the lowering read (whose letters the coordinates must give); `None`
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
-    /// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity or
-    /// taken body by body, the one whose program has the fewest operations, or its form rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums
-    /// collected by shared operands, its parallel-axis terms as tensors) where that has fewer.
+    /// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity
+    /// or taken body by body, the one whose program has the fewest operations, as lowered or
+    /// rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums collected by
+    /// shared operands, its parallel-axis terms as tensors).
     #[allow(clippy::type_complexity)]
     pub fn structured(&self) -> Option<(Vec<VPoly>, VDag, Vec<crate::vector::VId>)> {
         if !matches!(self.quantity, "tau" | "bias") {
@@ -172,6 +173,7 @@ impl<'m> JointKernel<'m> {
         // grouping's DAG and its rewritings; the smallest of them.
         [false, true]
             .into_iter()
+            .filter(|&per_body| !per_body || self.model.arena.has_per_body())
             .filter_map(|per_body| {
                 crate::structured::Grouping::ALL
                     .into_iter()

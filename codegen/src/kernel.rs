@@ -428,6 +428,7 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
     // leaves fewer products in general.
     [false, true]
         .into_iter()
+        .filter(|&per_body| !per_body || model.arena.has_per_body())
         .filter_map(lowered)
         .flat_map(|(n, (dag, root))| {
             let rewritten: Vec<_> = dag

@@ -114,10 +114,14 @@ pub fn live_reads(dag: &VDag, roots: &[VId]) -> VPoly {
 /// of degree 0, for a mode without a truncation); `None` where that part is zero.
 type Graded = Vec<Option<VId>>;
 
-/// Each degree's items as one node (`None` for a degree without any).
+/// Each degree's items as one node (`None` for a degree without any, or whose items cancel).
 fn join(dag: &mut VDag, by: Vec<Vec<(Q, VId)>>) -> Graded {
     by.into_iter()
-        .map(|items| (!items.is_empty()).then(|| dag.lin(items)))
+        .map(|items| {
+            let v = (!items.is_empty()).then(|| dag.lin(items))?;
+            (!matches!(&dag.nodes[v.0 as usize], VNode::Lin(items) if items.is_empty()))
+                .then_some(v)
+        })
         .collect()
 }
 
@@ -422,6 +426,50 @@ mod tests {
             }
         }
         applied
+    }
+
+    /// eq32's sums over bodies taken body by body make a smaller program than split by
+    /// linearity in the general and limited modes (one product a body, positions from O₁), and
+    /// the kernels are emitted from it: the structured kernel has at most the body-by-body
+    /// lowering's operation count (less where a rewriting of it is smaller).
+    #[test]
+    fn eq32_is_lowered_body_by_body() {
+        let model = Model::paper();
+        let e = model.equation("eq32").unwrap();
+        let flat = Flat::new(&model.symbols);
+        for mode in ["general", "limited"] {
+            let m = model.mode(mode).unwrap();
+            let ops = |per_body: bool| {
+                Grouping::ALL
+                    .into_iter()
+                    .map(|g| {
+                        let mut lowering = Lowering::new(&model, m, flat.as_ref(), g).unwrap();
+                        if per_body {
+                            lowering = lowering.body_by_body();
+                        }
+                        let mut dag = VDag::new(true);
+                        let root = lowering.lower(&mut dag, e.expr).unwrap();
+                        let recips = model.recips.recips.iter().map(|r| r.masses.clone());
+                        let (p, outs) = crate::scalar::program(
+                            &dag,
+                            &[root],
+                            true,
+                            true,
+                            recips.collect(),
+                            None,
+                        );
+                        let c = p.count(&outs.concat());
+                        c.mul + c.add + c.neg
+                    })
+                    .min()
+                    .unwrap()
+            };
+            let (split, per_body) = (ops(false), ops(true));
+            assert!(per_body < split, "{mode}: {per_body} against {split}");
+            let k = Kernel::new(&model, "eq32", mode).unwrap();
+            let c = k.emitted_count();
+            assert!(c.mul + c.add + c.neg <= per_body, "{mode}");
+        }
     }
 
     /// Every lowering of the paper's equations, by each grouping and in either tree, is the

@@ -15,6 +15,9 @@ use std::collections::{BTreeMap, HashMap};
 mod distribute;
 mod parallel_axis;
 
+/// How many nodes [`VDag::lin`] reads at the most to write out the sums among a sum's items.
+const FLATTEN_NODES: usize = 64;
+
 /// A node of the vector DAG.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VId(pub u32);
@@ -192,7 +195,9 @@ impl VDag {
     }
 
     /// `Σ q · v`, the items of one node collected (where their coefficients' sum does not
-    /// overflow); a single item with coefficient one is the item itself.
+    /// overflow), the items that are sums written out where that costs no more
+    /// ([`VDag::flattened`]: (p + s) − p is s); a single item with coefficient one is the item
+    /// itself.
     pub fn lin(&mut self, mut items: Vec<(Q, VId)>) -> VId {
         items.sort_by_key(|(_, v)| *v);
         let mut merged: Vec<(Q, VId)> = Vec::with_capacity(items.len());
@@ -216,15 +221,25 @@ impl VDag {
         self.add(VNode::Lin(merged))
     }
 
-    /// The items of a sum with every item that is itself a sum written out, where that leaves
-    /// no more items than there are (a term cancels or two merge: (p + s) − p is s); `None`
-    /// where no item is a sum, where more items would be left, or on an overflow.
+    /// The items of a sum with every item that is itself a sum written out, where a term cancels
+    /// or two merge so that the written-out sum costs no more: counted as one addition per item
+    /// past the first and one multiplication per coefficient other than ±1, whether or not the
+    /// inner sums are computed for other nodes anyway. `None` where no item is a sum, where it
+    /// would cost more, where the inner sums reach more than [`FLATTEN_NODES`] nodes, or on an
+    /// overflow.
     fn flattened(&self, items: &[(Q, VId)]) -> Option<Vec<(Q, VId)>> {
-        fn form(dag: &VDag, q: Q, v: VId, out: &mut BTreeMap<VId, Q>) -> Option<()> {
+        fn form(
+            dag: &VDag,
+            q: Q,
+            v: VId,
+            out: &mut BTreeMap<VId, Q>,
+            budget: &mut usize,
+        ) -> Option<()> {
+            *budget = budget.checked_sub(1)?;
             match &dag.nodes[v.0 as usize] {
                 VNode::Lin(items) => {
                     for (p, w) in items {
-                        form(dag, q.checked_mul(p)?, *w, out)?;
+                        form(dag, q.checked_mul(p)?, *w, out, budget)?;
                     }
                 }
                 _ => {
@@ -234,6 +249,13 @@ impl VDag {
             }
             Some(())
         }
+        fn cost(items: &[(Q, VId)]) -> usize {
+            let scaled = items
+                .iter()
+                .filter(|(q, _)| *q != Q::one() && *q != -Q::one())
+                .count();
+            items.len().saturating_sub(1) + scaled
+        }
         if !items
             .iter()
             .any(|(_, v)| matches!(self.nodes[v.0 as usize], VNode::Lin(_)))
@@ -241,15 +263,16 @@ impl VDag {
             return None;
         }
         let mut out = BTreeMap::new();
+        let mut budget = FLATTEN_NODES;
         for (q, v) in items {
-            form(self, *q, *v, &mut out)?;
+            form(self, *q, *v, &mut out, &mut budget)?;
         }
         let flat: Vec<(Q, VId)> = out
             .into_iter()
             .filter(|(_, q)| !q.is_zero())
             .map(|(v, q)| (q, v))
             .collect();
-        (flat.len() <= items.len()).then_some(flat)
+        (cost(&flat) <= cost(items)).then_some(flat)
     }
 
     /// The right-nested cross product of a word.
@@ -520,7 +543,35 @@ mod tests {
             d.nodes[out.0 as usize],
             sorted(vec![(Q::from(2), s), (Q::from(-1), t)])
         );
+        // ((p + s) + t) − p = s + t, two levels down; the inner sum of sums stays nested (writing
+        // it out would add an item).
+        let pst2 = d.lin(vec![(Q::one(), ps), (Q::one(), t)]);
+        assert_eq!(
+            d.nodes[pst2.0 as usize],
+            sorted(vec![(Q::one(), ps), (Q::one(), t)])
+        );
+        let two = d.lin(vec![(Q::one(), pst2), (Q::from(-1), p)]);
+        assert_eq!(
+            d.nodes[two.0 as usize],
+            sorted(vec![(Q::one(), s), (Q::one(), t)])
+        );
+        // (2 p + 3 s) − p + t would write out as p + 3 s + t, an item and a multiplication more
+        // than the sum as it is (if 2 p + 3 s is computed anyway): kept.
+        let a = d.lin(vec![(Q::from(2), p), (Q::from(3), s)]);
+        let costly = d.lin(vec![(Q::one(), a), (Q::from(-1), p), (Q::one(), t)]);
+        assert_eq!(
+            d.nodes[costly.0 as usize],
+            sorted(vec![(Q::one(), a), (Q::from(-1), p), (Q::one(), t)])
+        );
+        // (p + s) − p − s: nothing left, an empty sum.
+        let none = d.lin(vec![(Q::one(), ps), (Q::from(-1), p), (Q::from(-1), s)]);
+        assert_eq!(d.nodes[none.0 as usize], VNode::Lin(Vec::new()));
         for (v, items) in [
+            (two, vec![(Q::one(), pst2), (Q::from(-1), p)]),
+            (
+                none,
+                vec![(Q::one(), ps), (Q::from(-1), p), (Q::from(-1), s)],
+            ),
             (kept, vec![(Q::one(), pst), (Q::new(-1, 2), pu)]),
             (out, vec![(Q::from(2), ps), (Q::from(-1), pt)]),
         ] {

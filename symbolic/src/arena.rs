@@ -118,8 +118,9 @@ impl Arena {
     }
 
     /// Records `equivalent` as equal to `id` by an exact rule (a sum over bodies split by
-    /// linearity, [`crate::bodies`]), for the expander to expand in its place. Every other reader
-    /// of the arena (explanations, audits, renderings) sees `id` as written.
+    /// linearity, [`crate::bodies`]), for the expander to expand in its place. Explanations,
+    /// audits and renderings see `id` as written; the structured lowering of the kernels reads
+    /// this form or the body-by-body one ([`Self::set_per_body`]).
     pub fn set_equivalent(&mut self, id: ExprId, equivalent: ExprId) {
         self.equivalents.insert(id, equivalent);
     }
@@ -134,10 +135,16 @@ impl Arena {
 
     /// Records `form` as equal to the sum over bodies `id`, written body by body: each body's
     /// summand at its centre times its mass, and the rest of it reduced to its second moments
-    /// ([`crate::bodies`]). The expander expands [`Self::resolve`]'s form; a lowering that
+    /// ([`crate::bodies`]); equal to `id`'s canonical form once both are reduced by the
+    /// reciprocals' rules (the split form is reached with μ (Σ m) = 1 applied on the way). The expander expands [`Self::resolve`]'s form; a lowering that
     /// evaluates the bodies one by one may take this one.
     pub fn set_per_body(&mut self, id: ExprId, form: ExprId) {
         self.per_body.insert(id, form);
+    }
+
+    /// Whether any sum over bodies has a body-by-body form ([`Self::set_per_body`]).
+    pub fn has_per_body(&self) -> bool {
+        !self.per_body.is_empty()
     }
 
     /// The body-by-body form of `id` ([`Self::set_per_body`]), or [`Self::resolve`]'s.

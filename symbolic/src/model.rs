@@ -837,7 +837,8 @@ impl Lowering {
         let per_body =
             crate::bodies::body_by_body(&mut self.arena, &self.bodies, &lowered_sums, element_mass)
                 .map_err(kind_err)?;
-        if let Some(form) = per_body {
+        // A form that is the sum itself (every body kept whole) would only hide the split.
+        if let Some(form) = per_body.filter(|&f| f != sum) {
             self.arena.set_per_body(sum, form);
         }
         Ok(sum)

@@ -19,6 +19,13 @@
 //! The arena keeps the sum as written (what `explain`, `audit` and the renderers read) and
 //! records the split form beside it as its equivalent ([`Arena::set_equivalent`]), which the
 //! expander expands in its place.
+//!
+//! [`body_by_body`] records a second exact form ([`Arena::set_per_body`]), which only the
+//! structured lowering of the kernels reads: nothing summed across the bodies, each body's
+//! summand split by degree in its element's offset r alone. Where the parts free of the body
+//! are cheap, it is the smaller program: eq32's (j − p_CO1) × m_j (a_C + d²j) stays one product
+//! a body, its position from O₁, where the split writes the positions from C and adds
+//! −p_CO1 × Σ m_j a_j.
 
 use crate::arena::{Arena, KindError, Node};
 use crate::bodies::Body;
@@ -133,7 +140,8 @@ pub(crate) fn by_linearity(
 /// second moments ([`body_by_degree`] on the whole summand). Where the linear split sums the
 /// parts that hold no offset once for all the bodies, this form keeps each body's as written
 /// (eq32's (j − p_CO1) × m_j (a_C + d²j) stays one product a body, its position from O₁).
-/// `None` where no body has a centre away from the reference point.
+/// `None` where no body has a centre away from the reference point or nothing is left to sum
+/// (the model does not record a form that is the sum itself).
 pub(crate) fn body_by_body(
     arena: &mut Arena,
     bodies: &[Body],
@@ -154,10 +162,13 @@ pub(crate) fn body_by_body(
     Ok(Some(arena.sum(items)?))
 }
 
-/// What one body's `rest` (its summand's parts of degree 2 and more in the element) sums to,
-/// split once more by degree in the element's offset r from the centre, its position being
-/// `at + r`: the part free of r is the body's mass times the part at the centre, the part linear
-/// in r sums to zero, and only the rest is reduced to the second moments.
+/// What one body's `rest` (its summand's parts of degree 2 and more in the element, or the whole
+/// summand for [`body_by_body`]) sums to, split by degree in the element's offset r from the
+/// centre, its position being `at + r`: the part free of r and proportional to the element's
+/// mass is the body's mass times the part at the centre, the part linear in r and proportional
+/// to the mass sums to zero (Σ m r = 0, and so does every local derivative of it), and only the
+/// rest is reduced to the second moments (or rejected, as the reduction always did). A body at
+/// the reference point, or a summand that cannot be split, is reduced whole.
 fn body_by_degree(
     arena: &mut Arena,
     body: &Body,
