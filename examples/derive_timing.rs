@@ -13,7 +13,9 @@
 //! - `dynamics-each`: the same nine, each mode a derivation of its own (`derive`, as the CLI's
 //!   `show` does it);
 //! - `kinematics`: eq7, eq21 and eq31, each mode a derivation of its own;
-//! - `chain32`: eq21 generalised to 32 links, general mode.
+//! - `chain32`: eq21 generalised to 32 links, general mode;
+//! - `kernels`: the nine dynamics kernels as the macro builds them (`Kernel::new`: the
+//!   derivation, the canonical program and the structured lowerings, the smallest chosen).
 
 #[path = "support/timing.rs"]
 mod timing;
@@ -29,7 +31,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let paper = Model::paper();
     let chain = Model::parse(&chain_model(32)).expect("the chain model parses");
-    let jobs: [Job; 4] = [
+    let jobs: [Job; 5] = [
         (
             "dynamics",
             Box::new(|| {
@@ -52,13 +54,26 @@ fn main() {
                 std::hint::black_box(chain.derive("eq21", "general").expect("derives"));
             }),
         ),
+        (
+            "kernels",
+            Box::new(|| {
+                for eq in ["eq16", "eq24", "eq32"] {
+                    for mode in MODES {
+                        let k = dtilde_codegen::Kernel::new(&paper, eq, mode).expect("a kernel");
+                        std::hint::black_box(k.emitted_count());
+                    }
+                }
+            }),
+        ),
     ];
     if let [flag, job] = &args[..] {
         if flag == "--once" {
             match jobs.iter().find(|(name, _)| name == job) {
                 Some((_, run)) => run(),
                 None => {
-                    eprintln!("unknown job `{job}`: dynamics, dynamics-each, kinematics, chain32");
+                    eprintln!(
+                        "unknown job `{job}`: dynamics, dynamics-each, kinematics, chain32, kernels"
+                    );
                     std::process::exit(2);
                 }
             }

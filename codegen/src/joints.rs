@@ -169,31 +169,22 @@ impl<'m> JointKernel<'m> {
             c.mul + c.add + c.neg + c.trig
         };
         let rules = dtilde_symbolic::recip::factor_rules(&self.model.recips.recips);
-        // For either form of the sums over bodies (split by linearity, body by body), the best
-        // grouping's DAG and its rewritings; the smallest of them.
-        [false, true]
-            .into_iter()
-            .filter(|&per_body| !per_body || self.model.arena.has_per_body())
-            .filter_map(|per_body| {
+        crate::structured::smallest(
+            self.model,
+            |per_body| {
                 crate::structured::Grouping::ALL
                     .into_iter()
                     .filter_map(|g| self.structured_by(g, flat.as_ref(), per_body))
-                    .map(|lowered| (ops(&lowered), lowered))
-                    .min_by_key(|(n, _)| *n)
-            })
-            .flat_map(|(n, (reads, dag, roots))| {
-                let rewritten: Vec<_> = dag
-                    .rewritings(&roots, &rules)
+                    .collect()
+            },
+            |(reads, dag, roots)| {
+                dag.rewritings(roots, &rules)
                     .into_iter()
-                    .map(|(d, r)| {
-                        let d = (reads.clone(), d, r);
-                        (ops(&d), d)
-                    })
-                    .collect();
-                std::iter::once((n, (reads, dag, roots))).chain(rewritten)
-            })
-            .min_by_key(|(n, _)| *n)
-            .map(|(_, lowered)| lowered)
+                    .map(|(d, r)| (reads.clone(), d, r))
+                    .collect()
+            },
+            ops,
+        )
     }
 
     /// `tau` or `bias` lowered with one grouping of the derivatives.
@@ -215,10 +206,8 @@ impl<'m> JointKernel<'m> {
                 *z = (*z).min(l.order());
             }
         }
-        let mut lowering = crate::structured::Lowering::new(self.model, &mode, flat, grouping)?;
-        if per_body {
-            lowering = lowering.body_by_body();
-        }
+        let mut lowering = crate::structured::Lowering::new(self.model, &mode, flat, grouping)?
+            .body_by_body(per_body);
         let mut dag = VDag::new(true);
         let mut roots = Vec::with_capacity(joints.entries.len());
         for e in &joints.entries {

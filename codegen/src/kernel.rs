@@ -402,47 +402,32 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
             None,
         ))
     };
-    let lowered = |per_body: bool| {
-        Grouping::ALL
-            .into_iter()
-            .filter_map(|grouping| {
-                let mut lowering = Lowering::new(model, mode, flat.as_ref(), grouping)?;
-                if per_body {
-                    lowering = lowering.body_by_body();
-                }
-                let mut dag = VDag::new(true);
-                let root = lowering.lower(&mut dag, eq.expr)?;
-                let reads = crate::structured::live_reads(&dag, &[root]);
-                let read = inputs_of(model, &[&reads]).ok()?;
-                let covered = read.iter().all(|i| kinds.contains(&i.kind));
-                covered.then_some((dag, root))
-            })
-            .map(|lowered| (ops(&lowered), lowered))
-            .min_by_key(|(n, _)| *n)
-    };
     let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
-    // For either form of the sums over bodies, the best grouping's DAG, and the same DAG
-    // rewritten (its sums collected by shared operands, its parallel-axis terms as tensors);
-    // the smallest of them. The two forms are rewritten apart: the linear split leaves
-    // eq32 fixed's parallel-axis terms for the rewriting to collect, the body-by-body form
-    // leaves fewer products in general.
-    [false, true]
-        .into_iter()
-        .filter(|&per_body| !per_body || model.arena.has_per_body())
-        .filter_map(lowered)
-        .flat_map(|(n, (dag, root))| {
-            let rewritten: Vec<_> = dag
-                .rewritings(&[root], &rules)
+    crate::structured::smallest(
+        model,
+        |per_body| {
+            Grouping::ALL
                 .into_iter()
-                .map(|(d, roots)| {
-                    let d = (d, roots[0]);
-                    (ops(&d), d)
+                .filter_map(|grouping| {
+                    let mut lowering =
+                        Lowering::new(model, mode, flat.as_ref(), grouping)?.body_by_body(per_body);
+                    let mut dag = VDag::new(true);
+                    let root = lowering.lower(&mut dag, eq.expr)?;
+                    let reads = crate::structured::live_reads(&dag, &[root]);
+                    let read = inputs_of(model, &[&reads]).ok()?;
+                    let covered = read.iter().all(|i| kinds.contains(&i.kind));
+                    covered.then_some((dag, root))
                 })
-                .collect();
-            std::iter::once((n, (dag, root))).chain(rewritten)
-        })
-        .min_by_key(|(n, _)| *n)
-        .map(|(_, lowered)| lowered)
+                .collect()
+        },
+        |(dag, root)| {
+            dag.rewritings(&[*root], &rules)
+                .into_iter()
+                .map(|(d, roots)| (d, roots[0]))
+                .collect()
+        },
+        ops,
+    )
 }
 
 /// The masses each reciprocal of a model sums, by index.

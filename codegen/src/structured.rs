@@ -125,6 +125,35 @@ fn join(dag: &mut VDag, by: Vec<Vec<(Q, VId)>>) -> Graded {
         .collect()
 }
 
+/// Of a kernel's structured lowerings, the smallest by `ops`: for either form of the sums over
+/// bodies (split by linearity; body by body, where the model records such a form), the best of
+/// `lowerings(per_body)` (one a grouping), as lowered or as one of its `rewritings`. The two
+/// forms are rewritten apart: the split leaves eq32 fixed's parallel-axis terms for the
+/// rewriting to collect, the body-by-body form leaves fewer products in general and limited.
+pub(crate) fn smallest<T>(
+    model: &Model,
+    lowerings: impl Fn(bool) -> Vec<T>,
+    rewritings: impl Fn(&T) -> Vec<T>,
+    ops: impl Fn(&T) -> usize,
+) -> Option<T> {
+    let counted = |t: T| (ops(&t), t);
+    [false, true]
+        .into_iter()
+        .filter(|&per_body| !per_body || model.arena.has_per_body())
+        .filter_map(|per_body| {
+            lowerings(per_body)
+                .into_iter()
+                .map(counted)
+                .min_by_key(|(n, _)| *n)
+        })
+        .flat_map(|best| {
+            let rewritten: Vec<_> = rewritings(&best.1).into_iter().map(counted).collect();
+            std::iter::once(best).chain(rewritten)
+        })
+        .min_by_key(|(n, _)| *n)
+        .map(|(_, t)| t)
+}
+
 /// Lowers equation expressions of one model by their structure.
 pub struct Lowering<'m> {
     model: &'m Model,
@@ -202,11 +231,11 @@ impl<'m> Lowering<'m> {
         })
     }
 
-    /// The same lowering with every sum over bodies taken body by body: each body's summand at
-    /// its centre (eq32's (p_O1Gk) × m_k (a_C + d²p_CGk), one product a body), where the default
-    /// sums the parts free of the body and linear in it once for all of them.
-    pub fn body_by_body(mut self) -> Self {
-        self.per_body = true;
+    /// The same lowering with every sum over bodies taken body by body where `yes`: each body's
+    /// summand at its centre (eq32's (p_O1Gk) × m_k (a_C + d²p_CGk), one product a body), where
+    /// the default sums the parts free of the body and linear in it once for all of them.
+    pub fn body_by_body(mut self, yes: bool) -> Self {
+        self.per_body = yes;
         self
     }
 
@@ -372,7 +401,7 @@ impl<'m> Lowering<'m> {
 #[cfg(test)]
 mod tests {
     use super::{Flat, Grouping, Lowering};
-    use crate::vector::{VDag, VNode};
+    use crate::vector::{VDag, VId, VNode};
     use crate::{Kernel, Options};
     use dtilde_symbolic::poly::Limits;
     use dtilde_symbolic::Model;
@@ -392,10 +421,9 @@ mod tests {
             .flat_map(|g| [(g, false), (g, true)]);
         for flat in [flat.as_ref(), None] {
             for (g, per_body) in lowerings.clone() {
-                let mut lowering = Lowering::new(model, m, flat, g).expect("a lowering");
-                if per_body {
-                    lowering = lowering.body_by_body();
-                }
+                let mut lowering = Lowering::new(model, m, flat, g)
+                    .expect("a lowering")
+                    .body_by_body(per_body);
                 let mut dag = VDag::new(true);
                 let root = lowering.lower(&mut dag, e.expr).expect("lowered");
                 // The lowering as it is, with its parallel-axis terms as tensors, and each
@@ -431,7 +459,8 @@ mod tests {
     /// eq32's sums over bodies taken body by body make a smaller program than split by
     /// linearity in the general and limited modes (one product a body, positions from O₁), and
     /// the kernels are emitted from it: the structured kernel has at most the body-by-body
-    /// lowering's operation count (less where a rewriting of it is smaller).
+    /// lowering's operation count (less where a rewriting of it is smaller), and fewer than any
+    /// lowering of the split or rewriting of one.
     #[test]
     fn eq32_is_lowered_body_by_body() {
         let model = Model::paper();
@@ -439,36 +468,49 @@ mod tests {
         let flat = Flat::new(&model.symbols);
         for mode in ["general", "limited"] {
             let m = model.mode(mode).unwrap();
-            let ops = |per_body: bool| {
-                Grouping::ALL
-                    .into_iter()
-                    .map(|g| {
-                        let mut lowering = Lowering::new(&model, m, flat.as_ref(), g).unwrap();
-                        if per_body {
-                            lowering = lowering.body_by_body();
-                        }
-                        let mut dag = VDag::new(true);
-                        let root = lowering.lower(&mut dag, e.expr).unwrap();
-                        let recips = model.recips.recips.iter().map(|r| r.masses.clone());
-                        let (p, outs) = crate::scalar::program(
-                            &dag,
-                            &[root],
-                            true,
-                            true,
-                            recips.collect(),
-                            None,
-                        );
-                        let c = p.count(&outs.concat());
-                        c.mul + c.add + c.neg
-                    })
-                    .min()
-                    .unwrap()
+            let recips: Vec<_> = model
+                .recips
+                .recips
+                .iter()
+                .map(|r| r.masses.clone())
+                .collect();
+            let count = |dag: &VDag, root: VId| {
+                let (p, outs) =
+                    crate::scalar::program(dag, &[root], true, true, recips.clone(), None);
+                let c = p.count(&outs.concat());
+                c.mul + c.add + c.neg
             };
-            let (split, per_body) = (ops(false), ops(true));
+            let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
+            // The smallest lowering by the groupings, and the smallest of those and their
+            // rewritings.
+            let ops = |per_body: bool| {
+                let (mut lowered, mut rewritten) = (usize::MAX, usize::MAX);
+                for g in Grouping::ALL {
+                    let mut lowering = Lowering::new(&model, m, flat.as_ref(), g)
+                        .unwrap()
+                        .body_by_body(per_body);
+                    let mut dag = VDag::new(true);
+                    let root = lowering.lower(&mut dag, e.expr).unwrap();
+                    let n = count(&dag, root);
+                    lowered = lowered.min(n);
+                    rewritten = rewritten.min(n);
+                    for (d, roots) in dag.rewritings(&[root], &rules) {
+                        rewritten = rewritten.min(count(&d, roots[0]));
+                    }
+                }
+                (lowered, rewritten)
+            };
+            let ((split, split_rewritten), (per_body, _)) = (ops(false), ops(true));
             assert!(per_body < split, "{mode}: {per_body} against {split}");
             let k = Kernel::new(&model, "eq32", mode).unwrap();
             let c = k.emitted_count();
-            assert!(c.mul + c.add + c.neg <= per_body, "{mode}");
+            let emitted = c.mul + c.add + c.neg;
+            assert!(emitted <= per_body, "{mode}");
+            // Nothing the split form gives, rewritten or not, is as small.
+            assert!(
+                emitted < split_rewritten,
+                "{mode}: {emitted} against {split_rewritten}"
+            );
         }
     }
 
