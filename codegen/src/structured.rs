@@ -430,13 +430,18 @@ mod tests {
                 // rewriting the kernels choose among.
                 let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
                 let (tensors, troots) = dag.parallel_axis(&[root], &rules);
-                let [(distributed, roots), (both, broots)] = dag.rewritings(&[root], &rules);
+                let rewritten = dag.rewritings(&[root], &rules);
+                let rewritings = rewritten
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (d, roots))| (d, roots[0], format!("rewriting {i}")));
                 for (dag, root, how) in [
-                    (&dag, root, "as lowered"),
-                    (&tensors, troots[0], "parallel axis"),
-                    (&distributed, roots[0], "distributed"),
-                    (&both, broots[0], "parallel axis, distributed"),
-                ] {
+                    (&dag, root, "as lowered".to_string()),
+                    (&tensors, troots[0], "parallel axis".to_string()),
+                ]
+                .into_iter()
+                .chain(rewritings)
+                {
                     let back = dag.expand(root, &lim).unwrap();
                     let back = dtilde_symbolic::recip::normalize(&back, &model.recips.recips, &lim)
                         .unwrap();

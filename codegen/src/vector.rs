@@ -14,6 +14,7 @@ use std::collections::{BTreeMap, HashMap};
 
 mod distribute;
 mod parallel_axis;
+mod shared_sums;
 
 /// How many nodes [`VDag::lin`] reads at the most to write out the sums among a sum's items.
 const FLATTEN_NODES: usize = 64;
@@ -398,19 +399,26 @@ impl VDag {
 
 impl VDag {
     /// The rewritings of a finished DAG that the kernels choose among by their programs' op
-    /// counts: its sums distributed ([`VDag::distributed`]), and its parallel-axis terms written
+    /// counts: its sums distributed ([`VDag::distributed`]); its parallel-axis terms written
     /// as tensors, then distributed with the tensors' coefficients reduced by the reciprocals'
-    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]).
+    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); and the DAG and each of
+    /// those two with the parts their sums share added once, where they share any
+    /// ([`VDag::shared_sums`]).
     pub fn rewritings(
         &self,
         roots: &[VId],
         rules: &[dtilde_symbolic::recip::Rule<SFactor>],
-    ) -> [(VDag, Vec<VId>); 2] {
+    ) -> Vec<(VDag, Vec<VId>)> {
         let (tensors, troots) = self.parallel_axis(roots, rules);
-        [
+        let rewritten = [
             self.distributed(roots),
             tensors.distributed_by(&troots, rules),
-        ]
+        ];
+        let shared: Vec<_> = std::iter::once((self, roots))
+            .chain(rewritten.iter().map(|(d, r)| (d, r.as_slice())))
+            .filter_map(|(d, r)| d.shared_sums(r))
+            .collect();
+        rewritten.into_iter().chain(shared).collect()
     }
 
     /// Node `root` expanded back into a canonical polynomial (not reduced by the reciprocals'
