@@ -12,7 +12,11 @@
 //! x × (s u) or x × (x × (s u)) for U = c u (c a scalar polynomial, s a monomial, or a polynomial
 //! where the first coefficient of u's linear form is one term; the sums compared as
 //! linear forms in the DAG's non-linear nodes, so that Σ mₖ rₖ / M is seen to be the centre's
-//! Σ mₖ rₖ times 1 / M), and writes them with u's tensor ([`VNode::ApplySum`]). Alone that is
+//! Σ mₖ rₖ times 1 / M), and writes them with u's tensor ([`VNode::ApplySum`]). A term
+//! x × (s u + r), whose offset is written from another point (eq32's moment about O₁ with the
+//! bodies' positions from C, p_j = p_CO1 + u_j), is split: x × (s u) is a parallel-axis term,
+//! x × r stays in W's remainder, and the one scalar all of that remainder holds (the body's mass)
+//! moves onto U, so that each body's remainder is one node, (m_j u_j) × a_O1. Alone that is
 //! no cheaper; [`VDag::distributed_by`] then sums the tensors of every body applied to the same
 //! α and Ω with the bodies' own inertia tensors, so that the composite tensor is formed once and
 //! applied twice, as the rigid-body form a person writes. The kernels keep the result only
@@ -173,6 +177,8 @@ impl Rewriter<'_> {
             }
         }
         let mut found = Vec::new();
+        // The groups x × (s u + r): their remainders x × r, for W's terms that stay a product.
+        let mut split: Vec<(VId, bool, Linear)> = Vec::new();
         for ((x, twice), items) in groups {
             let mut sum = Linear::new();
             let mut ok = true;
@@ -181,9 +187,13 @@ impl Rewriter<'_> {
                     .linear(*w)
                     .is_some_and(|lw| add_scaled(&mut sum, &lw, k, &self.limits).is_some());
             }
-            match ok.then(|| proportional(&lu, &sum, &self.limits)).flatten() {
-                Some(s) => found.push(Found { x, twice, s }),
-                None => rest.extend(items.into_iter().map(|(k, _, y)| (k, y))),
+            if let Some(s) = ok.then(|| proportional(&lu, &sum, &self.limits)).flatten() {
+                found.push(Found { x, twice, s });
+            } else if let Some((s, r)) = ok.then(|| split_off(&lu, &sum, &self.limits)).flatten() {
+                found.push(Found { x, twice, s });
+                split.push((x, twice, r));
+            } else {
+                rest.extend(items.into_iter().map(|(k, _, y)| (k, y)));
             }
         }
         if found.is_empty() {
@@ -210,7 +220,31 @@ impl Rewriter<'_> {
             };
             terms.push((Q::one(), term));
         }
-        if !rest.is_empty() {
+        if !split.is_empty() {
+            let scale = scale
+                .mul(&self.scale_out(&mut rest, &mut split)?, &self.limits)
+                .ok()?;
+            let mut items = vec![(Q::one(), self.sum_of(rest))];
+            for (x, twice, r) in split {
+                let r: Vec<(SPoly, VId)> = r.into_iter().map(|(b, k)| (k, b)).collect();
+                let (xn, r) = (self.node(x), self.combination(&r));
+                let once = self.new.cross(xn, r);
+                let term = if twice {
+                    self.new.cross(xn, once)
+                } else {
+                    once
+                };
+                items.push((Q::one(), term));
+            }
+            let w = self.new.lin(items);
+            let u = self.times(&scale, un);
+            let cross = if left {
+                self.new.cross(u, w)
+            } else {
+                self.new.cross(w, u)
+            };
+            terms.push((Q::one(), cross));
+        } else if !rest.is_empty() {
             let w = self.sum_of(rest);
             let un = self.node(u_side);
             let cross = if left {
@@ -221,6 +255,47 @@ impl Rewriter<'_> {
             terms.push((Q::one(), self.times(c, cross)));
         }
         Some(self.new.lin(terms))
+    }
+
+    /// The monomial that every coefficient of `rest` and of the remainders in `split` holds as
+    /// its one term (each body's mass in eq32 fixed), divided out of them and returned; one
+    /// where there is none. Moved onto U, it leaves W's remainder the same node for every body,
+    /// (m_j u_j) × a_O1, which the distributive law then sums: (Σ m_j u_j) × a_O1.
+    fn scale_out(
+        &self,
+        rest: &mut [(SPoly, VId)],
+        split: &mut [(VId, bool, Linear)],
+    ) -> Option<SPoly> {
+        let one = |k: &SPoly| match k.terms.iter().collect::<Vec<_>>().as_slice() {
+            [(m, _)] => Some((*m).clone()),
+            _ => None,
+        };
+        let mut coefficients = rest
+            .iter()
+            .map(|(k, _)| k)
+            .chain(split.iter().flat_map(|(_, _, r)| r.values()));
+        let Some(g) = coefficients.next().and_then(one) else {
+            return Some(SPoly::constant(Q::one()));
+        };
+        if g.is_empty() || !coefficients.all(|k| one(k).as_ref() == Some(&g)) {
+            return Some(SPoly::constant(Q::one()));
+        }
+        let divided = |k: &mut SPoly| -> Option<()> {
+            let terms = std::mem::take(&mut k.terms);
+            for (m, q) in terms {
+                k.terms.insert(divide(&m, &g)?, q);
+            }
+            Some(())
+        };
+        for (k, _) in rest.iter_mut() {
+            divided(k)?;
+        }
+        for (_, _, r) in split.iter_mut() {
+            for k in r.values_mut() {
+                divided(k)?;
+            }
+        }
+        Some(monomial(g))
     }
 
     /// The old sum `x` with its cross products of the same two nodes up to scalars collected,
@@ -538,6 +613,23 @@ fn proportional(a: &Linear, b: &Linear, limits: &Limits) -> Option<SPoly> {
     })
 }
 
+/// `b` as `s · a + r`, where `b` holds every node of `a` and more, `s` is found from those
+/// nodes as [`proportional`] finds it, and `r` holds none of them: an offset from C that is the
+/// offset from O₁ plus p_CO1, x × p_j = x × u_j + x × p_CO1.
+fn split_off(a: &Linear, b: &Linear, limits: &Limits) -> Option<(SPoly, Linear)> {
+    if a.is_empty() || b.len() <= a.len() || !a.keys().all(|x| b.contains_key(x)) {
+        return None;
+    }
+    let inner: Linear = a.keys().map(|x| (*x, b[x].clone())).collect();
+    let s = proportional(a, &inner, limits)?;
+    let r = b
+        .iter()
+        .filter(|(x, _)| !a.contains_key(x))
+        .map(|(x, c)| (*x, c.clone()))
+        .collect();
+    Some((s, r))
+}
+
 /// The monomial `a / b` (both sorted), where `b` divides `a`.
 fn divide(a: &[SFactor], b: &[SFactor]) -> Option<Vec<SFactor>> {
     let mut rest = a.to_vec();
@@ -711,6 +803,47 @@ mod tests {
         }
         assert_eq!(products, 1, "{:?}", n.nodes);
         same_numbers(&d, root, &n, roots[0], vec![vec![ScalarId(0), ScalarId(1)]]);
+    }
+
+    /// Two bodies of one rigid assembly, their moment about a point q of it, each position
+    /// written from another point C: mⱼ uⱼ × (a + α × pⱼ + Ω × (Ω × pⱼ)) with pⱼ = q + uⱼ.
+    /// The terms in uⱼ become tensors, and what is left of each body's acceleration,
+    /// a + α × q + Ω × (Ω × q), is one node, so that after the distributive law the two
+    /// bodies share one product (m₁ u₁ + m₂ u₂) × (a + α × q + Ω × (Ω × q)). Expanded back
+    /// and evaluated.
+    #[test]
+    fn offsets_from_another_point_split_off_the_point() {
+        let lim = Limits::default();
+        let mut d = VDag::new(true);
+        let [omega, alpha, a, q, u1, u2] =
+            [0, 1, 2, 3, 4, 5].map(|i| d.add(VNode::Input(letter(i))));
+        let mut root = Vec::new();
+        for (k, u) in [(0, u1), (1, u2)] {
+            let p = d.lin(vec![(Q::one(), q), (Q::one(), u)]);
+            let ap = d.cross(alpha, p);
+            let op = d.cross(omega, p);
+            let oop = d.cross(omega, op);
+            let acc = d.lin(vec![(Q::one(), a), (Q::one(), ap), (Q::one(), oop)]);
+            let w = d.scaled(vec![SFactor::Sym(ScalarId(k))], acc);
+            root.push((Q::one(), d.cross(u, w)));
+        }
+        let root = d.lin(root);
+        let (n, roots) = d.parallel_axis(&[root], &[]);
+        let (n, roots) = n.distributed(&roots);
+        let want = d.expand(root, &lim).unwrap();
+        let back = n.expand(roots[0], &lim).unwrap();
+        assert!(back == want || dtilde_symbolic::equiv::equivalent(&back, &want));
+        same_numbers(&d, root, &n, roots[0], Vec::new());
+        // The tensors, one sum on α and one on Ω, and of the products: Ω × (Ω × q), α × q,
+        // Ω × (J Ω) and the one product of the masses' sum.
+        let count = |f: fn(&VNode) -> bool| n.nodes.iter().filter(|x| f(x)).count();
+        assert_eq!(
+            count(|x| matches!(x, VNode::ApplySum(..))),
+            2,
+            "{:?}",
+            n.nodes
+        );
+        assert_eq!(count(|x| matches!(x, VNode::Cross(..))), 5, "{:?}", n.nodes);
     }
 
     /// m r × (α × r + Ω × (Ω × r)) for two bodies, and the centre term c × (α × c) with
