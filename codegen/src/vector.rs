@@ -12,6 +12,7 @@ use dtilde_symbolic::symbols::{Letter, TensorLetter};
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
 use std::collections::{BTreeMap, HashMap};
 
+mod absorb;
 mod distribute;
 mod parallel_axis;
 mod shared_sums;
@@ -401,8 +402,9 @@ impl VDag {
     /// The rewritings of a finished DAG that the kernels choose among by their programs' op
     /// counts: its sums distributed ([`VDag::distributed`]); its parallel-axis terms written
     /// as tensors, then distributed with the tensors' coefficients reduced by the reciprocals'
-    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); and the DAG and each of
-    /// those two with the parts their sums share added once, where they share any
+    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); each of those two with the
+    /// products its sums can absorb absorbed, where they have any ([`VDag::absorbed`]); and the
+    /// DAG and each of these with the parts their sums share added once, where they share any
     /// ([`VDag::shared_sums`]).
     pub fn rewritings(
         &self,
@@ -410,10 +412,15 @@ impl VDag {
         rules: &[dtilde_symbolic::recip::Rule<SFactor>],
     ) -> Vec<(VDag, Vec<VId>)> {
         let (tensors, troots) = self.parallel_axis(roots, rules);
-        let rewritten = [
+        let mut rewritten = vec![
             self.distributed(roots),
             tensors.distributed_by(&troots, rules),
         ];
+        let absorbed: Vec<_> = rewritten
+            .iter()
+            .filter_map(|(d, r)| d.absorbed(r))
+            .collect();
+        rewritten.extend(absorbed);
         let shared: Vec<_> = std::iter::once((self, roots))
             .chain(rewritten.iter().map(|(d, r)| (d, r.as_slice())))
             .filter_map(|(d, r)| d.shared_sums(r))

@@ -43,7 +43,7 @@ impl VDag {
     }
 
     /// How many times each node is an operand of a node `roots` reach, or a root.
-    fn uses(&self, roots: &[VId]) -> Vec<u32> {
+    pub(super) fn uses(&self, roots: &[VId]) -> Vec<u32> {
         let mut uses = vec![0u32; self.nodes.len()];
         let mut seen = vec![false; self.nodes.len()];
         let mut stack = roots.to_vec();

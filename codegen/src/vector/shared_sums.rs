@@ -111,7 +111,7 @@ impl VDag {
     }
 
     /// Which nodes `roots` reach.
-    fn reached(&self, roots: &[VId]) -> Vec<bool> {
+    pub(super) fn reached(&self, roots: &[VId]) -> Vec<bool> {
         let mut seen = vec![false; self.nodes.len()];
         let mut stack = roots.to_vec();
         while let Some(v) = stack.pop() {
