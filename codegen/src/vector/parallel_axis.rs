@@ -227,13 +227,8 @@ impl Rewriter<'_> {
             let mut items = vec![(Q::one(), self.sum_of(rest))];
             for (x, twice, r) in split {
                 let r: Vec<(SPoly, VId)> = r.into_iter().map(|(b, k)| (k, b)).collect();
-                let (xn, r) = (self.node(x), self.combination(&r));
-                let once = self.new.cross(xn, r);
-                let term = if twice {
-                    self.new.cross(xn, once)
-                } else {
-                    once
-                };
+                let r = self.combination(&r);
+                let term = self.crossed(x, twice, r);
                 items.push((Q::one(), term));
             }
             let w = self.new.lin(items);
@@ -424,16 +419,21 @@ impl Rewriter<'_> {
         }
         for ((x, twice), items) in groups {
             let inner = self.combination(&items);
-            let xn = self.node(x);
-            let once = self.new.cross(xn, inner);
-            let term = if twice {
-                self.new.cross(xn, once)
-            } else {
-                once
-            };
+            let term = self.crossed(x, twice, inner);
             terms.push((Q::one(), term));
         }
         self.new.lin(terms)
+    }
+
+    /// x × w, or x × (x × w) where `twice`, for the old node `x` and the new node `w`.
+    fn crossed(&mut self, x: VId, twice: bool, w: VId) -> VId {
+        let xn = self.node(x);
+        let once = self.new.cross(xn, w);
+        if twice {
+            self.new.cross(xn, once)
+        } else {
+            once
+        }
     }
 
     /// `Σ k · w` over old nodes as one new node, shared with any node of its linear form.
