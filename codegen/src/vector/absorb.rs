@@ -33,12 +33,12 @@ enum Side {
 type Product = (Q, Vec<SFactor>, VId, VId);
 
 impl VDag {
-    /// The DAG of `roots` with every product that a sum can absorb absorbed, and the new roots;
-    /// `None` where no sum has one.
+    /// The DAG of `roots` with one product absorbed in each sum that can absorb one (the first
+    /// it finds), and the new roots; `None` where no sum can.
     pub fn absorbed(&self, roots: &[VId]) -> Option<(VDag, Vec<VId>)> {
         let uses = self.uses(roots);
         let once = |v: VId| uses[v.0 as usize] == 1;
-        // For each sum, the item it absorbs and how: (item index, side, the other operand).
+        // For each sum, the product it absorbs and the products that change.
         let mut plans: HashMap<usize, Plan> = HashMap::new();
         for (i, node) in self.nodes.iter().enumerate() {
             let VNode::Lin(items) = node else {
@@ -214,7 +214,8 @@ impl VDag {
 struct Plan {
     /// The absorbed product's item.
     item: usize,
-    /// Which operands of the other products change.
+    /// Which operands of the other products the absorbed product's operand sums: `Right`, so
+    /// that their left operands change (aₖ + c L), or `Left`, so that their right ones do.
     side: Side,
     /// The absorbed product's monomial of scalars.
     monomial: Vec<SFactor>,
@@ -283,6 +284,37 @@ mod tests {
                 .filter(|n| matches!(n, VNode::Cross(..)))
                 .count();
             assert_eq!(crosses, 3, "{:?}", new.nodes);
+        }
+    }
+
+    /// The left-hand cases: p₁ × b₁ + p₂ × b₂ + k (p₁ + p₂) × x is p₁ × (b₁ + k x) + p₂ × (b₂ + k x),
+    /// and x × (p₁ + p₂) the same with −k. Expanded back; two products instead of three.
+    #[test]
+    fn a_product_of_a_sum_of_left_operands_is_absorbed() {
+        let lim = Limits::default();
+        for sum_on_the_right in [false, true] {
+            let mut dag = VDag::new(true);
+            let [p1, p2, b1, b2, x] = [0, 1, 2, 3, 4].map(|k| input(&mut dag, k));
+            let (y1, y2) = (dag.cross(p1, b1), dag.cross(p2, b2));
+            let total = dag.lin(vec![(Q::one(), p1), (Q::one(), p2)]);
+            let product = if sum_on_the_right {
+                dag.cross(x, total)
+            } else {
+                dag.cross(total, x)
+            };
+            let root = dag.lin(vec![(Q::one(), y1), (Q::one(), y2), (Q::from(3), product)]);
+            let (new, roots) = dag.absorbed(&[root]).expect("absorbed");
+            assert_eq!(
+                new.expand(roots[0], &lim).unwrap(),
+                dag.expand(root, &lim).unwrap(),
+                "sum on the right: {sum_on_the_right}"
+            );
+            let crosses = new
+                .nodes
+                .iter()
+                .filter(|n| matches!(n, VNode::Cross(..)))
+                .count();
+            assert_eq!(crosses, 2, "{:?}", new.nodes);
         }
     }
 

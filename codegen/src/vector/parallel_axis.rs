@@ -813,6 +813,14 @@ mod tests {
     /// and evaluated.
     #[test]
     fn offsets_from_another_point_split_off_the_point() {
+        for u_on_the_left in [true, false] {
+            offsets_split_off(u_on_the_left);
+        }
+    }
+
+    /// [`offsets_from_another_point_split_off_the_point`] with each body's product written
+    /// u × W, or W × u (then the moment's opposite).
+    fn offsets_split_off(u_on_the_left: bool) {
         let lim = Limits::default();
         let mut d = VDag::new(true);
         let [omega, alpha, a, q, u1, u2] =
@@ -825,7 +833,12 @@ mod tests {
             let oop = d.cross(omega, op);
             let acc = d.lin(vec![(Q::one(), a), (Q::one(), ap), (Q::one(), oop)]);
             let w = d.scaled(vec![SFactor::Sym(ScalarId(k))], acc);
-            root.push((Q::one(), d.cross(u, w)));
+            let product = if u_on_the_left {
+                d.cross(u, w)
+            } else {
+                d.cross(w, u)
+            };
+            root.push((Q::one(), product));
         }
         let root = d.lin(root);
         let (n, roots) = d.parallel_axis(&[root], &[]);
