@@ -110,3 +110,28 @@ fn emitted_counts_match_the_compiled_table() {
         assert!(naive.contains(&format!("\"mul\":{}", k.naive_ops.mul)));
     }
 }
+
+/// The jointed kernels' operation counts for arm7 on a planar base, from the URDF through the
+/// pipeline the macro runs (the joint letters bound once each): a change of the lowering or of
+/// its rewritings shows here, as the paper's kernels' counts show in `op_counts`.
+#[test]
+fn jointed_operation_counts() {
+    let urdf = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/urdf/arm7.urdf"
+    ))
+    .expect("the arm7 fixture");
+    let text = dtilde::symbolic::urdf::model_text(&urdf, dtilde::symbolic::urdf::Base::Planar)
+        .expect("arm7 imports");
+    let model = Model::parse(&text).expect("the imported model parses");
+    let forms = dtilde_codegen::joints::kernel_forms(&model, "general").expect("arm7 derives");
+    let mut table = String::from("kernel | mul/add/neg/sin+cos\n");
+    for k in dtilde_codegen::joints::JointKernel::of_forms(&model, forms, true) {
+        let c = k.count(Options::OPTIMISED);
+        table.push_str(&format!(
+            "{} | {}/{}/{}/{}\n",
+            k.name, c.mul, c.add, c.neg, c.trig
+        ));
+    }
+    insta::assert_snapshot!("arm7_op_counts", table);
+}
