@@ -112,14 +112,7 @@ impl VDag {
 
     /// Which nodes `roots` reach.
     pub(super) fn reached(&self, roots: &[VId]) -> Vec<bool> {
-        let mut seen = vec![false; self.nodes.len()];
-        let mut stack = roots.to_vec();
-        while let Some(v) = stack.pop() {
-            if !std::mem::replace(&mut seen[v.0 as usize], true) {
-                stack.extend(self.nodes[v.0 as usize].operands());
-            }
-        }
-        seen
+        self.uses(roots).into_iter().map(|n| n > 0).collect()
     }
 
     /// `Σ q v` with each item that is a sum replaced by its written-out form; `None` on an
