@@ -10,6 +10,8 @@ use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
+mod fused;
+
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
@@ -100,21 +102,30 @@ pub(crate) fn arithmetic(op: &SOp, o: impl Fn(&SId) -> TokenStream) -> Option<To
     })
 }
 
-/// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
-/// `Matrix3` from each three outputs, its columns.
-fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
-    let args: HashMap<InputKind, Ident> = inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
-    let roots: Vec<SId> = outs.concat();
-    let live = p.live(&roots);
-    // Temporaries are numbered in program order, counting only the operations that are emitted.
+/// One `let` per live operation that computes, in program order, with the products that one
+/// addition reads fused into it ([`fused`]; the helper first, if any is), operands written by
+/// `read`; and the temporaries' numbers, counting only the operations that are written.
+pub(crate) fn statements(
+    p: &SDag,
+    roots: &[SId],
+    read: impl Fn(SId, &HashMap<SId, usize>) -> TokenStream,
+) -> (Vec<TokenStream>, HashMap<SId, usize>) {
+    let live = p.live(roots);
+    let fusion = fused::Fusion::plan(p, &live, roots);
     let mut names: HashMap<SId, usize> = HashMap::new();
     let mut lets = Vec::new();
+    if fusion.fused > 0 {
+        lets.push(fused::helper());
+    }
     for (i, op) in p.ops.iter().enumerate() {
-        if !live[i] {
+        if !live[i] || fusion.absorbed[i] {
             continue;
         }
-        let o = |id: &SId| operand(p, *id, &args, &names);
-        let Some(e) = arithmetic(op, o) else {
+        let o = |id: &SId| read(*id, &names);
+        let Some(e) = fusion
+            .expression(p, i, o)
+            .or_else(|| arithmetic(op, |id: &SId| read(*id, &names)))
+        else {
             continue;
         };
         let n = names.len();
@@ -122,6 +133,15 @@ fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStr
         let t = format_ident!("t{}", n);
         lets.push(quote!(let #t: T = #e;));
     }
+    (lets, names)
+}
+
+/// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
+/// `Matrix3` from each three outputs, its columns.
+fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
+    let args: HashMap<InputKind, Ident> = inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
+    let roots: Vec<SId> = outs.concat();
+    let (lets, names) = statements(p, &roots, |id, names| operand(p, id, &args, names));
     let vectors: Vec<TokenStream> = if tensor {
         outs.chunks(3)
             .map(|columns| {
@@ -179,6 +199,23 @@ pub(crate) fn doc_attrs(doc: &str) -> TokenStream {
     quote!(#(#[doc = #lines])*)
 }
 
+/// The largest optimised kernel (multiplications and additions) that is always inlined.
+pub const ALWAYS_INLINE_OPS: usize = 1500;
+
+/// A kernel's inlining attribute: `#[inline(always)]` for an optimised kernel of at most
+/// [`ALWAYS_INLINE_OPS`] operations, `#[inline]` otherwise. Its inputs are vectors by value (17
+/// of them for eq21): called out of line, the caller copies each onto the stack and the kernel
+/// reads it back, which costs about as much as a small kernel's arithmetic. Inlined, they stay
+/// where the caller has them. The naive forms (tens of thousands of operations) are left to the
+/// compiler.
+fn inline(options: Options, count: crate::scalar::OpCount) -> TokenStream {
+    if options == Options::OPTIMISED && count.mul + count.add + count.neg <= ALWAYS_INLINE_OPS {
+        quote!(#[inline(always)])
+    } else {
+        quote!(#[inline])
+    }
+}
+
 /// The kernel function under `options`, named `name`.
 pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> TokenStream {
     let (p, outs) = k.program_of(options);
@@ -187,10 +224,11 @@ pub fn function(k: &Kernel<'_>, name: &str, options: Options, doc: &str) -> Toke
     let name = ident(name);
     let doc = doc_attrs(doc);
     let output = k.output_type();
+    let inline = inline(options, p.count(&outs.concat()));
     quote! {
         #doc
         #[allow(clippy::too_many_arguments, clippy::let_and_return, unused_parens)]
-        #[inline]
+        #inline
         pub fn #name<T: ::nalgebra::SimdRealField + Copy>(#(#params),*) -> #output {
             #body
         }

@@ -8,7 +8,7 @@
 //! where they are numbers. The forms are then lowered as any kernel's are, their letters bound
 //! to those components, and each entry is its axis · its form.
 
-use crate::emit::{arithmetic, doc_attrs, operand_of};
+use crate::emit::{doc_attrs, operand_of, statements};
 use crate::kernel::{rust_name, KernelError, Options};
 use crate::scalar::{Bound, OpCount, SDag, SId, SOp};
 use crate::vector::VDag;
@@ -337,21 +337,7 @@ impl<'m> JointKernel<'m> {
             };
             args.insert(op.clone(), read);
         }
-        let mut names: HashMap<SId, usize> = HashMap::new();
-        let mut lets = Vec::new();
-        for (i, op) in p.ops.iter().enumerate() {
-            if !live[i] {
-                continue;
-            }
-            let o = |id: &SId| operand_of(&p, *id, &args, &names);
-            let Some(e) = arithmetic(op, o) else {
-                continue;
-            };
-            let n = names.len();
-            names.insert(SId(i as u32), n);
-            let t = format_ident!("t{}", n);
-            lets.push(quote!(let #t: T = #e;));
-        }
+        let (lets, names) = statements(&p, &outs, |id, names| operand_of(&p, id, &args, names));
         let values: Vec<TokenStream> = outs
             .iter()
             .map(|o| operand_of(&p, *o, &args, &names))

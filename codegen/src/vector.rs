@@ -14,6 +14,7 @@ use std::collections::{BTreeMap, HashMap};
 
 mod absorb;
 mod distribute;
+mod inward;
 mod parallel_axis;
 mod shared_sums;
 
@@ -402,7 +403,8 @@ impl VDag {
     /// The rewritings of a finished DAG that the kernels choose among by their programs' op
     /// counts: its sums distributed ([`VDag::distributed`]); its parallel-axis terms written
     /// as tensors, then distributed with the tensors' coefficients reduced by the reciprocals'
-    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); each of those two with the
+    /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); its scalar factors moved
+    /// inward, then distributed, where any moves ([`VDag::inward`]); each of those with the
     /// products its sums can absorb absorbed, where they have any ([`VDag::absorbed`]); and the
     /// DAG and each of these with the parts their sums share added once, where they share any
     /// ([`VDag::shared_sums`]).
@@ -416,6 +418,9 @@ impl VDag {
             self.distributed(roots),
             tensors.distributed_by(&troots, rules),
         ];
+        if let Some((inward, iroots)) = self.inward(roots, rules) {
+            rewritten.push(inward.distributed_by(&iroots, rules));
+        }
         let absorbed: Vec<_> = rewritten
             .iter()
             .filter_map(|(d, r)| d.absorbed(r))
