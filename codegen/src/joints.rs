@@ -273,7 +273,7 @@ impl<'m> JointKernel<'m> {
             scalars: values.scalars.iter().map(|(s, v)| (*s, *v)).collect(),
         };
         let comps = dag.lower(vdag, roots);
-        let outs = roots
+        let outs: Vec<SId> = roots
             .iter()
             .zip(&axes)
             .map(|(r, a)| {
@@ -286,7 +286,10 @@ impl<'m> JointKernel<'m> {
                 dag.add(s, p2)
             })
             .collect();
-        (dag, outs)
+        match options.fold.then(|| dag.signs_folded(&outs)).flatten() {
+            Some(folded) => folded,
+            None => (dag, outs),
+        }
     }
 
     /// The operation count under `options`.

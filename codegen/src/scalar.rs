@@ -40,6 +40,8 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
+mod signs;
+
 /// Operation counts, each kind apart (a subtraction counts as an add).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct OpCount {
@@ -525,7 +527,7 @@ pub fn program(
     let Some(probe) = probe else {
         let comps = s.lower(dag, roots);
         let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
-        return (s, outs);
+        return signs_folded(s, outs);
     };
     let columns: Vec<Vec<[SId; 3]>> = (0..3)
         .map(|j| {
@@ -538,5 +540,20 @@ pub fn program(
         .iter()
         .flat_map(|r| columns.iter().map(|c| c[r.0 as usize]))
         .collect();
-    (s, outs)
+    signs_folded(s, outs)
+}
+
+/// With folding, the program with its signs carried to where they are free
+/// ([`SDag::signs_folded`]), where that has fewer operations.
+fn signs_folded(s: SDag, outs: Vec<[SId; 3]>) -> (SDag, Vec<[SId; 3]>) {
+    if !s.fold {
+        return (s, outs);
+    }
+    match s.signs_folded(&outs.concat()) {
+        Some((new, roots)) => {
+            let outs = roots.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            (new, outs)
+        }
+        None => (s, outs),
+    }
 }

@@ -1,0 +1,197 @@
+//! Signs carried to where they are free.
+//!
+//! The lowering writes a negation where a sum's sign comes out negative, or a constant is
+//! negative (a jointed model's rotated offsets), and it multiplies by a zero component of a
+//! constant when that zero is negated first (−0 is not a constant to the folding). Carrying each
+//! value's sign beside it instead, −a · b = −(a b), −a + b = b − a, −(−a) = a, sin(−a) = −sin a,
+//! cos(−a) = cos a, a sign only costs an operation where it reaches an output (none where that
+//! is a difference: −(a − b) = b − a), and a product with
+//! a zero folds away. [`SDag::signs_folded`] rebuilds a program that way. Every step is exact in
+//! floating point (a sign flip is exact, and a − b is a + (−b)), so the values are the same up
+//! to the sign of a zero.
+
+use super::{SDag, SId, SOp};
+use num_traits::Signed;
+
+impl SDag {
+    /// The program of `roots` rebuilt with every value's sign carried beside it, and the new
+    /// roots; `None` unless it has fewer operations.
+    pub(crate) fn signs_folded(&self, roots: &[SId]) -> Option<(SDag, Vec<SId>)> {
+        let live = self.live(roots);
+        let mut new = SDag::new(self.intern, self.fold).with_recips(self.recips.clone());
+        // Each old operation's new one and whether it is negated: old = ±new.
+        let mut map: Vec<(SId, bool)> = Vec::with_capacity(self.ops.len());
+        for (i, op) in self.ops.iter().enumerate() {
+            if !live[i] {
+                // Never read: a placeholder keeps the indices.
+                map.push((SId(0), false));
+                continue;
+            }
+            let at = |x: &SId| map[x.0 as usize];
+            let v = match op {
+                SOp::Const(q) if q.is_negative() => (new.push(SOp::Const(-*q)), true),
+                SOp::Add(a, b) => new.signed_sum(at(a), at(b)),
+                SOp::Sub(a, b) => {
+                    let (y, ny) = at(b);
+                    new.signed_sum(at(a), (y, !ny))
+                }
+                SOp::Mul(a, b) => {
+                    let ((x, nx), (y, ny)) = (at(a), at(b));
+                    let p = new.mul(x, y);
+                    (p, nx != ny && !new.is(p, 0))
+                }
+                SOp::Div(a, b) => {
+                    let ((x, nx), (y, ny)) = (at(a), at(b));
+                    (new.push(SOp::Div(x, y)), nx != ny)
+                }
+                SOp::Neg(a) => {
+                    let (x, nx) = at(a);
+                    (x, !nx && !new.is(x, 0))
+                }
+                SOp::Sin(a) => {
+                    let (x, nx) = at(a);
+                    (new.push(SOp::Sin(x)), nx)
+                }
+                SOp::Cos(a) => (new.push(SOp::Cos(at(a).0)), false),
+                leaf => (new.push(leaf.clone()), false),
+            };
+            map.push(v);
+        }
+        let new_roots: Vec<SId> = roots
+            .iter()
+            .map(|r| match map[r.0 as usize] {
+                // −(a − b) is b − a.
+                (x, true) => match new.ops[x.0 as usize] {
+                    SOp::Sub(a, b) => new.sub(b, a),
+                    _ => new.push(SOp::Neg(x)),
+                },
+                (x, false) => x,
+            })
+            .collect();
+        (new.count(&new_roots).total() < self.count(roots).total()).then_some((new, new_roots))
+    }
+
+    /// `±x ± y` as a new operation and its sign: a subtraction where the signs differ, a zero
+    /// dropped.
+    fn signed_sum(&mut self, (x, nx): (SId, bool), (y, ny): (SId, bool)) -> (SId, bool) {
+        if self.is(x, 0) {
+            return (y, ny);
+        }
+        if self.is(y, 0) {
+            return (x, nx);
+        }
+        match (nx, ny) {
+            (false, false) => (self.add(x, y), false),
+            (false, true) => (self.sub(x, y), false),
+            (true, false) => (self.sub(y, x), false),
+            (true, true) => (self.add(x, y), true),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{SDag, SId, SOp};
+    use dtilde_symbolic::poly::Q;
+    use dtilde_symbolic::symbols::ScalarId;
+
+    /// The values of `roots` with scalar input i equal to `x[i]`.
+    fn eval(p: &SDag, roots: &[SId], x: &[f64]) -> Vec<f64> {
+        let mut v: Vec<f64> = Vec::with_capacity(p.ops.len());
+        for op in &p.ops {
+            let at = |s: &SId| v[s.0 as usize];
+            v.push(match op {
+                SOp::Scalar(s) => x[s.0 as usize],
+                SOp::Const(q) => *q.numer() as f64 / *q.denom() as f64,
+                SOp::Add(a, b) => at(a) + at(b),
+                SOp::Sub(a, b) => at(a) - at(b),
+                SOp::Mul(a, b) => at(a) * at(b),
+                SOp::Div(a, b) => at(a) / at(b),
+                SOp::Neg(a) => -at(a),
+                SOp::Sin(a) => at(a).sin(),
+                SOp::Cos(a) => at(a).cos(),
+                other => unreachable!("not in these programs: {other:?}"),
+            });
+        }
+        roots.iter().map(|r| v[r.0 as usize]).collect()
+    }
+
+    fn inputs(p: &mut SDag) -> [SId; 3] {
+        [0, 1, 2].map(|i| p.op(SOp::Scalar(ScalarId(i))))
+    }
+
+    /// Folded and unfolded agree on a few points, and the folded program has `ops` operations.
+    fn check(p: &SDag, roots: &[SId], ops: usize) {
+        let (new, new_roots) = p.signs_folded(roots).expect("fewer operations");
+        for x in [[0.3, -1.7, 2.5], [-0.9, 0.4, 1.1], [1.5, 2.0, -0.25]] {
+            assert_eq!(eval(p, roots, &x), eval(&new, &new_roots, &x));
+        }
+        let c = new.count(&new_roots);
+        assert_eq!(c.total() + c.trig, ops, "{:?}", new.ops);
+    }
+
+    #[test]
+    fn a_negated_factor_becomes_a_subtraction() {
+        // (−a) b + c = c − a b; (−a)(−b) − c = a b − c: a b once, two subtractions.
+        let mut p = SDag::new(true, true);
+        let [a, b, c] = inputs(&mut p);
+        let na = p.op(SOp::Neg(a));
+        let nb = p.op(SOp::Neg(b));
+        let m = p.mul(na, b);
+        let s = p.add(m, c);
+        let mm = p.mul(na, nb);
+        let t = p.sub(mm, c);
+        check(&p, &[s, t], 3);
+    }
+
+    #[test]
+    fn a_negated_zero_folds_its_products_away() {
+        // a (−0) + b (−c) = −(b c)... written b·(−c) + a·(−0): one product and one sign.
+        let mut p = SDag::new(true, true);
+        let [a, b, c] = inputs(&mut p);
+        let zero = p.op(SOp::Const(Q::from(0)));
+        let nz = p.op(SOp::Neg(zero));
+        let nc = p.op(SOp::Neg(c));
+        let x = p.mul(a, nz);
+        let y = p.mul(b, nc);
+        let s = p.add(x, y);
+        check(&p, &[s], 2);
+    }
+
+    #[test]
+    fn sines_carry_the_sign_and_cosines_drop_it() {
+        // sin(−a) + cos(−a) b = cos(a) b − sin(a): four operations (two of them trigonometric).
+        let mut p = SDag::new(true, true);
+        let [a, b, _] = inputs(&mut p);
+        let na = p.op(SOp::Neg(a));
+        let (s, c) = (p.op(SOp::Sin(na)), p.op(SOp::Cos(na)));
+        let m = p.mul(c, b);
+        let r = p.add(s, m);
+        check(&p, &[r], 4);
+    }
+
+    #[test]
+    fn a_negative_constant_is_a_sign() {
+        // −((−3/2) a − (−b)) = (3/2) a − b: two operations, no negation.
+        let mut p = SDag::new(true, true);
+        let [a, b, _] = inputs(&mut p);
+        let k = p.op(SOp::Const(Q::new(-3, 2)));
+        let n = p.op(SOp::Neg(b));
+        let m = p.mul(k, a);
+        let s = p.sub(m, n);
+        let r = p.op(SOp::Neg(s));
+        check(&p, &[r], 2);
+    }
+
+    #[test]
+    fn a_program_without_signs_to_carry_is_left_as_it_is() {
+        let mut p = SDag::new(true, true);
+        let [a, b, c] = inputs(&mut p);
+        let m = p.mul(a, b);
+        let s = p.sub(c, m);
+        let r = p.op(SOp::Neg(s));
+        // c − a b has no sign to carry; −(c − a b) is a b − c, one operation fewer.
+        assert!(p.signs_folded(&[s]).is_none());
+        check(&p, &[r], 2);
+    }
+}
