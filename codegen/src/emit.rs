@@ -199,7 +199,8 @@ pub(crate) fn doc_attrs(doc: &str) -> TokenStream {
     quote!(#(#[doc = #lines])*)
 }
 
-/// The largest optimised kernel (multiplications and additions) that is always inlined.
+/// The largest optimised kernel (multiplications, additions and negations) that is always
+/// inlined.
 pub const ALWAYS_INLINE_OPS: usize = 1500;
 
 /// A kernel's inlining attribute: `#[inline(always)]` for an optimised kernel of at most

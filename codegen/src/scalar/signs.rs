@@ -5,10 +5,11 @@
 //! constant when that zero is negated first (−0 is not a constant to the folding). Carrying each
 //! value's sign beside it instead, −a · b = −(a b), −a + b = b − a, −(−a) = a, sin(−a) = −sin a,
 //! cos(−a) = cos a, a sign only costs an operation where it reaches an output (none where that
-//! is a difference: −(a − b) = b − a), and a product with
+//! is a difference, −(a − b) = b − a, or a constant's product, −(k y) = (−k) y), and a product with
 //! a zero folds away. [`SDag::signs_folded`] rebuilds a program that way. Every step is exact in
 //! floating point (a sign flip is exact, and a − b is a + (−b)), so the values are the same up
-//! to the sign of a zero.
+//! to the sign of a zero, except where a carried sign lets two constants fold into one (a
+//! rational computed exactly where the program computed it in f64).
 
 use super::{SDag, SId, SOp};
 use num_traits::Signed;
@@ -60,9 +61,20 @@ impl SDag {
         let new_roots: Vec<SId> = roots
             .iter()
             .map(|r| match map[r.0 as usize] {
-                // −(a − b) is b − a.
-                (x, true) => match new.ops[x.0 as usize] {
+                // −(a − b) is b − a, −(k y) is (−k) y, −(q) is −q.
+                (x, true) => match new.ops[x.0 as usize].clone() {
                     SOp::Sub(a, b) => new.sub(b, a),
+                    SOp::Const(q) => new.push(SOp::Const(-q)),
+                    SOp::Mul(a, b) if new.constant(a).is_some() || new.constant(b).is_some() => {
+                        let (k, y) = if new.constant(a).is_some() {
+                            (a, b)
+                        } else {
+                            (b, a)
+                        };
+                        let q = new.constant(k).expect("a constant");
+                        let k = new.push(SOp::Const(-q));
+                        new.mul(k, y)
+                    }
                     _ => new.push(SOp::Neg(x)),
                 },
                 (x, false) => x,
@@ -181,6 +193,17 @@ mod tests {
         let s = p.sub(m, n);
         let r = p.op(SOp::Neg(s));
         check(&p, &[r], 2);
+    }
+
+    #[test]
+    fn an_output_that_is_a_constant_times_a_value_takes_the_sign_into_the_constant() {
+        // −((3/2) a) = (−3/2) a: one product, where the program had a product and a negation.
+        let mut p = SDag::new(true, true);
+        let [a, _, _] = inputs(&mut p);
+        let k = p.op(SOp::Const(Q::new(3, 2)));
+        let m = p.mul(k, a);
+        let r = p.op(SOp::Neg(m));
+        check(&p, &[r], 1);
     }
 
     #[test]

@@ -6,15 +6,16 @@
 //! factor as far in as it goes:
 //!
 //! - m (Σ qᵢ vᵢ) = Σ qᵢ (m vᵢ), the sum spliced into the sum that reads it;
-//! - m (a × b) = a × (m b), onto the operand read only here (the right one if both are);
+//! - m (a × b) = a × (m b), onto the operand read only here (the right one if both are, or
+//!   neither);
 //! - in a sum, the items that scale one node are collected: Σ cᵢ v = (Σ cᵢ) v, one scalar
 //!   polynomial times v (m_C a_C + m₁ a_C + … = M a_C).
 //!
 //! The example becomes M a_C + Σₖ d̃Ω × (mₖ pₖ) + Σₖ Ω × (Ω × (mₖ pₖ)), which the distributive
 //! pass then writes d̃Ω × S + Ω × (Ω × S) with S = Σₖ mₖ pₖ computed once, as a person writes the
 //! first moment of an assembly. Only nodes that nothing else reads are taken apart, so nothing is
-//! computed twice; each step is exact (the cross product is bilinear), which the tests show by
-//! expanding the DAG back.
+//! computed twice; each step is an identity (the cross product is bilinear), which the tests show
+//! by expanding the DAG back.
 
 use super::{reduced, Coefficient, VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
@@ -182,8 +183,16 @@ impl Mover<'_> {
             let c = if cs.len() == 1 {
                 cs.into_iter().next().expect("one coefficient")
             } else {
-                self.moved = true;
-                reduced(cs.into_iter().flatten(), self.rules)?
+                // A change where two items that scale the node merge into one polynomial, or
+                // terms cancel: a constant beside one monomial is written apart again.
+                let scaling = |c: &Coefficient| c.iter().filter(|(m, _)| !m.is_empty()).count();
+                let parts = cs.iter().filter(|c| scaling(c) > 0).count();
+                let before: usize = cs.iter().map(scaling).sum();
+                let c = reduced(cs.into_iter().flatten(), self.rules)?;
+                if parts > 1 || scaling(&c) < before {
+                    self.moved = true;
+                }
+                c
             };
             if c.is_empty() {
                 continue;
@@ -317,16 +326,19 @@ mod tests {
         assert!(d.inward(&[root], &[]).is_none());
     }
 
-    /// m₃ x + 2 x, x read twice: collected into one node of x, (m₃ + 2) x, whose constant is
-    /// a coefficient (a polynomial's monomials are never empty). Expanded back and evaluated.
+    /// m₃ x + m₄ x + 2 x, x read twice: collected into one node of x, (m₃ + m₄) x + 2 x, the
+    /// constant a coefficient (a polynomial's monomials are never empty). Expanded back and
+    /// evaluated; m₃ x + 2 x alone has nothing to collect.
     #[test]
     fn items_of_one_node_with_a_constant_are_collected() {
         let lim = Limits::default();
         let mut d = VDag::new(true);
         let [p, om] = [0, 1].map(|k| input(&mut d, k));
         let x = d.cross(om, p);
-        let s = d.scaled(vec![m(3)], x);
-        let root = d.lin(vec![(Q::one(), s), (Q::from(2), x)]);
+        let (s3, s4) = (d.scaled(vec![m(3)], x), d.scaled(vec![m(4)], x));
+        let alone = d.lin(vec![(Q::one(), s3), (Q::from(2), x)]);
+        assert!(d.inward(&[alone], &[]).is_none());
+        let root = d.lin(vec![(Q::one(), s3), (Q::one(), s4), (Q::from(2), x)]);
         let (moved, roots) = d.inward(&[root], &[]).expect("collected");
         assert_eq!(
             moved.expand(roots[0], &lim).unwrap(),
@@ -339,6 +351,15 @@ mod tests {
         for i in 0..3 {
             assert!((want[i] - got[i]).abs() < 1e-12, "{want:?} {got:?}");
         }
+        let polys: Vec<usize> = moved
+            .nodes
+            .iter()
+            .filter_map(|n| match n {
+                VNode::Poly(c, _) => Some(c.len()),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(polys, vec![2], "{:?}", moved.nodes);
         assert_eq!(crosses(&moved, roots[0]), 1);
     }
 
