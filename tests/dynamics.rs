@@ -15,6 +15,8 @@
 
 #[path = "support/clouds.rs"]
 mod clouds;
+#[path = "support/dual.rs"]
+mod dual;
 #[path = "support/truth.rs"]
 mod truth;
 
@@ -599,18 +601,7 @@ fn dual_number_derivatives_equal_finite_differences() {
                 dtilde_generated::eval::<Dual64>(eq, "general", &dual_v, &dual_m, &dual_t).unwrap();
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
-            // The real part is the f64 kernel's value: exactly, unless the target has FMA, where
-            // the f64 kernel fuses its multiply-adds (one rounding each) and a dual number's
-            // `mul_add` is a product and a sum (two).
-            let (value, f) = (got.map(|c| c.re), shifted(0.0));
-            if cfg!(target_feature = "fma") {
-                assert!(
-                    (value - f).norm() <= 1e-13 * f.norm().max(1.0),
-                    "{value:?} {f:?}"
-                );
-            } else {
-                assert_eq!(value, f);
-            }
+            dual::assert_real_part_is_the_value(got.map(|c| c.re), shifted(0.0));
             assert!(
                 (derivative - fd).norm() <= 1e-5 * fd.norm().max(1.0),
                 "{eq}: dual {derivative:?} vs finite difference {fd:?}"

@@ -1,6 +1,8 @@
 //! The compiled kernels of `dtilde-generated` against the interpreter and the independent ground
 //! truth, in f64, in f32 and with dual numbers.
 
+#[path = "support/dual.rs"]
+mod dual;
 #[path = "support/truth.rs"]
 mod truth;
 
@@ -205,19 +207,8 @@ fn dual_number_derivatives_equal_finite_differences() {
             };
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
-            let value = got.map(|c| c.re);
             let f = eval::<f64>(k.equation, k.mode, &x, &[], &[]).unwrap();
-            // Exactly the f64 kernel's value, unless the target has FMA: there the f64 kernel
-            // fuses its multiply-adds (one rounding each) and a dual number's `mul_add` is a
-            // product and a sum (two).
-            if cfg!(target_feature = "fma") {
-                assert!(
-                    (value - f).norm() <= 1e-13 * f.norm().max(1.0),
-                    "{value:?} {f:?}"
-                );
-            } else {
-                assert_eq!(value, f);
-            }
+            dual::assert_real_part_is_the_value(got.map(|c| c.re), f);
             assert!(
                 rel_err(&derivative, &fd) <= 1e-6,
                 "{} {}: dual {derivative:?} vs finite difference {fd:?}",

@@ -1,0 +1,17 @@
+//! What a dual number's real part is held to against the f64 kernel.
+
+use nalgebra::Vector3;
+
+/// The real part of a kernel on dual numbers is the f64 kernel's value: exactly, unless the
+/// target has FMA, where the f64 kernel fuses its multiply-adds (one rounding each) and a dual
+/// number's `mul_add` is a product and a sum (two), so within 1e-13 relative.
+pub fn assert_real_part_is_the_value(real: Vector3<f64>, value: Vector3<f64>) {
+    if cfg!(target_feature = "fma") {
+        assert!(
+            (real - value).norm() <= 1e-13 * value.norm().max(1.0),
+            "{real:?} {value:?}"
+        );
+    } else {
+        assert_eq!(real, value);
+    }
+}
