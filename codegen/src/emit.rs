@@ -122,10 +122,7 @@ pub(crate) fn statements(
             continue;
         }
         let o = |id: &SId| read(*id, &names);
-        let Some(e) = fusion
-            .expression(p, i, o)
-            .or_else(|| arithmetic(op, |id: &SId| read(*id, &names)))
-        else {
+        let Some(e) = fusion.expression(p, i, o).or_else(|| arithmetic(op, o)) else {
             continue;
         };
         let n = names.len();
@@ -210,7 +207,7 @@ pub const ALWAYS_INLINE_OPS: usize = 1500;
 /// where the caller has them. The naive forms (tens of thousands of operations) are left to the
 /// compiler.
 fn inline(options: Options, count: crate::scalar::OpCount) -> TokenStream {
-    if options == Options::OPTIMISED && count.mul + count.add + count.neg <= ALWAYS_INLINE_OPS {
+    if options == Options::OPTIMISED && count.total() <= ALWAYS_INLINE_OPS {
         quote!(#[inline(always)])
     } else {
         quote!(#[inline])

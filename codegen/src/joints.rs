@@ -286,10 +286,7 @@ impl<'m> JointKernel<'m> {
                 dag.add(s, p2)
             })
             .collect();
-        match options.fold.then(|| dag.signs_folded(&outs)).flatten() {
-            Some(folded) => folded,
-            None => (dag, outs),
-        }
+        dag.with_signs_folded(outs)
     }
 
     /// The operation count under `options`.

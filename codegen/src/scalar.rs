@@ -543,17 +543,9 @@ pub fn program(
     signs_folded(s, outs)
 }
 
-/// With folding, the program with its signs carried to where they are free
-/// ([`SDag::signs_folded`]), where that has fewer operations.
+/// [`SDag::with_signs_folded`] of a program whose outputs are vectors.
 fn signs_folded(s: SDag, outs: Vec<[SId; 3]>) -> (SDag, Vec<[SId; 3]>) {
-    if !s.fold {
-        return (s, outs);
-    }
-    match s.signs_folded(&outs.concat()) {
-        Some((new, roots)) => {
-            let outs = roots.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
-            (new, outs)
-        }
-        None => (s, outs),
-    }
+    let (s, roots) = s.with_signs_folded(outs.concat());
+    let outs = roots.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    (s, outs)
 }

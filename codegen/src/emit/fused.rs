@@ -58,11 +58,9 @@ impl Fusion {
             if !live[i] {
                 continue;
             }
-            let fusable = |x: &SId| {
-                matches!(p.ops[x.0 as usize], SOp::Mul(..))
-                    && uses[x.0 as usize] == 1
-                    && !absorbed[x.0 as usize]
-            };
+            // Read once, so by this addition alone: no product is fused twice.
+            let fusable =
+                |x: &SId| matches!(p.ops[x.0 as usize], SOp::Mul(..)) && uses[x.0 as usize] == 1;
             let Some(m) = [*b, *a].into_iter().find(fusable) else {
                 continue;
             };

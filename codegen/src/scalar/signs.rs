@@ -15,6 +15,20 @@ use super::{SDag, SId, SOp};
 use num_traits::Signed;
 
 impl SDag {
+    /// With folding, this program with its signs carried to where they are free, where that
+    /// has fewer operations ([`SDag::signs_folded`]); else the program as it is. Every folded
+    /// program passes here: the kernels', the jointed kernels' and those the lowerings are
+    /// chosen by.
+    pub(crate) fn with_signs_folded(self, roots: Vec<SId>) -> (SDag, Vec<SId>) {
+        if !self.fold {
+            return (self, roots);
+        }
+        match self.signs_folded(&roots) {
+            Some(folded) => folded,
+            None => (self, roots),
+        }
+    }
+
     /// The program of `roots` rebuilt with every value's sign carried beside it, and the new
     /// roots; `None` unless it has fewer operations.
     pub(crate) fn signs_folded(&self, roots: &[SId]) -> Option<(SDag, Vec<SId>)> {
