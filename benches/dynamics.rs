@@ -96,6 +96,16 @@ fn pass(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
     }
 }
 
+/// One pass of `f` over the batch, one state at a time: each state goes through `black_box`, so
+/// that the compiler cannot evaluate several states at once in the lanes of a vector register
+/// (which it does in `pass`'s loop with a kernel small enough to inline there).
+#[inline(never)]
+fn pass_one(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(black_box(s));
+    }
+}
+
 fn median_ns(mut samples: Vec<Duration>) -> f64 {
     samples.sort();
     samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
@@ -106,6 +116,9 @@ struct Row {
     name: String,
     generated: f64,
     hand: f64,
+    /// The same, one state at a time (`pass_one`).
+    generated_one: f64,
+    hand_one: f64,
     /// The largest relative difference between the two sides over the batch.
     worst: f64,
     kernel_ops: Ops,
@@ -164,6 +177,7 @@ where
     });
     g.finish();
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
+    let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         let t = Instant::now();
         pass(case.generated, black_box(states), &mut out);
@@ -171,6 +185,12 @@ where
         let t = Instant::now();
         pass(case.hand, black_box(states), &mut out);
         hand.push(t.elapsed());
+        let t = Instant::now();
+        pass_one(case.generated, black_box(states), &mut out);
+        gen_one.push(t.elapsed());
+        let t = Instant::now();
+        pass_one(case.hand, black_box(states), &mut out);
+        hand_one.push(t.elapsed());
     }
     black_box(&out);
     let o = kernel.ops;
@@ -178,6 +198,8 @@ where
         name,
         generated: median_ns(gen),
         hand: median_ns(hand),
+        generated_one: median_ns(gen_one),
+        hand_one: median_ns(hand_one),
         worst,
         kernel_ops: Ops {
             mul: o.mul,
@@ -267,20 +289,33 @@ fn dynamics(c: &mut Criterion) {
     println!(
         "\nmedian ns per call over {ROUNDS} alternating passes of {BATCH} random states, f64;"
     );
+    println!("one at a time: the same, each state through black_box (no evaluating four at once);");
     println!(
         "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>15} {:>16} {:>16} {:>10}",
-        "kernel", "generated", "hand", "generated/hand", "kernel ops", "hand ops", "worst"
+        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10}",
+        "kernel",
+        "generated",
+        "hand",
+        "generated/hand",
+        "one: gen.",
+        "one: hand",
+        "ratio",
+        "kernel ops",
+        "hand ops",
+        "worst"
     );
     for r in &rows {
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>16} {:>16} {:>10.1e}",
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e}",
             r.name,
             r.generated,
             r.hand,
             r.generated / r.hand,
+            r.generated_one,
+            r.hand_one,
+            r.generated_one / r.hand_one,
             r.kernel_ops.to_string(),
             r.hand_ops.to_string(),
             r.worst

@@ -1,10 +1,19 @@
 //! Kernel speed, f64, on one batch of random states in one run: every generated kernel beside the
 //! compact form a person writes with nalgebra (`support/hand.rs`), checked to agree before it is
-//! timed, and its batched form on `WideF64x4` lanes (checked equal to it, bit for bit); eq21 and eq7 beside their naive term-by-term forms and the interpreter.
+//! timed, and its batched form on `WideF64x4` lanes (checked equal to it, bit for bit); eq21 and
+//! eq7 beside their naive term-by-term forms and the interpreter.
 //!
-//! Criterion measures each; the summary table at the end is computed here from the medians of
-//! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
-//! a change in the load of the machine affects both sides alike.
+//! Criterion measures each; the summary tables at the end are computed here from the medians of
+//! `ROUNDS` alternating passes per kernel (generated, hand, generated, ...), so that a change in
+//! the load of the machine affects both sides alike. Three tables:
+//!
+//! - the whole batch, whose inputs (0.5 to 1.7 MiB) stream from the second- or third-level
+//!   cache;
+//! - the first states of it that fit in the first-level cache, passed over again and again, so
+//!   that what is timed is arithmetic and not the memory's bandwidth;
+//! - the same states one at a time. In a plain loop the compiler vectorises the smaller kernels
+//!   (both sides) across states, gathering four states' components into the lanes of a vector
+//!   register; a controller that evaluates one state per tick gets none of that.
 
 #[path = "support/hand.rs"]
 mod hand;
@@ -25,6 +34,9 @@ type V = Vector3<f64>;
 const BATCH: usize = 4096;
 /// Timed passes of the batch per kernel and side, for the summary table.
 const ROUNDS: usize = 301;
+/// The inputs and outputs of the hot states, which stay in the first-level data cache (32 KiB
+/// on this machine) while they are passed over again and again.
+const HOT_BYTES: usize = 16 * 1024;
 
 /// One kernel of `dtilde-generated`, its hand-written form, and its batched form on states built
 /// from the same inputs. All are static calls (closures and function items, not pointers), so
@@ -89,6 +101,16 @@ fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [
     }
 }
 
+/// One pass of `f` over the batch, one state at a time: each state goes through `black_box`, so
+/// that the compiler cannot evaluate several states at once in the vector registers (as it does
+/// with `pass`'s loop, gathering the states' components into lanes, for the smaller kernels).
+#[inline(never)]
+fn pass_one<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [V]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f(black_box(s));
+    }
+}
+
 /// One pass of `f` over states in lanes.
 #[inline(never)]
 fn pass_lanes<S>(f: impl Fn(&S) -> W, states: &[S], out: &mut [W]) {
@@ -112,18 +134,32 @@ fn disagreement<const N: usize>(
         .fold(0.0, f64::max)
 }
 
-fn median_ns(mut samples: Vec<Duration>) -> f64 {
+/// The median of `samples`, each the time of `evaluations` states, in ns per state.
+fn median_ns(mut samples: Vec<Duration>, evaluations: usize) -> f64 {
     samples.sort();
-    samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
+    samples[samples.len() / 2].as_secs_f64() * 1e9 / evaluations as f64
 }
 
-/// A row of the summary table: median ns per call of each side, and per state of the batch.
-struct Row {
-    name: &'static str,
+/// Median ns per state of each side on one set of states.
+struct Times {
+    /// How many states were passed over.
+    states: usize,
+    /// The size of their inputs and outputs, in KiB.
+    kib: f64,
     generated: f64,
     hand: f64,
     batch: f64,
     lanes: f64,
+}
+
+/// A row of the summary tables: the kernel on the whole batch, streamed from memory, and on the
+/// states of it that fit in the first-level cache.
+struct Row {
+    name: &'static str,
+    streamed: Times,
+    hot: Times,
+    /// The hot states with the single-state kernels called one state at a time.
+    one: Times,
 }
 
 fn compare<const N: usize, G, H, F, B, S, P, E, SL>(
@@ -182,30 +218,80 @@ where
         b.iter(|| pass_lanes(case.lanes, black_box(&packed), &mut lane_out))
     });
     g.finish();
+    let streamed = timed(&case, &states, &structs, &packed, 1, false);
+    // The first states of the batch, as many as fit in `HOT_BYTES` (a multiple of 4), passed
+    // over until they are `BATCH` evaluations.
+    let hot = (HOT_BYTES / (N + 1) / size_of::<V>()) / 4 * 4;
+    let hot = hot.clamp(4, BATCH);
+    let (states, structs, packed) = (&states[..hot], &structs[..hot], &packed[..hot / 4]);
+    Row {
+        name: case.name,
+        streamed,
+        hot: timed(&case, states, structs, packed, BATCH / hot, false),
+        one: timed(&case, states, structs, packed, BATCH / hot, true),
+    }
+}
+
+/// The medians of `ROUNDS` alternating passes of each side over `states`, each pass repeated
+/// `repeat` times, in ns per state.
+fn timed<const N: usize, G, H, F, B, S, P, E, SL>(
+    case: &Case<G, H, F, B, P, E>,
+    states: &[[V; N]],
+    structs: &[S],
+    packed: &[SL],
+    repeat: usize,
+    one_at_a_time: bool,
+) -> Times
+where
+    G: Fn(&[V; N]) -> V + Copy,
+    H: Fn(&[V; N]) -> V + Copy,
+    B: Fn(&[S], &mut [V]) + Copy,
+    E: Fn(&SL) -> W + Copy,
+{
+    let mut out = vec![V::zeros(); states.len()];
+    let mut lane_out = vec![W::zeros(); packed.len()];
+    let evaluations = states.len() * repeat;
     let (mut gen, mut hand, mut batch, mut lanes) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         let t = Instant::now();
-        pass(case.generated, black_box(&states), &mut out);
+        for _ in 0..repeat {
+            if one_at_a_time {
+                pass_one(case.generated, black_box(states), &mut out);
+            } else {
+                pass(case.generated, black_box(states), &mut out);
+            }
+        }
         gen.push(t.elapsed());
         let t = Instant::now();
-        pass(case.hand, black_box(&states), &mut out);
+        for _ in 0..repeat {
+            if one_at_a_time {
+                pass_one(case.hand, black_box(states), &mut out);
+            } else {
+                pass(case.hand, black_box(states), &mut out);
+            }
+        }
         hand.push(t.elapsed());
         let t = Instant::now();
-        (case.batch)(black_box(&structs), &mut out);
+        for _ in 0..repeat {
+            (case.batch)(black_box(structs), &mut out);
+        }
         batch.push(t.elapsed());
         let t = Instant::now();
-        pass_lanes(case.lanes, black_box(&packed), &mut lane_out);
+        for _ in 0..repeat {
+            pass_lanes(case.lanes, black_box(packed), &mut lane_out);
+        }
         lanes.push(t.elapsed());
     }
     black_box(&lane_out);
     black_box(&out);
-    Row {
-        name: case.name,
-        generated: median_ns(gen),
-        hand: median_ns(hand),
-        batch: median_ns(batch),
-        lanes: median_ns(lanes),
+    Times {
+        states: states.len(),
+        kib: (size_of_val(states) + size_of_val(out.as_slice())) as f64 / 1024.0,
+        generated: median_ns(gen, evaluations),
+        hand: median_ns(hand, evaluations),
+        batch: median_ns(batch, evaluations),
+        lanes: median_ns(lanes, evaluations),
     }
 }
 
@@ -320,25 +406,62 @@ fn versus_naive(c: &mut Criterion) {
 fn kernels(c: &mut Criterion) {
     let rows = versus_hand(c);
     versus_naive(c);
-    println!("\nmedian ns per call over {ROUNDS} passes of {BATCH} random states, f64");
-    println!("batch: ns per state of {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
-    println!("lanes: ns per state of the kernel on states already in WideF64x4 lanes;");
-    println!("the ratios under them: per-state throughput against the single-state kernel");
+    for (title, times) in [
+        (
+            format!("the batch of {BATCH} random states"),
+            rows.iter().map(|r| (r.name, &r.streamed)).collect::<Vec<_>>(),
+        ),
+        (
+            format!(
+                "the batch's first states that fit in {} KiB, passed over until {BATCH} evaluations",
+                HOT_BYTES / 1024
+            ),
+            rows.iter().map(|r| (r.name, &r.hot)).collect(),
+        ),
+        (
+            format!(
+                "the same states, the single-state kernels called one state at a time \
+                 (each state through black_box)"
+            ),
+            rows.iter().map(|r| (r.name, &r.one)).collect(),
+        ),
+    ] {
+        table(&title, &times);
+    }
+}
+
+/// One summary table: median ns per state over `ROUNDS` passes, f64.
+fn table(title: &str, rows: &[(&str, &Times)]) {
+    println!("\nmedian ns per state over {ROUNDS} passes of {title}, f64");
+    println!("batch: {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
+    println!("lanes: the kernel on states already in WideF64x4 lanes;");
+    println!("the ratios after them: per-state throughput against the single-state kernel");
     println!(
-        "{:<14} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8}",
-        "kernel", "generated", "hand", "generated/hand", "batch", "ratio", "lanes", "ratio"
+        "{:<14} {:>7} {:>7} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8}",
+        "kernel",
+        "states",
+        "KiB",
+        "generated",
+        "hand",
+        "generated/hand",
+        "batch",
+        "ratio",
+        "lanes",
+        "ratio"
     );
-    for r in &rows {
+    for (name, t) in rows {
         println!(
-            "{:<14} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
-            r.name,
-            r.generated,
-            r.hand,
-            r.generated / r.hand,
-            r.batch,
-            r.generated / r.batch,
-            r.lanes,
-            r.generated / r.lanes
+            "{:<14} {:>7} {:>7.0} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
+            name,
+            t.states,
+            t.kib,
+            t.generated,
+            t.hand,
+            t.generated / t.hand,
+            t.batch,
+            t.generated / t.batch,
+            t.lanes,
+            t.generated / t.lanes
         );
     }
 }
