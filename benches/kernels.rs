@@ -419,10 +419,9 @@ fn kernels(c: &mut Criterion) {
             rows.iter().map(|r| (r.name, &r.hot)).collect(),
         ),
         (
-            format!(
-                "the same states, the single-state kernels called one state at a time \
-                 (each state through black_box)"
-            ),
+            "the same states, the single-state kernels called one state at a time \
+             (each state through black_box)"
+                .to_string(),
             rows.iter().map(|r| (r.name, &r.one)).collect(),
         ),
     ] {

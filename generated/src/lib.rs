@@ -7,7 +7,8 @@
 //! notation (in lower case) and returning `Vector3<T>`. Each function's documentation shows the
 //! expanded form it computes and its operation count. The limited mode's kernels have a
 //! `_with_neglected` companion that also returns the terms the approximation drops, to check at
-//! run time whether it holds.
+//! run time whether it holds. With the feature `naive`, each kernel also has a `{kernel}_naive`
+//! companion, its term-by-term form, for comparison (the benches enable it).
 //!
 //! Each kernel also has a state struct with one named field per input (`Eq21GeneralState`), and a
 //! batched form over a slice of them that packs the states into SIMD lanes:
@@ -35,4 +36,7 @@
 /// AVX enabled at compile time, `WideF64x4` is two 128-bit SSE2 registers).
 pub use simba::simd::{WideF32x8, WideF64x4};
 
+#[cfg(not(feature = "naive"))]
+dtilde_macros::kernels!(file = "../symbolic/models/paper.dtl");
+#[cfg(feature = "naive")]
 dtilde_macros::kernels!(file = "../symbolic/models/paper.dtl", naive);
