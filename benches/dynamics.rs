@@ -106,6 +106,13 @@ fn pass_one(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
     }
 }
 
+/// How long `f` takes.
+fn elapsed(f: impl FnOnce()) -> Duration {
+    let t = Instant::now();
+    f();
+    t.elapsed()
+}
+
 fn median_ns(mut samples: Vec<Duration>) -> f64 {
     samples.sort();
     samples[samples.len() / 2].as_secs_f64() * 1e9 / BATCH as f64
@@ -179,18 +186,14 @@ where
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
     let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
-        let t = Instant::now();
-        pass(case.generated, black_box(states), &mut out);
-        gen.push(t.elapsed());
-        let t = Instant::now();
-        pass(case.hand, black_box(states), &mut out);
-        hand.push(t.elapsed());
-        let t = Instant::now();
-        pass_one(case.generated, black_box(states), &mut out);
-        gen_one.push(t.elapsed());
-        let t = Instant::now();
-        pass_one(case.hand, black_box(states), &mut out);
-        hand_one.push(t.elapsed());
+        gen.push(elapsed(|| {
+            pass(case.generated, black_box(states), &mut out)
+        }));
+        hand.push(elapsed(|| pass(case.hand, black_box(states), &mut out)));
+        gen_one.push(elapsed(|| {
+            pass_one(case.generated, black_box(states), &mut out)
+        }));
+        hand_one.push(elapsed(|| pass_one(case.hand, black_box(states), &mut out)));
     }
     black_box(&out);
     let o = kernel.ops;

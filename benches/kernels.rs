@@ -7,13 +7,13 @@
 //! `ROUNDS` alternating passes per kernel (generated, hand, generated, ...), so that a change in
 //! the load of the machine affects both sides alike. Three tables:
 //!
-//! - the whole batch, whose inputs (0.5 to 1.7 MiB) stream from the second- or third-level
-//!   cache;
+//! - the whole batch, whose inputs and outputs (0.5 to 1.7 MiB) stream from the second- or
+//!   third-level cache;
 //! - the first states of it that fit in the first-level cache, passed over again and again, so
 //!   that what is timed is arithmetic and not the memory's bandwidth;
 //! - the same states one at a time. In a plain loop the compiler vectorises the smaller kernels
-//!   (both sides) across states, gathering four states' components into the lanes of a vector
-//!   register; a controller that evaluates one state per tick gets none of that.
+//!   (either side, or both) across states, gathering four states' components into the lanes of a
+//!   vector register; a controller that evaluates one state per tick gets none of that.
 
 #[path = "support/hand.rs"]
 mod hand;
@@ -220,7 +220,7 @@ where
     g.finish();
     let streamed = timed(&case, &states, &structs, &packed, 1, false);
     // The first states of the batch, as many as fit in `HOT_BYTES` (a multiple of 4), passed
-    // over until they are `BATCH` evaluations.
+    // over until they are about `BATCH` evaluations (`BATCH / hot` passes).
     let hot = (HOT_BYTES / (N + 1) / size_of::<V>()) / 4 * 4;
     let hot = hot.clamp(4, BATCH);
     let (states, structs, packed) = (&states[..hot], &structs[..hot], &packed[..hot / 4]);
@@ -230,6 +230,29 @@ where
         hot: timed(&case, states, structs, packed, BATCH / hot, false),
         one: timed(&case, states, structs, packed, BATCH / hot, true),
     }
+}
+
+/// `pass`, or with `one_at_a_time` `pass_one`, of `f` over `states`.
+fn single_pass<const N: usize>(
+    one_at_a_time: bool,
+    f: impl Fn(&[V; N]) -> V,
+    states: &[[V; N]],
+    out: &mut [V],
+) {
+    if one_at_a_time {
+        pass_one(f, black_box(states), out)
+    } else {
+        pass(f, black_box(states), out)
+    }
+}
+
+/// How long `repeat` calls of `f` take.
+fn repeated(repeat: usize, mut f: impl FnMut()) -> Duration {
+    let t = Instant::now();
+    for _ in 0..repeat {
+        f();
+    }
+    t.elapsed()
 }
 
 /// The medians of `ROUNDS` alternating passes of each side over `states`, each pass repeated
@@ -254,34 +277,18 @@ where
     let (mut gen, mut hand, mut batch, mut lanes) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
-        let t = Instant::now();
-        for _ in 0..repeat {
-            if one_at_a_time {
-                pass_one(case.generated, black_box(states), &mut out);
-            } else {
-                pass(case.generated, black_box(states), &mut out);
-            }
-        }
-        gen.push(t.elapsed());
-        let t = Instant::now();
-        for _ in 0..repeat {
-            if one_at_a_time {
-                pass_one(case.hand, black_box(states), &mut out);
-            } else {
-                pass(case.hand, black_box(states), &mut out);
-            }
-        }
-        hand.push(t.elapsed());
-        let t = Instant::now();
-        for _ in 0..repeat {
-            (case.batch)(black_box(structs), &mut out);
-        }
-        batch.push(t.elapsed());
-        let t = Instant::now();
-        for _ in 0..repeat {
-            pass_lanes(case.lanes, black_box(packed), &mut lane_out);
-        }
-        lanes.push(t.elapsed());
+        gen.push(repeated(repeat, || {
+            single_pass(one_at_a_time, case.generated, states, &mut out)
+        }));
+        hand.push(repeated(repeat, || {
+            single_pass(one_at_a_time, case.hand, states, &mut out)
+        }));
+        batch.push(repeated(repeat, || {
+            (case.batch)(black_box(structs), &mut out)
+        }));
+        lanes.push(repeated(repeat, || {
+            pass_lanes(case.lanes, black_box(packed), &mut lane_out)
+        }));
     }
     black_box(&lane_out);
     black_box(&out);
@@ -413,7 +420,7 @@ fn kernels(c: &mut Criterion) {
         ),
         (
             format!(
-                "the batch's first states that fit in {} KiB, passed over until {BATCH} evaluations",
+                "the batch's first states that fit in {} KiB, passed over until about {BATCH} evaluations",
                 HOT_BYTES / 1024
             ),
             rows.iter().map(|r| (r.name, &r.hot)).collect(),
@@ -431,7 +438,7 @@ fn kernels(c: &mut Criterion) {
 
 /// One summary table: median ns per state over `ROUNDS` passes, f64.
 fn table(title: &str, rows: &[(&str, &Times)]) {
-    println!("\nmedian ns per state over {ROUNDS} passes of {title}, f64");
+    println!("\nmedian ns per state over {ROUNDS} timed samples of {title}, f64");
     println!("batch: {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
     println!("lanes: the kernel on states already in WideF64x4 lanes;");
     println!("the ratios after them: per-state throughput against the single-state kernel");
