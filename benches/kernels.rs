@@ -228,6 +228,8 @@ where
         name: case.name,
         streamed,
         hot: timed(&case, states, structs, packed, BATCH / hot, false),
+        // The batched forms are timed again here, so that their ratios to the single-state
+        // kernel one at a time come from the same alternating samples.
         one: timed(&case, states, structs, packed, BATCH / hot, true),
     }
 }

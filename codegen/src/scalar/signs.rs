@@ -79,16 +79,17 @@ impl SDag {
                 (x, true) => match new.ops[x.0 as usize].clone() {
                     SOp::Sub(a, b) => new.sub(b, a),
                     SOp::Const(q) => new.push(SOp::Const(-q)),
-                    SOp::Mul(a, b) if new.constant(a).is_some() || new.constant(b).is_some() => {
-                        let (k, y) = if new.constant(a).is_some() {
-                            (a, b)
-                        } else {
-                            (b, a)
-                        };
-                        let q = new.constant(k).expect("a constant");
-                        let k = new.push(SOp::Const(-q));
-                        new.mul(k, y)
-                    }
+                    SOp::Mul(a, b) => match (new.constant(a), new.constant(b)) {
+                        (Some(q), _) => {
+                            let k = new.push(SOp::Const(-q));
+                            new.mul(k, b)
+                        }
+                        (None, Some(q)) => {
+                            let k = new.push(SOp::Const(-q));
+                            new.mul(k, a)
+                        }
+                        (None, None) => new.push(SOp::Neg(x)),
+                    },
                     _ => new.push(SOp::Neg(x)),
                 },
                 (x, false) => x,
