@@ -33,6 +33,15 @@ const ROUNDS: usize = 201;
 /// The largest relative difference |g − h| / |h| allowed between the two sides.
 const TOLERANCE: f64 = 1e-12;
 
+/// One side of a comparison: a kernel on one state, inlined into every pass that calls it. A
+/// closure or function item passed as `impl Fn` is called through its own function (a function
+/// item's through the `Fn::call` shim), into which the kernel is inlined, and the inliner may
+/// leave that out of line, on one side and not the other; a statically called
+/// `#[inline(always)]` method is inlined wherever it is called.
+trait Side: Copy {
+    fn eval(self, s: &S) -> V;
+}
+
 /// One kernel of `dtilde-generated` (called positionally with the state's fields) and its
 /// hand-written form, on f64 and on the counting scalar.
 struct Case<G, H> {
@@ -44,14 +53,34 @@ struct Case<G, H> {
 }
 
 /// A kernel's case: the kernel called with the state's fields in its order, the hand-written
-/// form of the same name.
+/// form of the same name, each a [`Side`].
 macro_rules! case {
     ($eq:literal, $mode:literal, $name:ident; $($field:ident $([$i:literal])?)*) => {
         Case {
             equation: $eq,
             mode: $mode,
-            generated: |s: &S| k::$name($(s.$field$([$i])?),*),
-            hand: hand_dynamics::$name::<f64>,
+            generated: {
+                #[derive(Clone, Copy)]
+                struct Generated;
+                impl Side for Generated {
+                    #[inline(always)]
+                    fn eval(self, s: &S) -> V {
+                        k::$name($(s.$field$([$i])?),*)
+                    }
+                }
+                Generated
+            },
+            hand: {
+                #[derive(Clone, Copy)]
+                struct Hand;
+                impl Side for Hand {
+                    #[inline(always)]
+                    fn eval(self, s: &S) -> V {
+                        hand_dynamics::$name::<f64>(s)
+                    }
+                }
+                Hand
+            },
             counted: hand_dynamics::$name::<Counted>,
         }
     };
@@ -90,9 +119,9 @@ fn random(rng: &mut StdRng) -> S {
 
 /// One pass of `f` over the batch, written to `out` so that nothing is optimised away.
 #[inline(never)]
-fn pass(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
+fn pass(f: impl Side, states: &[S], out: &mut [V]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
-        *o = f(s);
+        *o = f.eval(s);
     }
 }
 
@@ -100,9 +129,9 @@ fn pass(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
 /// that the compiler cannot evaluate several states at once in the lanes of a vector register
 /// (which it does in `pass`'s loop with a kernel small enough to inline there).
 #[inline(never)]
-fn pass_one(f: impl Fn(&S) -> V, states: &[S], out: &mut [V]) {
+fn pass_one(f: impl Side, states: &[S], out: &mut [V]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
-        *o = f(black_box(s));
+        *o = f.eval(black_box(s));
     }
 }
 
@@ -134,8 +163,8 @@ struct Row {
 
 fn compare<G, H>(c: &mut Criterion, case: Case<G, H>, states: &[S]) -> Row
 where
-    G: Fn(&S) -> V + Copy,
-    H: Fn(&S) -> V + Copy,
+    G: Side,
+    H: Side,
 {
     let name = format!("{}_{}", case.equation, case.mode);
     let kernel = k::KERNELS
@@ -152,14 +181,14 @@ where
             .and_then(k::Output::vector)
             .expect("the kernel's inputs");
         assert!(
-            by_name == (case.generated)(s),
+            by_name == case.generated.eval(s),
             "{name}: the bench calls the kernel with its inputs out of order"
         );
     }
     let worst = states
         .iter()
         .map(|s| {
-            let (g, h) = ((case.generated)(s), (case.hand)(s));
+            let (g, h) = (case.generated.eval(s), case.hand.eval(s));
             (g - h).norm() / h.norm().max(f64::MIN_POSITIVE)
         })
         .fold(0.0, f64::max);
@@ -170,7 +199,7 @@ where
     );
     let (counted, hand_ops) = count::count(|| (case.counted)(&states[0].map(Counted)));
     assert!(
-        counted.map(|x| x.0) == (case.hand)(&states[0]),
+        counted.map(|x| x.0) == case.hand.eval(&states[0]),
         "{name}: the counted hand-written form computes something else"
     );
     let mut out = vec![V::zeros(); BATCH];

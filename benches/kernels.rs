@@ -38,9 +38,22 @@ const ROUNDS: usize = 301;
 /// on this machine) while they are passed over again and again.
 const HOT_BYTES: usize = 16 * 1024;
 
-/// One kernel of `dtilde-generated`, its hand-written form, and its batched form on states built
-/// from the same inputs. All are static calls (closures and function items, not pointers), so
-/// that each kernel is inlined into its pass over the batch as it would be in a user's loop.
+/// One side of a comparison: a kernel on one state, inlined into every pass that calls it.
+///
+/// The sides were closures and function items passed as `impl Fn`. A pass then calls the
+/// closure's own function (or a function item's `Fn::call` shim), the kernel is inlined into
+/// that, and the inliner may leave the result out of line: at the default target 8 of the 18
+/// one-at-a-time passes called their kernel once per state (eq7 and eq21 general on both
+/// sides), and not always on both sides alike (eq31 general's generated kernel was inlined, its
+/// hand form called). A method marked `#[inline(always)]`, called statically, is inlined
+/// wherever it is called: the disassembly of every pass now holds no call.
+trait Side<const N: usize>: Copy {
+    fn eval(self, a: &[V; N]) -> V;
+}
+
+/// One kernel of `dtilde-generated`, its hand-written form (each a [`Side`]), and its batched
+/// form on states built from the same inputs. All are static calls, so that each kernel is
+/// inlined into its pass over the batch as it would be in a user's loop.
 struct Case<G, H, F, B, P, E> {
     name: &'static str,
     generated: G,
@@ -61,8 +74,28 @@ macro_rules! case {
     ($name:ident, $batch:ident, $state:ident, $hand:path; $($i:literal)*) => {
         Case {
             name: stringify!($name),
-            generated: |a: &[V; _]| k::$name($(a[$i]),*),
-            hand: $hand,
+            generated: {
+                #[derive(Clone, Copy)]
+                struct Generated;
+                impl Side<{ [$($i),*].len() }> for Generated {
+                    #[inline(always)]
+                    fn eval(self, a: &[V; { [$($i),*].len() }]) -> V {
+                        k::$name($(a[$i]),*)
+                    }
+                }
+                Generated
+            },
+            hand: {
+                #[derive(Clone, Copy)]
+                struct Hand;
+                impl Side<{ [$($i),*].len() }> for Hand {
+                    #[inline(always)]
+                    fn eval(self, a: &[V; { [$($i),*].len() }]) -> V {
+                        $hand(a)
+                    }
+                }
+                Hand
+            },
             state: |a: &[V; _]| k::$state::from_inputs(a, &[], &[]).expect("the kernel's inputs"),
             batch: |s: &[k::$state<f64>], out: &mut [V]| {
                 k::$batch::<WideF64x4>(s, out).expect("as many outputs as states")
@@ -95,9 +128,9 @@ fn states<const N: usize>(rng: &mut StdRng) -> Vec<[V; N]> {
 
 /// One pass of `f` over the batch, written to `out` so that nothing is optimised away.
 #[inline(never)]
-fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [V]) {
+fn pass<const N: usize>(f: impl Side<N>, states: &[[V; N]], out: &mut [V]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
-        *o = f(s);
+        *o = f.eval(s);
     }
 }
 
@@ -105,9 +138,9 @@ fn pass<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [
 /// that the compiler cannot evaluate several states at once in the vector registers (as it does
 /// with `pass`'s loop, gathering the states' components into lanes, for the smaller kernels).
 #[inline(never)]
-fn pass_one<const N: usize>(f: impl Fn(&[V; N]) -> V, states: &[[V; N]], out: &mut [V]) {
+fn pass_one<const N: usize>(f: impl Side<N>, states: &[[V; N]], out: &mut [V]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
-        *o = f(black_box(s));
+        *o = f.eval(black_box(s));
     }
 }
 
@@ -121,14 +154,14 @@ fn pass_lanes<S>(f: impl Fn(&S) -> W, states: &[S], out: &mut [W]) {
 
 /// The largest relative difference |g - h| / |h| between the two sides over the batch.
 fn disagreement<const N: usize>(
-    generated: impl Fn(&[V; N]) -> V,
-    hand: impl Fn(&[V; N]) -> V,
+    generated: impl Side<N>,
+    hand: impl Side<N>,
     states: &[[V; N]],
 ) -> f64 {
     states
         .iter()
         .map(|s| {
-            let (g, h) = (generated(s), hand(s));
+            let (g, h) = (generated.eval(s), hand.eval(s));
             (g - h).norm() / h.norm().max(f64::MIN_POSITIVE)
         })
         .fold(0.0, f64::max)
@@ -168,8 +201,8 @@ fn compare<const N: usize, G, H, F, B, S, P, E, SL>(
     rng: &mut StdRng,
 ) -> Row
 where
-    G: Fn(&[V; N]) -> V + Copy,
-    H: Fn(&[V; N]) -> V + Copy,
+    G: Side<N>,
+    H: Side<N>,
     F: Fn(&[V; N]) -> S,
     B: Fn(&[S], &mut [V]) + Copy,
     P: Fn(&[[V; N]]) -> Vec<SL>,
@@ -237,7 +270,7 @@ where
 /// `pass`, or with `one_at_a_time` `pass_one`, of `f` over `states`.
 fn single_pass<const N: usize>(
     one_at_a_time: bool,
-    f: impl Fn(&[V; N]) -> V,
+    f: impl Side<N>,
     states: &[[V; N]],
     out: &mut [V],
 ) {
@@ -268,8 +301,8 @@ fn timed<const N: usize, G, H, F, B, S, P, E, SL>(
     one_at_a_time: bool,
 ) -> Times
 where
-    G: Fn(&[V; N]) -> V + Copy,
-    H: Fn(&[V; N]) -> V + Copy,
+    G: Side<N>,
+    H: Side<N>,
     B: Fn(&[S], &mut [V]) + Copy,
     E: Fn(&SL) -> W + Copy,
 {

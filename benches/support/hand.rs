@@ -2,27 +2,28 @@
 //! compact forms with the angular velocities ωk = ω(k-1) + wk and accelerations
 //! αk = α(k-1) + d̃k wk + ω(k-1) × wk of each frame, one αk × s + ωk × (ωk × s) per segment s
 //! (the forms of `codegen/models/hand.dtl`). Each takes its inputs in the order of the generated
-//! kernel (`dtilde inputs EQ --mode M`), as one array.
+//! kernel (`dtilde inputs EQ --mode M`), as one array. Each is `#[inline(always)]`, as the
+//! kernels are, so that the benches time both sides inlined into the same loop.
 
 use nalgebra::Vector3;
 
 type V = Vector3<f64>;
 
 /// The acceleration of a point at `s`, fixed in a frame turning with `omega` and `alpha`.
-#[inline]
+#[inline(always)]
 fn rigid(alpha: &V, omega: &V, s: &V) -> V {
     alpha.cross(s) + omega.cross(&omega.cross(s))
 }
 
 /// The acceleration of a point at `s`, moving in a frame turning with `omega` and `alpha`:
 /// its local acceleration, Coriolis and the rigid part.
-#[inline]
+#[inline(always)]
 fn moving(alpha: &V, omega: &V, s: &V, ds: &V, dds: &V) -> V {
     dds + 2.0 * omega.cross(ds) + rigid(alpha, omega, s)
 }
 
 /// (7): Ω, d̃0Ω, w1, d̃1w1, p_CO1, p_O1M, d̃1p_O1M, d̃1²p_O1M.
-#[inline]
+#[inline(always)]
 pub fn eq7_general(a: &[V; 8]) -> V {
     let [omega, d0_omega, w1, d1_w1, p_co1, p, d1_p, d1d1_p] = a;
     let omega1 = omega + w1;
@@ -31,14 +32,14 @@ pub fn eq7_general(a: &[V; 8]) -> V {
 }
 
 /// (7), the manipulator fixed: Ω, d̃0Ω, p_CO1, p_O1M.
-#[inline]
+#[inline(always)]
 pub fn eq7_fixed(a: &[V; 4]) -> V {
     let [omega, d0_omega, p_co1, p_o1m] = a;
     rigid(d0_omega, omega, &(p_co1 + p_o1m))
 }
 
 /// (7), small angular velocities: as [`eq7_general`].
-#[inline]
+#[inline(always)]
 pub fn eq7_limited(a: &[V; 8]) -> V {
     let [omega, d0_omega, w1, d1_w1, p_co1, p, d1_p, d1d1_p] = a;
     let omega1 = omega + w1;
@@ -47,7 +48,7 @@ pub fn eq7_limited(a: &[V; 8]) -> V {
 
 /// (21), recursively: Ω, d̃0Ω, then wk, d̃kwk for k = 1..4, p_OO1, d̃0p_OO1, d̃0²p_OO1, p_O1O2,
 /// p_O2O3, p_O3O4, p_O4j.
-#[inline]
+#[inline(always)]
 pub fn eq21_general(a: &[V; 17]) -> V {
     let [omega, d0_omega, w1, d1_w1, w2, d2_w2, w3, d3_w3, w4, d4_w4, p_oo1, d0_p_oo1, d0d0_p_oo1, p_o1o2, p_o2o3, p_o3o4, p_o4j] =
         a;
@@ -67,7 +68,7 @@ pub fn eq21_general(a: &[V; 17]) -> V {
 }
 
 /// (21), the manipulator fixed: Ω, d̃0Ω, p_OO1, p_O1O2, p_O2O3, p_O3O4, p_O4j.
-#[inline]
+#[inline(always)]
 pub fn eq21_fixed(a: &[V; 7]) -> V {
     let [omega, d0_omega, p_oo1, p_o1o2, p_o2o3, p_o3o4, p_o4j] = a;
     rigid(d0_omega, omega, &(p_oo1 + p_o1o2 + p_o2o3 + p_o3o4 + p_o4j))
@@ -75,7 +76,7 @@ pub fn eq21_fixed(a: &[V; 7]) -> V {
 
 /// (21), small angular velocities: Ω, d̃0Ω, d̃kwk for k = 1..4, p_OO1, d̃0p_OO1, d̃0²p_OO1, p_O1O2,
 /// p_O2O3, p_O3O4, p_O4j. The angular accelerations add up link by link.
-#[inline]
+#[inline(always)]
 pub fn eq21_limited(a: &[V; 13]) -> V {
     let [omega, d0_omega, d1_w1, d2_w2, d3_w3, d4_w4, p_oo1, d0_p_oo1, d0d0_p_oo1, p_o1o2, p_o2o3, p_o3o4, p_o4j] =
         a;
@@ -94,7 +95,7 @@ pub fn eq21_limited(a: &[V; 13]) -> V {
 }
 
 /// (31): Ω, d̃0Ω, w1, d̃1w1, p_CO1, p_OC, d̃0p_OC, d̃0²p_OC, p_O1j, d̃1p_O1j, d̃1²p_O1j, d̃A v0.
-#[inline]
+#[inline(always)]
 pub fn eq31_general(a: &[V; 12]) -> V {
     let [omega, d0_omega, w1, d1_w1, p_co1, p_oc, d0_p_oc, d0d0_p_oc, p_o1j, d1_p_o1j, d1d1_p_o1j, da_v0] =
         a;
@@ -107,14 +108,14 @@ pub fn eq31_general(a: &[V; 12]) -> V {
 }
 
 /// (31), the manipulator fixed: Ω, d̃0Ω, p_CO1, p_OC, p_O1j, d̃A v0.
-#[inline]
+#[inline(always)]
 pub fn eq31_fixed(a: &[V; 6]) -> V {
     let [omega, d0_omega, p_co1, p_oc, p_o1j, da_v0] = a;
     da_v0 + rigid(d0_omega, omega, &(p_oc + p_co1 + p_o1j))
 }
 
 /// (31), small angular velocities: as [`eq31_general`].
-#[inline]
+#[inline(always)]
 pub fn eq31_limited(a: &[V; 12]) -> V {
     let [omega, d0_omega, w1, d1_w1, p_co1, p_oc, d0_p_oc, d0d0_p_oc, p_o1j, d1_p_o1j, d1d1_p_o1j, da_v0] =
         a;

@@ -10,7 +10,8 @@
 //! Every form takes one [`State`], every input by name (a superset of what each kernel takes),
 //! vectors and tensors in the common basis. Each is generic over the scalar so that the same
 //! code, run once on `count::Counted`, gives its operation count (`benches/dynamics.rs` prints
-//! them beside the kernels').
+//! them beside the kernels'). Each is `#[inline(always)]`, as the kernels are, so that the bench
+//! times both sides inlined into the same loop.
 //!
 //! The modes, by hand:
 //! - `fixed` (every wk and d̃k wk zero): every frame turns with Ω and α0 = d̃0Ω, so the manipulator
@@ -27,7 +28,6 @@
 
 use crate::count::Real;
 use nalgebra::{Matrix3, Scalar, Vector3};
-use std::array::from_fn;
 
 type V<T> = Vector3<T>;
 type M<T> = Matrix3<T>;
@@ -142,27 +142,53 @@ impl<T: Scalar + Copy> State<T> {
     }
 }
 
+/// `[e(0), e(1), e(2), e(3)]`: `e` written out once per link, in order, with `k` the link's
+/// index. A closure (as for `std::array::from_fn`) would be a function of its own, which the
+/// inliner leaves out of line in the larger forms, where the kernels are inlined whole.
+macro_rules! links {
+    ($k:ident => $e:expr) => {
+        [
+            {
+                let $k = 0usize;
+                $e
+            },
+            {
+                let $k = 1usize;
+                $e
+            },
+            {
+                let $k = 2usize;
+                $e
+            },
+            {
+                let $k = 3usize;
+                $e
+            },
+        ]
+    };
+}
+
 /// The acceleration of a point at `s`, fixed in a frame turning with `omega` and `alpha`.
-#[inline]
+#[inline(always)]
 fn rigid<T: Real>(alpha: &V<T>, omega: &V<T>, s: &V<T>) -> V<T> {
     alpha.cross(s) + omega.cross(&omega.cross(s))
 }
 
 /// The sum of one vector per link, from the first (no addition of a zero).
-#[inline]
+#[inline(always)]
 fn sum<T: Real>(links: [V<T>; 4]) -> V<T> {
     let [a, b, c, d] = links;
     a + b + c + d
 }
 
 /// The system's mass m = m_C + m_1 + ... + m_4.
-#[inline]
+#[inline(always)]
 fn total<T: Real>(s: &State<T>) -> T {
     s.m_c + s.m[0] + s.m[1] + s.m[2] + s.m[3]
 }
 
 /// The links' centres from O1: p_O1Gk = p_O1O2 + ... + p_OkGk.
-#[inline]
+#[inline(always)]
 fn centres<T: Real>(s: &State<T>) -> [V<T>; 4] {
     let o2 = s.joint[0];
     let o3 = o2 + s.joint[1];
@@ -177,13 +203,13 @@ fn centres<T: Real>(s: &State<T>) -> [V<T>; 4] {
 
 /// From O1 to the system's centre O: m p_O1O = Σ mk p_O1Gk + m_C p_O1C, with p_O1C = −p_CO1.
 /// (Any reference point serves: p_OGk = p_O1Gk − p_O1O.)
-#[inline]
+#[inline(always)]
 fn centre_o<T: Real>(s: &State<T>, g: &[V<T>; 4]) -> V<T> {
-    (sum(from_fn(|k| g[k] * s.m[k])) - s.p_co1 * s.m_c) / total(s)
+    (sum(links!(k => g[k] * s.m[k])) - s.p_co1 * s.m_c) / total(s)
 }
 
 /// The inertia tensor about a point of a mass `m` at `r` from it, m (|r|² E − r rᵀ) (even in r).
-#[inline]
+#[inline(always)]
 fn point_inertia<T: Real>(m: T, r: &V<T>) -> M<T> {
     let mr = r * m;
     let (xx, yy, zz) = (mr.x * r.x, mr.y * r.y, mr.z * r.z);
@@ -193,7 +219,7 @@ fn point_inertia<T: Real>(m: T, r: &V<T>) -> M<T> {
 
 /// The platform's own rate of angular momentum about C:
 /// d̃0I_C Ω + I_C d̃0Ω + Ω × (I_C Ω + h_C) + d̃0h_C.
-#[inline]
+#[inline(always)]
 fn platform<T: Real>(s: &State<T>) -> V<T> {
     s.d0_i_c * s.omega + s.i_c * s.d0_omega + s.omega.cross(&(s.i_c * s.omega + s.h_c)) + s.d0_h_c
 }
@@ -209,11 +235,11 @@ struct Link<T: Scalar> {
 
 /// The recursion outwards from the platform: ωk, αk, and each centre's acceleration as its
 /// joint's plus its own segment's (the joint O1's is that of p_CO1, fixed in 0).
-#[inline]
+#[inline(always)]
 fn chain<T: Real>(s: &State<T>) -> [Link<T>; 4] {
     let (mut omega, mut alpha) = (s.omega, s.d0_omega);
     let mut a_joint = rigid(&alpha, &omega, &s.p_co1);
-    from_fn(|k| {
+    links!(k => {
         alpha += s.dw[k] + omega.cross(&s.w[k]);
         omega += s.w[k];
         let a = a_joint + rigid(&alpha, &omega, &s.centre[k]);
@@ -226,11 +252,11 @@ fn chain<T: Real>(s: &State<T>) -> [Link<T>; 4] {
 
 /// The same recursion with small angular velocities: βk = d̃0Ω + d̃1w1 + ... + d̃kwk and the
 /// centres' accelerations Σ βk × s. Each link's (βk, a_Gk).
-#[inline]
+#[inline(always)]
 fn chain_limited<T: Real>(s: &State<T>) -> [(V<T>, V<T>); 4] {
     let mut beta = s.d0_omega;
     let mut a_joint = beta.cross(&s.p_co1);
-    from_fn(|k| {
+    links!(k => {
         beta += s.dw[k];
         let a = a_joint + beta.cross(&s.centre[k]);
         if k < 3 {
@@ -241,38 +267,38 @@ fn chain_limited<T: Real>(s: &State<T>) -> [(V<T>, V<T>); 4] {
 }
 
 /// ΣF = m_C a_C + Σ mk (a_C + a_Gk) = m a_C + Σ mk a_Gk, a_Gk relative to C.
-#[inline]
+#[inline(always)]
 pub fn eq16_general<T: Real>(s: &State<T>) -> V<T> {
     let l = chain(s);
-    s.da_vc * total(s) + sum(from_fn(|k| l[k].a * s.m[k]))
+    s.da_vc * total(s) + sum(links!(k => l[k].a * s.m[k]))
 }
 
 /// ΣF, fixed: m a_C + α0 × S + Ω × (Ω × S), S = Σ mk p_CGk = m_M p_CM.
-#[inline]
+#[inline(always)]
 pub fn eq16_fixed<T: Real>(s: &State<T>) -> V<T> {
     let g = centres(s);
     let m_m = s.m[0] + s.m[1] + s.m[2] + s.m[3];
-    let first = sum(from_fn(|k| g[k] * s.m[k])) + s.p_co1 * m_m;
+    let first = sum(links!(k => g[k] * s.m[k])) + s.p_co1 * m_m;
     s.da_vc * (s.m_c + m_m) + rigid(&s.d0_omega, &s.omega, &first)
 }
 
 /// ΣF, limited: m a_C + Σ mk Σ βk × s.
-#[inline]
+#[inline(always)]
 pub fn eq16_limited<T: Real>(s: &State<T>) -> V<T> {
     let l = chain_limited(s);
-    s.da_vc * total(s) + sum(from_fn(|k| l[k].1 * s.m[k]))
+    s.da_vc * total(s) + sum(links!(k => l[k].1 * s.m[k]))
 }
 
 /// M_O = Σ p_OGk × mk a_Gk + Ik αk + ωk × (Ik ωk), plus the platform's own. With a_Gk relative
 /// to C, the platform's centre has none (C's term m_C p_OC × a_C/C is zero), and a_C drops from
 /// the sum: Σ over every body of m p_OG × a_C = (Σ m p_OG) × a_C = 0, O being the centre.
-#[inline]
+#[inline(always)]
 pub fn eq24_general<T: Real>(s: &State<T>) -> V<T> {
     let l = chain(s);
     let g = centres(s);
     let o = centre_o(s, &g);
     platform(s)
-        + sum(from_fn(|k| {
+        + sum(links!(k => {
             (g[k] - o).cross(&(l[k].a * s.m[k]))
                 + s.i[k] * l[k].alpha
                 + l[k].omega.cross(&(s.i[k] * l[k].omega))
@@ -280,7 +306,7 @@ pub fn eq24_general<T: Real>(s: &State<T>) -> V<T> {
 }
 
 /// M_O, fixed: J α0 + Ω × (J Ω + h_C) + d̃0I_C Ω + d̃0h_C, with J the system's inertia about O.
-#[inline]
+#[inline(always)]
 pub fn eq24_fixed<T: Real>(s: &State<T>) -> V<T> {
     let g = centres(s);
     let o = centre_o(s, &g);
@@ -293,23 +319,23 @@ pub fn eq24_fixed<T: Real>(s: &State<T>) -> V<T> {
 }
 
 /// M_O, limited: Σ p_OGk × mk Σ βk × s + Ik βk, plus d̃0I_C Ω + I_C d̃0Ω + Ω × h_C + d̃0h_C.
-#[inline]
+#[inline(always)]
 pub fn eq24_limited<T: Real>(s: &State<T>) -> V<T> {
     let l = chain_limited(s);
     let g = centres(s);
     let o = centre_o(s, &g);
     let own = s.d0_i_c * s.omega + s.i_c * s.d0_omega + s.omega.cross(&s.h_c) + s.d0_h_c;
-    own + sum(from_fn(|k| {
+    own + sum(links!(k => {
         (g[k] - o).cross(&(l[k].1 * s.m[k])) + s.i[k] * l[k].0
     }))
 }
 
 /// M_O1 = Σ p_O1Gk × mk (a_C + a_Gk) + Ik αk + ωk × (Ik ωk), over the links.
-#[inline]
+#[inline(always)]
 pub fn eq32_general<T: Real>(s: &State<T>) -> V<T> {
     let l = chain(s);
     let g = centres(s);
-    sum(from_fn(|k| {
+    sum(links!(k => {
         g[k].cross(&((s.da_vc + l[k].a) * s.m[k]))
             + s.i[k] * l[k].alpha
             + l[k].omega.cross(&(s.i[k] * l[k].omega))
@@ -319,10 +345,10 @@ pub fn eq32_general<T: Real>(s: &State<T>) -> V<T> {
 /// M_O1, fixed: the manipulator one rigid body turning with Ω about O1, which accelerates with
 /// a_O1 = a_C + α0 × p_CO1 + Ω × (Ω × p_CO1): m_M p_O1M × a_O1 + J α0 + Ω × (J Ω), J the
 /// links' inertia about O1.
-#[inline]
+#[inline(always)]
 pub fn eq32_fixed<T: Real>(s: &State<T>) -> V<T> {
     let g = centres(s);
-    let first = sum(from_fn(|k| g[k] * s.m[k]));
+    let first = sum(links!(k => g[k] * s.m[k]));
     let mut j = s.i[0] + point_inertia(s.m[0], &g[0]);
     for (g, (m, i)) in g.iter().zip(s.m.iter().zip(&s.i)).skip(1) {
         j += i + point_inertia(*m, g);
@@ -332,11 +358,11 @@ pub fn eq32_fixed<T: Real>(s: &State<T>) -> V<T> {
 }
 
 /// M_O1, limited: Σ p_O1Gk × mk (a_C + Σ βk × s) + Ik βk.
-#[inline]
+#[inline(always)]
 pub fn eq32_limited<T: Real>(s: &State<T>) -> V<T> {
     let l = chain_limited(s);
     let g = centres(s);
-    sum(from_fn(|k| {
+    sum(links!(k => {
         g[k].cross(&((s.da_vc + l[k].1) * s.m[k])) + s.i[k] * l[k].0
     }))
 }
