@@ -37,7 +37,9 @@ const TOLERANCE: f64 = 1e-12;
 /// closure or function item passed as `impl Fn` is called through its own function (a function
 /// item's through the `Fn::call` shim), into which the kernel is inlined, and the inliner may
 /// leave that out of line, on one side and not the other; a statically called
-/// `#[inline(always)]` method is inlined wherever it is called.
+/// `#[inline(always)]` method is inlined wherever it is called, and the kernels and hand forms
+/// inside it are `#[inline(always)]` too. The disassembly of every pass holds no call (README,
+/// "Both sides inlined").
 trait Side: Copy {
     fn eval(self, s: &S) -> V;
 }
@@ -127,7 +129,7 @@ fn pass(f: impl Side, states: &[S], out: &mut [V]) {
 
 /// One pass of `f` over the batch, one state at a time: each state goes through `black_box`, so
 /// that the compiler cannot evaluate several states at once in the lanes of a vector register
-/// (which it does in `pass`'s loop with a kernel small enough to inline there).
+/// (which it does in `pass`'s loop for some kernels, or their hand forms).
 #[inline(never)]
 fn pass_one(f: impl Side, states: &[S], out: &mut [V]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {

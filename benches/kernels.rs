@@ -40,13 +40,14 @@ const HOT_BYTES: usize = 16 * 1024;
 
 /// One side of a comparison: a kernel on one state, inlined into every pass that calls it.
 ///
-/// The sides were closures and function items passed as `impl Fn`. A pass then calls the
-/// closure's own function (or a function item's `Fn::call` shim), the kernel is inlined into
-/// that, and the inliner may leave the result out of line: at the default target 8 of the 18
-/// one-at-a-time passes called their kernel once per state (eq7 and eq21 general on both
-/// sides), and not always on both sides alike (eq31 general's generated kernel was inlined, its
-/// hand form called). A method marked `#[inline(always)]`, called statically, is inlined
-/// wherever it is called: the disassembly of every pass now holds no call.
+/// A closure or function item passed as `impl Fn` is called through a function of its own (a
+/// function item's `Fn::call` shim), into which the kernel is inlined, and the inliner may leave
+/// that out of line, on one side and not the other. A statically called `#[inline(always)]`
+/// method is inlined wherever it is called, and so, inside it, is each kernel and hand form, all
+/// `#[inline(always)]` themselves (the kernels up to codegen's `ALWAYS_INLINE_OPS`, which every
+/// kernel here is below). The lanes side is a closure over `State::eval`, which is `#[inline]`;
+/// what shows that every pass, its too, is free of calls is the disassembly (README,
+/// "Both sides inlined").
 trait Side<const N: usize>: Copy {
     fn eval(self, a: &[V; N]) -> V;
 }
