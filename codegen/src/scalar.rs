@@ -40,6 +40,7 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
+mod rigid;
 mod signs;
 
 /// Operation counts, each kind apart (a subtraction counts as an add).
@@ -440,11 +441,22 @@ impl SDag {
     /// folding, the sums of `roots` are balanced trees.
     pub fn lower(&mut self, dag: &VDag, roots: &[VId]) -> Vec<[SId; 3]> {
         let mut out: Vec<[SId; 3]> = Vec::with_capacity(dag.nodes.len());
+        // Points that turn with one frame, α × x + ω × (ω × x), as K(α, ω) x: only with
+        // interning, which forms each frame's K once for all its points.
+        let rigid = if self.intern {
+            rigid::pairs(dag, roots)
+        } else {
+            HashMap::new()
+        };
         for (id, node) in dag.nodes.iter().enumerate() {
             let balance = self.fold && roots.contains(&VId(id as u32));
             let v = match node {
                 VNode::Input(l) => self.input(*l),
                 VNode::Cross(a, b) => self.cross(out[a.0 as usize], out[b.0 as usize]),
+                VNode::Lin(items) if rigid.contains_key(&VId(id as u32)) => {
+                    let comps = self.rigid_items(items, &rigid[&VId(id as u32)], &out);
+                    comps.map(|c| self.linear(&c, balance))
+                }
                 VNode::Lin(items) => [0, 1, 2].map(|i| {
                     let comps: Vec<(Q, SId)> = items
                         .iter()
