@@ -79,6 +79,9 @@ pub struct SDag {
     /// Letters, tensors and scalars whose values are computed in the program (a jointed model's,
     /// from the joint coordinates) rather than read from inputs.
     pub(crate) bound: Bound,
+    /// Whether sums lower the accelerations of points that turn with one frame as K x
+    /// ([`rigid`]); [`cheaper`] decides, from both programs' counts.
+    pub(crate) rigid: bool,
 }
 
 /// The values a jointed kernel computes for its forms' letters ([`crate::joints`]).
@@ -443,7 +446,7 @@ impl SDag {
         let mut out: Vec<[SId; 3]> = Vec::with_capacity(dag.nodes.len());
         // Points that turn with one frame, α × x + ω × (ω × x), as K(α, ω) x: only with
         // interning, which forms each frame's K once for all its points.
-        let rigid = if self.intern {
+        let rigid = if self.intern && self.rigid {
             rigid::pairs(dag, roots)
         } else {
             HashMap::new()
@@ -535,7 +538,45 @@ pub fn program(
     recips: Vec<Vec<ScalarId>>,
     probe: Option<VectorId>,
 ) -> (SDag, Vec<[SId; 3]>) {
+    let lowered = |rigid: bool| lowered(dag, roots, intern, fold, recips.clone(), probe, rigid);
+    let plain = lowered(false);
+    if !(intern && rigid::applies(dag, roots)) {
+        return plain;
+    }
+    cheaper(plain, lowered(true), |(p, outs)| p.count(&outs.concat()))
+}
+
+/// Whether a sum of `roots` has points of one frame to lower as K x ([`rigid`]).
+pub(crate) fn rigid_applies(dag: &VDag, roots: &[VId]) -> bool {
+    rigid::applies(dag, roots)
+}
+
+/// Of a program lowered without the frames' tensors and one lowered with them, the second only
+/// where it has no more operations of any kind and fewer in all: a frame's K pays for itself in
+/// the DAG's arithmetic, but what the scalar program folds or shares (a zero component, a
+/// coefficient of 2 written x + x on each of K x's products, a point that is another's in its
+/// components) can take that away.
+pub(crate) fn cheaper<P>(plain: P, rigid: P, count: impl Fn(&P) -> OpCount) -> P {
+    let (a, b) = (count(&plain), count(&rigid));
+    if b.mul <= a.mul && b.add <= a.add && b.neg <= a.neg && b.total() < a.total() {
+        rigid
+    } else {
+        plain
+    }
+}
+
+/// [`program`], with or without the frames' tensors.
+fn lowered(
+    dag: &VDag,
+    roots: &[VId],
+    intern: bool,
+    fold: bool,
+    recips: Vec<Vec<ScalarId>>,
+    probe: Option<VectorId>,
+    rigid: bool,
+) -> (SDag, Vec<[SId; 3]>) {
     let mut s = SDag::new(intern, fold).with_recips(recips);
+    s.rigid = rigid;
     let Some(probe) = probe else {
         let comps = s.lower(dag, roots);
         let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();

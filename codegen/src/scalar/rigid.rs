@@ -8,10 +8,14 @@
 //! same (α, ω). Each point then costs the 9 products of K x, three items in each component of
 //! its sum (9 multiplications, 9 additions), where the two cross products of ω × (ω × x) and the
 //! one of α × x cost 18 multiplications and 9 additions and their two items 6 additions: a point
-//! saves 9 multiplications and 6 additions, and the frame's K costs 6 and 9 once. It is taken
+//! saves 9 multiplications and 6 additions, and the frame's K costs 6 and 9 once. It is tried
 //! for a frame with two points or more (its centre and its next joint in the recursion a hand
-//! Newton-Euler writes, aₖ₊₁ = aₖ + αₖ × lₖ + ωₖ × (ωₖ × lₖ)), where it has fewer operations of
-//! both kinds; for one point alone it would trade 3 multiplications for 3 additions.
+//! Newton-Euler writes, aₖ₊₁ = aₖ + αₖ × lₖ + ωₖ × (ωₖ × lₖ)), where in the DAG's arithmetic it
+//! has fewer operations of both kinds; for one point alone it would trade 3 multiplications for
+//! 3 additions. What the scalar program then folds or shares can take the gain away (a zero
+//! component, a coefficient of 2 written x + x on each product), so the program is lowered both
+//! ways and this one kept only where it has no more operations of any kind
+//! ([`super::cheaper`]).
 
 use super::{SDag, SId};
 use crate::vector::{VDag, VId, VNode};
@@ -69,7 +73,7 @@ pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
         }
         let mut taken: HashSet<usize> = HashSet::new();
         for (j, &(q, v)) in items.iter().enumerate() {
-            if !used_once(v) {
+            if taken.contains(&j) || !used_once(v) {
                 continue;
             }
             let Some((omega, x, s)) = double(v) else {
@@ -130,6 +134,11 @@ pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
     by_sum
 }
 
+/// Whether any sum the roots reach has a pair to lower as K x.
+pub(super) fn applies(dag: &VDag, roots: &[VId]) -> bool {
+    !pairs(dag, roots).is_empty()
+}
+
 /// How many times each node the roots reach is read (a root once more); the nodes they do not
 /// reach have no entry.
 fn uses(dag: &VDag, roots: &[VId]) -> HashMap<VId, usize> {
@@ -154,7 +163,8 @@ fn uses(dag: &VDag, roots: &[VId]) -> HashMap<VId, usize> {
 
 impl SDag {
     /// The items of a sum node's components, each pair of `pairs` replaced by the products of
-    /// its c K x.
+    /// its c K x. The products come first: a sum accumulates from the right, so the other items
+    /// keep the partial sums they share with other sums.
     pub(super) fn rigid_items(
         &mut self,
         items: &[(Q, VId)],
@@ -162,14 +172,7 @@ impl SDag {
         out: &[[SId; 3]],
     ) -> [Vec<(Q, SId)>; 3] {
         let taken: HashSet<usize> = pairs.iter().flat_map(|p| [p.items.0, p.items.1]).collect();
-        let mut comps: [Vec<(Q, SId)>; 3] = [0, 1, 2].map(|i| {
-            items
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !taken.contains(k))
-                .map(|(_, (q, v))| (*q, out[v.0 as usize][i]))
-                .collect()
-        });
+        let mut comps: [Vec<(Q, SId)>; 3] = [Vec::new(), Vec::new(), Vec::new()];
         for p in pairs {
             let k = self.rigid_tensor(out[p.alpha.0 as usize], p.negated, out[p.omega.0 as usize]);
             let x = out[p.x.0 as usize];
@@ -179,6 +182,15 @@ impl SDag {
                     comps[i].push((p.coefficient * s, product));
                 }
             }
+        }
+        for (i, c) in comps.iter_mut().enumerate() {
+            c.extend(
+                items
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| !taken.contains(k))
+                    .map(|(_, (q, v))| (*q, out[v.0 as usize][i])),
+            );
         }
         comps
     }
@@ -216,7 +228,7 @@ impl SDag {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{SDag, SId, SOp};
+    use super::super::{program, OpCount, SDag, SId, SOp};
     use crate::vector::{VDag, VId, VNode};
     use dtilde_symbolic::poly::Q;
     use dtilde_symbolic::symbols::{Letter, VectorId};
@@ -251,45 +263,90 @@ mod tests {
         outs.iter().flatten().map(|s| v[s.0 as usize]).collect()
     }
 
-    /// The lowering with interning (and so K x) and without, their values and counts.
-    fn lowered(d: &VDag, roots: &[VId]) -> (Vec<f64>, Vec<f64>, super::super::OpCount) {
-        let mut with = SDag::new(true, true);
-        let outs = with.lower(d, roots);
-        let outs: Vec<[SId; 3]> = roots.iter().map(|r| outs[r.0 as usize]).collect();
-        let mut without = SDag::new(false, true);
-        let plain = without.lower(d, roots);
-        let plain: Vec<[SId; 3]> = roots.iter().map(|r| plain[r.0 as usize]).collect();
-        let count = with.count(&outs.concat());
-        (evaluate(&with, &outs), evaluate(&without, &plain), count)
+    /// `roots` lowered with interning and folding, with and without the frames' tensors: the
+    /// values and counts of each.
+    fn both(d: &VDag, roots: &[VId]) -> [(Vec<f64>, OpCount); 2] {
+        [false, true].map(|rigid| {
+            let mut p = SDag::new(true, true);
+            p.rigid = rigid;
+            let outs = p.lower(d, roots);
+            let outs: Vec<[SId; 3]> = roots.iter().map(|r| outs[r.0 as usize]).collect();
+            (evaluate(&p, &outs), p.count(&outs.concat()))
+        })
     }
 
-    /// The recursion a hand Newton-Euler writes, two points of one frame: the joint a₁ = a₀ + α ×
-    /// l + ω × (ω × l) and the centre a₁ + α × c + ω × (ω × c), each cross product written in a
-    /// different orientation and sign (x × α with −1, (ω × x) × ω with −1). Lowered as K x:
-    /// the same numbers, and 6 + 2·9 = 24 multiplications where the cross products take 36.
+    fn assert_close(a: &[f64], b: &[f64]) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() < 1e-12, "{a:?} {b:?}");
+        }
+    }
+
+    /// Two points x1, x2 of one frame, each in a sum c_i (σ α × x + ω × (ω × x)) written with the
+    /// cross products in the orientations `orient` picks: 0 is ω × (ω × x), 1 ω × (x × ω) with
+    /// the sign flipped, 2 (ω × x) × ω flipped, 3 (x × ω) × ω; α × x, or x × α flipped.
+    fn frame(d: &mut VDag, c: Q, negated: bool, orient: [usize; 2]) -> [VId; 2] {
+        let [a0, alpha, omega, x1, x2] = [0, 1, 2, 3, 4].map(|i| d.add(VNode::Input(letter(i))));
+        let sigma = if negated { -Q::one() } else { Q::one() };
+        let sum = |d: &mut VDag, base: VId, x: VId, orient: usize| {
+            let (ww, s) = match orient {
+                0 => (d.cross(omega, x), Q::one()),
+                1 => (d.cross(x, omega), -Q::one()),
+                2 => (d.cross(omega, x), -Q::one()),
+                _ => (d.cross(x, omega), Q::one()),
+            };
+            let outer = if orient < 2 {
+                d.cross(omega, ww)
+            } else {
+                d.cross(ww, omega)
+            };
+            let (ax, t) = if orient.is_multiple_of(2) {
+                (d.cross(alpha, x), Q::one())
+            } else {
+                (d.cross(x, alpha), -Q::one())
+            };
+            d.lin(vec![(Q::one(), base), (c * sigma * t, ax), (c * s, outer)])
+        };
+        let joint = sum(d, a0, x1, orient[0]);
+        let centre = sum(d, joint, x2, orient[1]);
+        [joint, centre]
+    }
+
+    /// The recursion a hand Newton-Euler writes, two points of one frame (a joint
+    /// a₁ = a₀ + α × l + ω × (ω × l), a centre a₁ + α × c + ω × (ω × c)), in every orientation
+    /// of the cross products, with α's sign either way: the same numbers as the cross products,
+    /// and 6 + 2·9 = 24 multiplications and 9 + 2·9 additions where they take 36 and 30.
     #[test]
     fn two_points_of_one_frame_take_the_tensor() {
-        let mut d = VDag::new(true);
-        let [a0, alpha, omega, l, c] = [0, 1, 2, 3, 4].map(|i| d.add(VNode::Input(letter(i))));
-        let (al, wl) = (d.cross(alpha, l), d.cross(omega, l));
-        let wwl = d.cross(omega, wl);
-        let joint = d.lin(vec![(Q::one(), a0), (Q::one(), al), (Q::one(), wwl)]);
-        let (ca, wc) = (d.cross(c, alpha), d.cross(omega, c));
-        let wcw = d.cross(wc, omega);
-        let centre = d.lin(vec![(Q::one(), joint), (-Q::one(), ca), (-Q::one(), wcw)]);
-        let roots = [joint, centre];
-        assert_eq!(
-            super::pairs(&d, &roots)
-                .values()
-                .map(Vec::len)
-                .sum::<usize>(),
-            2
-        );
-        let (got, want, count) = lowered(&d, &roots);
-        for (g, w) in got.iter().zip(&want) {
-            assert!((g - w).abs() < 1e-12, "{got:?} {want:?}");
+        for negated in [false, true] {
+            for orient in [[0, 0], [1, 2], [2, 3], [3, 1]] {
+                let mut d = VDag::new(true);
+                let roots = frame(&mut d, Q::one(), negated, orient);
+                let found = super::pairs(&d, &roots);
+                assert_eq!(found.values().map(Vec::len).sum::<usize>(), 2, "{orient:?}");
+                let [(want, plain), (got, rigid)] = both(&d, &roots);
+                assert_close(&got, &want);
+                assert_eq!((plain.mul, plain.add), (36, 30), "{orient:?}");
+                assert_eq!((rigid.mul, rigid.add), (24, 27), "{orient:?}");
+            }
         }
-        assert_eq!((count.mul, count.add), (24, 9 + 2 * 9));
+    }
+
+    /// With a coefficient of 2, each of K x's products would be written x + x: 9 additions a
+    /// point where the two items took 6, and with the frame's 9 more additions than the cross
+    /// products. `program` keeps the cross products there; it keeps the tensor where it costs
+    /// no more of any kind.
+    #[test]
+    fn the_program_keeps_the_tensor_only_where_it_costs_no_more() {
+        for (c, rigid) in [(Q::one(), true), (Q::from(2), false)] {
+            let mut d = VDag::new(true);
+            let roots = frame(&mut d, c, false, [0, 0]);
+            let [(want, plain), (_, with)] = both(&d, &roots);
+            assert_eq!(with.add > plain.add, !rigid, "c = {c}: {plain:?} {with:?}");
+            let (p, outs) = program(&d, &roots, true, true, Vec::new(), None);
+            let chosen = p.count(&outs.concat());
+            assert_eq!(chosen, if rigid { with } else { plain }, "c = {c}");
+            assert_close(&evaluate(&p, &outs), &want);
+        }
     }
 
     /// One point alone keeps its cross products (K would trade 3 multiplications for 3
