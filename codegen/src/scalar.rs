@@ -554,7 +554,7 @@ pub(crate) fn rigid_applies(dag: &VDag, roots: &[VId]) -> bool {
 /// Of a program lowered without the frames' tensors and one lowered with them, the second only
 /// where it has no more operations of any kind and fewer in all: a frame's K pays for itself in
 /// the DAG's arithmetic, but what the scalar program folds or shares (a zero component, a
-/// coefficient of 2 written x + x on each of K x's products, a point that is another's in its
+/// product the interned program already has for another root, a point that is another's in its
 /// components) can take that away.
 pub(crate) fn cheaper<P>(plain: P, rigid: P, count: impl Fn(&P) -> OpCount) -> P {
     let (a, b) = (count(&plain), count(&rigid));

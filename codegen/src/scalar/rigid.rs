@@ -5,16 +5,16 @@
 //!
 //! whose entries (the squares and products of ω's components, and α's added off the diagonal:
 //! 6 multiplications, 9 additions) the component-level CSE forms once for every point of the
-//! same (α, ω). Each point then costs the 9 products of K x, three items in each component of
-//! its sum (9 multiplications, 9 additions), where the two cross products of ω × (ω × x) and the
+//! same (α, ω). Each point then costs the 9 products of K x, each (K x)ᵢ summed apart and added
+//! to its sum as one item (9 multiplications, 9 additions), where the two cross products of ω × (ω × x) and the
 //! one of α × x cost 18 multiplications and 9 additions and their two items 6 additions: a point
 //! saves 9 multiplications and 6 additions, and the frame's K costs 6 and 9 once. It is tried
 //! for a frame with two points or more (its centre and its next joint in the recursion a hand
 //! Newton-Euler writes, aₖ₊₁ = aₖ + αₖ × lₖ + ωₖ × (ωₖ × lₖ)), where in the DAG's arithmetic it
 //! has fewer operations of both kinds; for one point alone it would trade 3 multiplications for
 //! 3 additions. What the scalar program then folds or shares can take the gain away (a zero
-//! component, a coefficient of 2 written x + x on each product), so the program is lowered both
-//! ways and this one kept only where it has no more operations of any kind
+//! component, products the interned program already has for another root), so the program is
+//! lowered both ways and this one kept only where it has no more operations of any kind
 //! ([`super::cheaper`]).
 
 use super::{SDag, SId};
@@ -162,9 +162,9 @@ fn uses(dag: &VDag, roots: &[VId]) -> HashMap<VId, usize> {
 }
 
 impl SDag {
-    /// The items of a sum node's components, each pair of `pairs` replaced by the products of
-    /// its c K x. The products come first: a sum accumulates from the right, so the other items
-    /// keep the partial sums they share with other sums.
+    /// The items of a sum node's components, each pair of `pairs` replaced by its c K x. Those
+    /// come first: a sum accumulates from the right, so the other items keep the partial sums
+    /// they share with other sums.
     pub(super) fn rigid_items(
         &mut self,
         items: &[(Q, VId)],
@@ -177,10 +177,15 @@ impl SDag {
             let k = self.rigid_tensor(out[p.alpha.0 as usize], p.negated, out[p.omega.0 as usize]);
             let x = out[p.x.0 as usize];
             for (i, row) in k.iter().enumerate() {
-                for (j, &(s, e)) in row.iter().enumerate() {
-                    let product = self.mul(e, x[j]);
-                    comps[i].push((p.coefficient * s, product));
-                }
+                let products: Vec<(Q, SId)> = row
+                    .iter()
+                    .zip(x)
+                    .map(|(&(s, e), xj)| (s, self.mul(e, xj)))
+                    .collect();
+                // (K x)ᵢ summed apart, in two steps, and then added as one item: a sum that
+                // carries a recursion (aₖ₊₁ = aₖ + K lₖ) waits one addition for it, not three.
+                let kx = self.linear(&products, true);
+                comps[i].push((p.coefficient, kx));
             }
         }
         for (i, c) in comps.iter_mut().enumerate() {
@@ -284,7 +289,7 @@ mod tests {
     /// Two points x1, x2 of one frame, each in a sum c_i (σ α × x + ω × (ω × x)) written with the
     /// cross products in the orientations `orient` picks: 0 is ω × (ω × x), 1 ω × (x × ω) with
     /// the sign flipped, 2 (ω × x) × ω flipped, 3 (x × ω) × ω; α × x, or x × α flipped.
-    fn frame(d: &mut VDag, c: Q, negated: bool, orient: [usize; 2]) -> [VId; 2] {
+    fn frame(d: &mut VDag, c: Q, negated: bool, orient: [usize; 2]) -> ([VId; 2], [VId; 4]) {
         let [a0, alpha, omega, x1, x2] = [0, 1, 2, 3, 4].map(|i| d.add(VNode::Input(letter(i))));
         let sigma = if negated { -Q::one() } else { Q::one() };
         let sum = |d: &mut VDag, base: VId, x: VId, orient: usize| {
@@ -308,7 +313,7 @@ mod tests {
         };
         let joint = sum(d, a0, x1, orient[0]);
         let centre = sum(d, joint, x2, orient[1]);
-        [joint, centre]
+        ([joint, centre], [alpha, omega, x1, x2])
     }
 
     /// The recursion a hand Newton-Euler writes, two points of one frame (a joint
@@ -320,7 +325,7 @@ mod tests {
         for negated in [false, true] {
             for orient in [[0, 0], [1, 2], [2, 3], [3, 1]] {
                 let mut d = VDag::new(true);
-                let roots = frame(&mut d, Q::one(), negated, orient);
+                let (roots, _) = frame(&mut d, Q::one(), negated, orient);
                 let found = super::pairs(&d, &roots);
                 assert_eq!(found.values().map(Vec::len).sum::<usize>(), 2, "{orient:?}");
                 let [(want, plain), (got, rigid)] = both(&d, &roots);
@@ -331,20 +336,30 @@ mod tests {
         }
     }
 
-    /// With a coefficient of 2, each of K x's products would be written x + x: 9 additions a
-    /// point where the two items took 6, and with the frame's 9 more additions than the cross
-    /// products. `program` keeps the cross products there; it keeps the tensor where it costs
-    /// no more of any kind.
+    /// The DAG's arithmetic is not the program's: where another root reads l × α, c × α, l × ω
+    /// and c × ω, the interned program already has the products of α × l and ω × l (its
+    /// operands ordered), so taking those apart saves nothing and K costs its own. `program`
+    /// keeps the cross products there, and the tensor where it costs no more of any kind (a
+    /// coefficient of 2 too: K x is one item, doubled once).
     #[test]
     fn the_program_keeps_the_tensor_only_where_it_costs_no_more() {
-        for (c, rigid) in [(Q::one(), true), (Q::from(2), false)] {
+        for (c, shared, rigid) in [(1, false, true), (2, false, true), (1, true, false)] {
             let mut d = VDag::new(true);
-            let roots = frame(&mut d, c, false, [0, 0]);
+            let (roots, [alpha, omega, l, x]) = frame(&mut d, Q::from(c), false, [0, 0]);
+            let mut roots = roots.to_vec();
+            if shared {
+                let items = [(l, alpha), (x, alpha), (l, omega), (x, omega)]
+                    .map(|(a, b)| (Q::one(), d.cross(a, b)));
+                roots.push(d.lin(items.to_vec()));
+            }
             let [(want, plain), (_, with)] = both(&d, &roots);
-            assert_eq!(with.add > plain.add, !rigid, "c = {c}: {plain:?} {with:?}");
             let (p, outs) = program(&d, &roots, true, true, Vec::new(), None);
             let chosen = p.count(&outs.concat());
-            assert_eq!(chosen, if rigid { with } else { plain }, "c = {c}");
+            assert_eq!(chosen, if rigid { with } else { plain }, "{c} {shared}");
+            assert!(
+                chosen.mul <= plain.mul && chosen.add <= plain.add,
+                "{c} {shared}"
+            );
             assert_close(&evaluate(&p, &outs), &want);
         }
     }
