@@ -247,7 +247,7 @@ impl<'m> JointKernel<'m> {
 
     /// The coordinates, then `vdag` with its letters bound to them, then each root projected
     /// on its part's axis; with the frames' tensors where that has no more operations of any
-    /// kind (`scalar::cheaper`).
+    /// kind (`scalar::rigid::both_ways`).
     fn assemble(
         &self,
         options: Options,
@@ -255,29 +255,30 @@ impl<'m> JointKernel<'m> {
         vdag: &VDag,
         roots: &[crate::vector::VId],
     ) -> (SDag, Vec<SId>) {
-        let plain = self.assembled(options, forms, vdag, roots, false);
-        if !(options.component_cse && crate::scalar::rigid_applies(vdag, roots)) {
-            return plain;
-        }
-        let rigid = self.assembled(options, forms, vdag, roots, true);
-        crate::scalar::cheaper(plain, rigid, |(p, outs)| p.count(outs))
+        crate::scalar::rigid::both_ways(
+            vdag,
+            roots,
+            options.component_cse,
+            |pairs| self.assembled(options, forms, vdag, roots, pairs),
+            |(p, outs)| p.count(outs),
+        )
     }
 
-    /// [`Self::assemble`], with or without the frames' tensors.
+    /// [`Self::assemble`], with the pairs of the frames' tensors (none, or all).
     fn assembled(
         &self,
         options: Options,
         forms: &[&VPoly],
         vdag: &VDag,
         roots: &[crate::vector::VId],
-        rigid: bool,
+        pairs: crate::scalar::rigid::Pairs,
     ) -> (SDag, Vec<SId>) {
         let joints = self
             .model
             .joints()
             .expect("a joint kernel's model is jointed");
         let mut dag = SDag::new(options.component_cse, options.fold);
-        dag.rigid = rigid;
+        dag.rigid = pairs;
         let axes: Vec<Letter> = self.parts.iter().map(|(a, _)| *a).collect();
         let values = coordinates::values(
             &mut Program { dag: &mut dag },

@@ -40,7 +40,7 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
-mod rigid;
+pub(crate) mod rigid;
 mod signs;
 
 /// Operation counts, each kind apart (a subtraction counts as an add).
@@ -79,9 +79,10 @@ pub struct SDag {
     /// Letters, tensors and scalars whose values are computed in the program (a jointed model's,
     /// from the joint coordinates) rather than read from inputs.
     pub(crate) bound: Bound,
-    /// Whether sums lower the accelerations of points that turn with one frame as K x
-    /// ([`rigid`]); [`cheaper`] decides, from both programs' counts.
-    pub(crate) rigid: bool,
+    /// The sums whose points that turn with one frame are lowered as K x ([`rigid`]), with
+    /// their pairs of items; [`rigid::both_ways`] fills it for one of the two programs it
+    /// compares.
+    pub(crate) rigid: rigid::Pairs,
 }
 
 /// The values a jointed kernel computes for its forms' letters ([`crate::joints`]).
@@ -444,13 +445,8 @@ impl SDag {
     /// folding, the sums of `roots` are balanced trees.
     pub fn lower(&mut self, dag: &VDag, roots: &[VId]) -> Vec<[SId; 3]> {
         let mut out: Vec<[SId; 3]> = Vec::with_capacity(dag.nodes.len());
-        // Points that turn with one frame, α × x + ω × (ω × x), as K(α, ω) x: only with
-        // interning, which forms each frame's K once for all its points.
-        let rigid = if self.intern && self.rigid {
-            rigid::pairs(dag, roots)
-        } else {
-            HashMap::new()
-        };
+        // Points that turn with one frame, α × x + ω × (ω × x), as K(α, ω) x.
+        let rigid = std::mem::take(&mut self.rigid);
         for (id, node) in dag.nodes.iter().enumerate() {
             let balance = self.fold && roots.contains(&VId(id as u32));
             let v = match node {
@@ -486,6 +482,7 @@ impl SDag {
             };
             out.push(v);
         }
+        self.rigid = rigid;
         out
     }
 
@@ -538,45 +535,26 @@ pub fn program(
     recips: Vec<Vec<ScalarId>>,
     probe: Option<VectorId>,
 ) -> (SDag, Vec<[SId; 3]>) {
-    let lowered = |rigid: bool| lowered(dag, roots, intern, fold, recips.clone(), probe, rigid);
-    let plain = lowered(false);
-    if !(intern && rigid::applies(dag, roots)) {
-        return plain;
-    }
-    cheaper(plain, lowered(true), |(p, outs)| p.count(&outs.concat()))
+    rigid::both_ways(
+        dag,
+        roots,
+        intern,
+        |pairs| {
+            let mut s = SDag::new(intern, fold).with_recips(recips.clone());
+            s.rigid = pairs;
+            lowered(s, dag, roots, probe)
+        },
+        |(p, outs)| p.count(&outs.concat()),
+    )
 }
 
-/// Whether a sum of `roots` has points of one frame to lower as K x ([`rigid`]).
-pub(crate) fn rigid_applies(dag: &VDag, roots: &[VId]) -> bool {
-    rigid::applies(dag, roots)
-}
-
-/// Of a program lowered without the frames' tensors and one lowered with them, the second only
-/// where it has no more operations of any kind and fewer in all: a frame's K pays for itself in
-/// the DAG's arithmetic, but what the scalar program folds or shares (a zero component, a
-/// product the interned program already has for another root, a point that is another's in its
-/// components) can take that away.
-pub(crate) fn cheaper<P>(plain: P, rigid: P, count: impl Fn(&P) -> OpCount) -> P {
-    let (a, b) = (count(&plain), count(&rigid));
-    if b.mul <= a.mul && b.add <= a.add && b.neg <= a.neg && b.total() < a.total() {
-        rigid
-    } else {
-        plain
-    }
-}
-
-/// [`program`], with or without the frames' tensors.
+/// [`program`] on a program `s` made ready for it.
 fn lowered(
+    mut s: SDag,
     dag: &VDag,
     roots: &[VId],
-    intern: bool,
-    fold: bool,
-    recips: Vec<Vec<ScalarId>>,
     probe: Option<VectorId>,
-    rigid: bool,
 ) -> (SDag, Vec<[SId; 3]>) {
-    let mut s = SDag::new(intern, fold).with_recips(recips);
-    s.rigid = rigid;
     let Some(probe) = probe else {
         let comps = s.lower(dag, roots);
         let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();

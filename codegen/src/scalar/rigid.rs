@@ -15,9 +15,9 @@
 //! 3 additions. What the scalar program then folds or shares can take the gain away (a zero
 //! component, products the interned program already has for another root), so the program is
 //! lowered both ways and this one kept only where it has no more operations of any kind
-//! ([`super::cheaper`]).
+//! ([`both_ways`]).
 
-use super::{SDag, SId};
+use super::{OpCount, SDag, SId};
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::poly::Q;
 use num_traits::One;
@@ -25,7 +25,7 @@ use std::collections::{HashMap, HashSet};
 
 /// Two items of a sum node, c (σ α × x + ω × (ω × x)), to be lowered as c K(σ α, ω) x.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) struct Pair {
+pub(crate) struct Pair {
     /// The indices, in the sum's items, of the α × x item and the ω × (ω × x) item.
     items: (usize, usize),
     alpha: VId,
@@ -36,11 +36,24 @@ pub(super) struct Pair {
     coefficient: Q,
 }
 
+/// The pairs of items to lower as K x, by sum node.
+pub(crate) type Pairs = HashMap<VId, Vec<Pair>>;
+
+/// The other operand of a cross product `c` one of whose operands is `known`, and the sign of
+/// `c` against known × other: +1 for (known, other), −1 for (other, known).
+fn other(c: (VId, VId), known: VId) -> Option<(VId, Q)> {
+    match c {
+        (a, b) if a == known => Some((b, Q::one())),
+        (a, b) if b == known => Some((a, -Q::one())),
+        _ => None,
+    }
+}
+
 /// The pairs to lower as K x, by sum node: those of every frame (α, ω, σ) that has two points
 /// x or more among the sums the roots reach. Each cross product taken apart is read by its
 /// pair's item alone (ω × x by ω × (ω × x), and that and α × x by the sum), so nothing else
 /// still needs it computed.
-pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
+fn pairs(dag: &VDag, roots: &[VId]) -> Pairs {
     let uses = uses(dag, roots);
     let used_once = |v: VId| uses.get(&v) == Some(&1);
     let cross = |v: VId| match dag.nodes[v.0 as usize] {
@@ -53,14 +66,7 @@ pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
         [(a, b, Q::one()), (b, a, -Q::one())]
             .into_iter()
             .find_map(|(w, c, outer)| {
-                let (p, q) = cross(c).filter(|_| used_once(c))?;
-                let (x, inner) = if p == w {
-                    (q, Q::one())
-                } else if q == w {
-                    (p, -Q::one())
-                } else {
-                    return None;
-                };
+                let (x, inner) = other(cross(c).filter(|_| used_once(c))?, w)?;
                 (x != w).then_some((w, x, outer * inner))
             })
     };
@@ -84,15 +90,9 @@ pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
                 if k == j || taken.contains(&k) || !used_once(u) {
                     return None;
                 }
-                let (a, b) = cross(u)?;
-                let (alpha, sign) = if b == x {
-                    (a, Q::one())
-                } else if a == x {
-                    (b, -Q::one())
-                } else {
-                    return None;
-                };
-                let value = qk * sign;
+                // Against x × α; α × x is its negative.
+                let (alpha, sign) = other(cross(u)?, x)?;
+                let value = -(qk * sign);
                 if value == coefficient {
                     Some((k, alpha, false))
                 } else if value == -coefficient {
@@ -134,9 +134,35 @@ pub(super) fn pairs(dag: &VDag, roots: &[VId]) -> HashMap<VId, Vec<Pair>> {
     by_sum
 }
 
-/// Whether any sum the roots reach has a pair to lower as K x.
-pub(super) fn applies(dag: &VDag, roots: &[VId]) -> bool {
-    !pairs(dag, roots).is_empty()
+/// The program `build` makes with no pairs, or, where sums of `roots` have points of one frame
+/// (found only with interning, which forms each frame's K once for all its points), the one it
+/// makes with them if that has no more operations of any kind and fewer in all. A frame's K
+/// pays for itself in the DAG's arithmetic, but what the scalar program folds or shares (a zero
+/// component, a product the interned program already has for another root, a point that is
+/// another's in its components) can take that away.
+pub(crate) fn both_ways<P>(
+    dag: &VDag,
+    roots: &[VId],
+    intern: bool,
+    build: impl Fn(Pairs) -> P,
+    count: impl Fn(&P) -> OpCount,
+) -> P {
+    let found = if intern {
+        pairs(dag, roots)
+    } else {
+        Pairs::new()
+    };
+    let plain = build(Pairs::new());
+    if found.is_empty() {
+        return plain;
+    }
+    let rigid = build(found);
+    let (a, b) = (count(&plain), count(&rigid));
+    if b.mul <= a.mul && b.add <= a.add && b.neg <= a.neg && b.total() < a.total() {
+        rigid
+    } else {
+        plain
+    }
 }
 
 /// How many times each node the roots reach is read (a root once more); the nodes they do not
@@ -273,7 +299,9 @@ mod tests {
     fn both(d: &VDag, roots: &[VId]) -> [(Vec<f64>, OpCount); 2] {
         [false, true].map(|rigid| {
             let mut p = SDag::new(true, true);
-            p.rigid = rigid;
+            if rigid {
+                p.rigid = super::pairs(d, roots);
+            }
             let outs = p.lower(d, roots);
             let outs: Vec<[SId; 3]> = roots.iter().map(|r| outs[r.0 as usize]).collect();
             (evaluate(&p, &outs), p.count(&outs.concat()))
