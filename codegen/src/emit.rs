@@ -10,7 +10,7 @@ use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
-mod fused;
+pub(crate) mod fused;
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())

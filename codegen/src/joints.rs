@@ -165,8 +165,7 @@ impl<'m> JointKernel<'m> {
         let ops = |(reads, dag, roots): &(Vec<VPoly>, VDag, Vec<crate::vector::VId>)| {
             let reads: Vec<&VPoly> = reads.iter().collect();
             let (p, outs) = self.assemble(Options::OPTIMISED, &reads, dag, roots);
-            let c = p.count(&outs);
-            c.mul + c.add + c.neg + c.trig
+            crate::emit::fused::cost(&p, &outs)
         };
         let rules = dtilde_symbolic::recip::factor_rules(&self.model.recips.recips);
         crate::structured::smallest(

@@ -393,14 +393,8 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
     let flat = Flat::new(&model.symbols);
     let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
     let ops = |(dag, root): &(VDag, VId)| {
-        total(&program(
-            dag,
-            &[*root],
-            true,
-            true,
-            recip_masses(model),
-            None,
-        ))
+        let (p, outs) = program(dag, &[*root], true, true, recip_masses(model), None);
+        crate::emit::fused::cost(&p, &outs.concat())
     };
     let rules = dtilde_symbolic::recip::factor_rules(&model.recips.recips);
     crate::structured::smallest(

@@ -40,6 +40,7 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
+mod quotients;
 pub(crate) mod rigid;
 mod signs;
 

@@ -130,11 +130,11 @@ fn join(dag: &mut VDag, by: Vec<Vec<(Q, VId)>>) -> Graded {
 /// `lowerings(per_body)` (one a grouping), as lowered or as one of its `rewritings`. The two
 /// forms are rewritten apart: the split leaves eq32 fixed's parallel-axis terms for the
 /// rewriting to collect, the body-by-body form leaves fewer products in general and limited.
-pub(crate) fn smallest<T>(
+pub(crate) fn smallest<T, K: Ord + Copy>(
     model: &Model,
     lowerings: impl Fn(bool) -> Vec<T>,
     rewritings: impl Fn(&T) -> Vec<T>,
-    ops: impl Fn(&T) -> usize,
+    ops: impl Fn(&T) -> K,
 ) -> Option<T> {
     let counted = |t: T| (ops(&t), t);
     [false, true]

@@ -15,6 +15,7 @@ use std::collections::{BTreeMap, HashMap};
 mod absorb;
 mod distribute;
 mod inward;
+mod offsets;
 mod parallel_axis;
 mod shared_sums;
 
@@ -426,6 +427,11 @@ impl VDag {
             .filter_map(|(d, r)| d.absorbed(r))
             .collect();
         rewritten.extend(absorbed);
+        let offsets: Vec<_> = std::iter::once((self, roots))
+            .chain(rewritten.iter().map(|(d, r)| (d, r.as_slice())))
+            .filter_map(|(d, r)| d.offsets(r, rules))
+            .collect();
+        rewritten.extend(offsets);
         let shared: Vec<_> = std::iter::once((self, roots))
             .chain(rewritten.iter().map(|(d, r)| (d, r.as_slice())))
             .filter_map(|(d, r)| d.shared_sums(r))

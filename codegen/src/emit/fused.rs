@@ -108,6 +108,16 @@ impl Fusion {
     }
 }
 
+/// What a structured program is chosen by: its operations, then, between programs with as many,
+/// its instructions with each fused product and its addition one (as a target with FMA runs
+/// them), so that of two programs with the same count the one with more multiply-adds is kept.
+pub(crate) fn cost(p: &SDag, roots: &[SId]) -> (usize, usize) {
+    let c = p.count(roots);
+    let total = c.mul + c.add + c.neg + c.trig;
+    let fused = Fusion::plan(p, &p.live(roots), roots).fused;
+    (total, total - fused)
+}
+
 /// The helper a kernel body declares when it fuses: `a b + c`, fused where the target has FMA.
 pub(crate) fn helper() -> TokenStream {
     quote! {

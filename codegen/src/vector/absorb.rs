@@ -108,7 +108,7 @@ impl VDag {
 
     /// The part of the DAG that `roots` reach, as a DAG of its own (the absorbed products and
     /// what only they read left out), and the new roots.
-    fn reachable(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
+    pub(super) fn reachable(&self, roots: &[VId]) -> (VDag, Vec<VId>) {
         let reached = self.reached(roots);
         let mut new = VDag::new(true);
         let mut map: Vec<Option<VId>> = vec![None; self.nodes.len()];
