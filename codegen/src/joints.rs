@@ -153,7 +153,8 @@ impl<'m> JointKernel<'m> {
     /// for the mass matrix, for a mode that cannot be said of the joint letters, and where the
     /// lowering reads a state input the kernel's forms do not. Of the lowerings by each
     /// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity
-    /// or taken body by body, the one whose program has the fewest operations, as lowered or
+    /// or taken body by body, the one whose program has the fewest operations (then the most
+    /// fused multiply-adds, `emit::fused::cost`), as lowered or
     /// rewritten ([`VDag::rewritings`](crate::vector::VDag::rewritings): its sums collected by
     /// shared operands, its parallel-axis terms as tensors).
     #[allow(clippy::type_complexity)]

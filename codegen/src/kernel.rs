@@ -383,7 +383,8 @@ fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
 /// `equation` under `mode` lowered by its structure, if the mode allows it and every letter and
 /// scalar the lowering reads is an input of the canonical kernel: of the lowerings by each
 /// [`Grouping`](crate::structured::Grouping), with the sums over bodies split by linearity or
-/// taken body by body, the one whose program has the fewest operations, as lowered or rewritten
+/// taken body by body, the one whose program has the fewest operations (then the most fused
+/// multiply-adds, `emit::fused::cost`), as lowered or rewritten
 /// ([`VDag::rewritings`]: its sums collected by shared operands, its parallel-axis terms as
 /// tensors).
 fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Option<(VDag, VId)> {

@@ -40,7 +40,6 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
-mod quotients;
 pub(crate) mod rigid;
 mod signs;
 

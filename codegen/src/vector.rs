@@ -406,9 +406,10 @@ impl VDag {
     /// as tensors, then distributed with the tensors' coefficients reduced by the reciprocals'
     /// `rules` ([`VDag::parallel_axis`], [`VDag::distributed_by`]); its scalar factors moved
     /// inward, then distributed, where any moves ([`VDag::inward`]); each of those with the
-    /// products its sums can absorb absorbed, where they have any ([`VDag::absorbed`]); and the
-    /// DAG and each of these with the parts their sums share added once, where they share any
-    /// ([`VDag::shared_sums`]).
+    /// products its sums can absorb absorbed, where they have any ([`VDag::absorbed`]); the DAG
+    /// and each of those with the offsets its mass-weighted sums' positions share taken out,
+    /// where they share one ([`VDag::offsets`]); and the DAG and each of these with the parts
+    /// their sums share added once, where they share any ([`VDag::shared_sums`]).
     pub fn rewritings(
         &self,
         roots: &[VId],

@@ -4,11 +4,9 @@ use nalgebra::Vector3;
 
 /// The real part of a kernel on dual numbers is the f64 kernel's value: exactly, unless the
 /// target has FMA, where the f64 kernel fuses its multiply-adds (one rounding each) and a dual
-/// number's `mul_add` is a product and a sum (two), or the kernel `divides` (a centre of mass
-/// x / M: a dual number divides by multiplying with the reciprocal, num-dual's `Div`, two
-/// roundings where the f64 quotient has one); then within 1e-13 relative.
-pub fn assert_real_part_is_the_value(real: Vector3<f64>, value: Vector3<f64>, divides: bool) {
-    if cfg!(target_feature = "fma") || divides {
+/// number's `mul_add` is a product and a sum (two), so within 1e-13 relative.
+pub fn assert_real_part_is_the_value(real: Vector3<f64>, value: Vector3<f64>) {
+    if cfg!(target_feature = "fma") {
         assert!(
             (real - value).norm() <= 1e-13 * value.norm().max(1.0),
             "{real:?} {value:?}"

@@ -19,18 +19,14 @@ impl SDag {
     /// has fewer operations ([`SDag::signs_folded`]); else the program as it is. Every folded
     /// program passes here: the kernels', the jointed kernels' and those the lowerings are
     /// chosen by.
-    /// Its reciprocals that a few products alone read are then divided into them
-    /// ([`SDag::with_quotients`]).
     pub(crate) fn with_signs_folded(self, roots: Vec<SId>) -> (SDag, Vec<SId>) {
         if !self.fold {
             return (self, roots);
         }
-        let (mut p, roots) = match self.signs_folded(&roots) {
+        match self.signs_folded(&roots) {
             Some(folded) => folded,
             None => (self, roots),
-        };
-        p.with_quotients(&roots);
-        (p, roots)
+        }
     }
 
     /// The program of `roots` rebuilt with every value's sign carried beside it, and the new

@@ -19,7 +19,8 @@
 //!   reader of c reads (c − y) + y. The moment about O in eq24 limited takes this form, as its
 //!   hand form takes O from O₁.
 //!
-//! Only products that the sum alone reads are changed, so nothing is computed twice. Each step is
+//! Only products that the sum alone reads are changed. A position that other nodes read too is
+//! then computed both ways, as it was and from y's end, which the op count weighs. Each step is
 //! exact (sums regrouped, and ρ M = 1), which the tests show by expanding the DAG back and
 //! reducing it by the reciprocals' rules; whether it saves an operation depends on how the
 //! positions branch, so the kernels keep it only where the program is smaller
@@ -51,7 +52,7 @@ struct Centre {
 impl VDag {
     /// The DAG of `roots` with an offset taken out of each mass-weighted sum that has one, the
     /// differences from its centres written from the offset's end, and the new roots; `None`
-    /// where no sum has one. `rules` are the reciprocals' (each its lead mass and the others).
+    /// where no sum has one, or on an overflow. `rules` are the reciprocals' (each its lead mass and the others).
     pub fn offsets(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> Option<(VDag, Vec<VId>)> {
         let uses = self.uses(roots);
         let mut offsets: HashMap<usize, Offset> = HashMap::new();
@@ -416,13 +417,15 @@ mod tests {
 
     /// The moment about a centre, Σ (xₖ − ρ Σ mⱼ xⱼ) × mₖ aₖ with ρ = 1 / (m₀ + m₁ + m₂) and
     /// body 0 at the reference point: from the offset's end, ρ (Σ mⱼ (xⱼ − c) − m₀ c), with the
-    /// same value once ρ M = 1 is applied.
+    /// same value once ρ M = 1 is applied, and the differences (g₁ + h₁) − c′ and g₂ − c′.
     #[test]
     fn differences_from_a_centre_are_written_from_the_offset() {
         let lim = Limits::default();
         let mut d = VDag::new(true);
-        let [c, g1, g2, a1, a2] = letters(&mut d);
-        let x1 = d.lin(vec![one(c), one(g1)]);
+        let [c, g1, g2, a1, a2, h1] = letters(&mut d);
+        // Three items, so that the sum's own flattening cannot take c out of x₁ − c: only the
+        // rewriting does.
+        let x1 = d.lin(vec![one(c), one(g1), one(h1)]);
         let x2 = d.lin(vec![one(c), one(g2)]);
         let s1 = d.scaled(mass(1), x1);
         let s2 = d.scaled(mass(2), x2);
