@@ -232,27 +232,6 @@ impl VDag {
     /// would cost more, where the inner sums reach more than [`FLATTEN_NODES`] nodes, or on an
     /// overflow.
     fn flattened(&self, items: &[(Q, VId)]) -> Option<Vec<(Q, VId)>> {
-        fn form(
-            dag: &VDag,
-            q: Q,
-            v: VId,
-            out: &mut BTreeMap<VId, Q>,
-            budget: &mut usize,
-        ) -> Option<()> {
-            *budget = budget.checked_sub(1)?;
-            match &dag.nodes[v.0 as usize] {
-                VNode::Lin(items) => {
-                    for (p, w) in items {
-                        form(dag, q.checked_mul(p)?, *w, out, budget)?;
-                    }
-                }
-                _ => {
-                    let c = out.entry(v).or_insert_with(Q::zero);
-                    *c = c.checked_add(&q)?;
-                }
-            }
-            Some(())
-        }
         fn cost(items: &[(Q, VId)]) -> usize {
             let scaled = items
                 .iter()
@@ -269,7 +248,7 @@ impl VDag {
         let mut out = BTreeMap::new();
         let mut budget = FLATTEN_NODES;
         for (q, v) in items {
-            form(self, *q, *v, &mut out, &mut budget)?;
+            self.written_into(*q, *v, &mut out, &mut budget)?;
         }
         let flat: Vec<(Q, VId)> = out
             .into_iter()
@@ -277,6 +256,30 @@ impl VDag {
             .map(|(v, q)| (q, v))
             .collect();
         (cost(&flat) <= cost(items)).then_some(flat)
+    }
+
+    /// `q v` written out through its sums into `out`, each node that is not a sum with its
+    /// coefficient (zeros kept); `None` past `budget` nodes read or on an overflow.
+    pub(crate) fn written_into(
+        &self,
+        q: Q,
+        v: VId,
+        out: &mut BTreeMap<VId, Q>,
+        budget: &mut usize,
+    ) -> Option<()> {
+        *budget = budget.checked_sub(1)?;
+        match &self.nodes[v.0 as usize] {
+            VNode::Lin(items) => {
+                for (p, w) in items {
+                    self.written_into(q.checked_mul(p)?, *w, out, budget)?;
+                }
+            }
+            _ => {
+                let c = out.entry(v).or_insert_with(Q::zero);
+                *c = c.checked_add(&q)?;
+            }
+        }
+        Some(())
     }
 
     /// The right-nested cross product of a word.

@@ -52,7 +52,8 @@ struct Centre {
 impl VDag {
     /// The DAG of `roots` with an offset taken out of each mass-weighted sum that has one, the
     /// differences from its centres written from the offset's end, and the new roots; `None`
-    /// where no sum has one, or on an overflow. `rules` are the reciprocals' (each its lead mass and the others).
+    /// where no sum has one, or on an overflow. `rules` are the reciprocals' (each its lead mass
+    /// and the others).
     pub fn offsets(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> Option<(VDag, Vec<VId>)> {
         let uses = self.uses(roots);
         let mut offsets: HashMap<usize, Offset> = HashMap::new();
@@ -129,29 +130,12 @@ impl VDag {
         Some(b.new.reachable(&roots))
     }
 
-    /// The vectors a node adds through its sums, each with its coefficient; `None` past
-    /// `budget` nodes or on an overflow.
-    fn added(&self, v: VId, q: Q, out: &mut BTreeMap<VId, Q>, budget: &mut usize) -> Option<()> {
-        *budget = budget.checked_sub(1)?;
-        match &self.nodes[v.0 as usize] {
-            VNode::Lin(items) => {
-                for (p, w) in items {
-                    self.added(*w, q.checked_mul(p)?, out, budget)?;
-                }
-            }
-            _ => {
-                let c = out.entry(v).or_insert_with(Q::zero);
-                *c = c.checked_add(&q)?;
-            }
-        }
-        Some(())
-    }
-
-    /// The vectors a node adds through its sums (zeros left out).
+    /// The vectors a node adds through its sums (zeros left out); `None` past [`OFFSET_NODES`]
+    /// nodes or on an overflow.
     fn adds(&self, v: VId) -> Option<BTreeMap<VId, Q>> {
         let mut out = BTreeMap::new();
         let mut budget = OFFSET_NODES;
-        self.added(v, Q::one(), &mut out, &mut budget)?;
+        self.written_into(Q::one(), v, &mut out, &mut budget)?;
         out.retain(|_, q| !q.is_zero());
         Some(out)
     }
