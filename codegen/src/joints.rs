@@ -306,7 +306,7 @@ impl<'m> JointKernel<'m> {
                 dag.add(s, p2)
             })
             .collect();
-        dag.with_signs_folded(outs)
+        dag.finished(outs)
     }
 
     /// The operation count under `options`.

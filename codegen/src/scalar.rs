@@ -40,6 +40,7 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
+mod heights;
 pub(crate) mod rigid;
 mod signs;
 
@@ -486,6 +487,17 @@ impl SDag {
         out
     }
 
+    /// With folding, the program as it is emitted: its signs carried to where they are free
+    /// ([`SDag::with_signs_folded`]), then its sums added in the order their operands are ready
+    /// ([`heights`]); without, as it is.
+    pub(crate) fn finished(self, roots: Vec<SId>) -> (SDag, Vec<SId>) {
+        if !self.fold {
+            return (self, roots);
+        }
+        let (s, roots) = self.with_signs_folded(roots);
+        s.reassociated(&roots)
+    }
+
     /// The operations reachable from `roots`, in program order.
     pub fn live(&self, roots: &[SId]) -> Vec<bool> {
         let mut live = vec![false; self.ops.len()];
@@ -574,9 +586,9 @@ fn lowered(
     signs_folded(s, outs)
 }
 
-/// [`SDag::with_signs_folded`] of a program whose outputs are vectors.
+/// [`SDag::finished`] of a program whose outputs are vectors.
 fn signs_folded(s: SDag, outs: Vec<[SId; 3]>) -> (SDag, Vec<[SId; 3]>) {
-    let (s, roots) = s.with_signs_folded(outs.concat());
+    let (s, roots) = s.finished(outs.concat());
     let outs = roots.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
     (s, outs)
 }

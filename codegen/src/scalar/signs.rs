@@ -100,7 +100,7 @@ impl SDag {
 
     /// `±x ± y` as a new operation and its sign: a subtraction where the signs differ, a zero
     /// dropped.
-    fn signed_sum(&mut self, (x, nx): (SId, bool), (y, ny): (SId, bool)) -> (SId, bool) {
+    pub(super) fn signed_sum(&mut self, (x, nx): (SId, bool), (y, ny): (SId, bool)) -> (SId, bool) {
         if self.is(x, 0) {
             return (y, ny);
         }
