@@ -40,6 +40,18 @@ pub enum SOp {
     Rotation(u32, u8, u8),
 }
 
+impl SOp {
+    /// Its operands, in order.
+    pub(crate) fn operands(&self) -> impl Iterator<Item = SId> {
+        let (a, b) = match *self {
+            SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => (Some(a), Some(b)),
+            SOp::Neg(a) | SOp::Sin(a) | SOp::Cos(a) => (Some(a), None),
+            _ => (None, None),
+        };
+        a.into_iter().chain(b)
+    }
+}
+
 mod heights;
 pub(crate) mod rigid;
 mod signs;
@@ -506,13 +518,7 @@ impl SDag {
             if std::mem::replace(&mut live[id.0 as usize], true) {
                 continue;
             }
-            match self.ops[id.0 as usize] {
-                SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => {
-                    stack.extend([a, b])
-                }
-                SOp::Neg(a) | SOp::Sin(a) | SOp::Cos(a) => stack.push(a),
-                _ => {}
-            }
+            stack.extend(self.ops[id.0 as usize].operands());
         }
         live
     }
@@ -570,7 +576,7 @@ fn lowered(
     let Some(probe) = probe else {
         let comps = s.lower(dag, roots);
         let outs = roots.iter().map(|r| comps[r.0 as usize]).collect();
-        return signs_folded(s, outs);
+        return finished_vectors(s, outs);
     };
     let columns: Vec<Vec<[SId; 3]>> = (0..3)
         .map(|j| {
@@ -583,11 +589,11 @@ fn lowered(
         .iter()
         .flat_map(|r| columns.iter().map(|c| c[r.0 as usize]))
         .collect();
-    signs_folded(s, outs)
+    finished_vectors(s, outs)
 }
 
 /// [`SDag::finished`] of a program whose outputs are vectors.
-fn signs_folded(s: SDag, outs: Vec<[SId; 3]>) -> (SDag, Vec<[SId; 3]>) {
+fn finished_vectors(s: SDag, outs: Vec<[SId; 3]>) -> (SDag, Vec<[SId; 3]>) {
     let (s, roots) = s.finished(outs.concat());
     let outs = roots.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
     (s, outs)

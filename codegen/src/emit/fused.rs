@@ -39,13 +39,8 @@ impl Fusion {
             if !live[i] {
                 continue;
             }
-            match op {
-                SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => {
-                    uses[a.0 as usize] += 1;
-                    uses[b.0 as usize] += 1;
-                }
-                SOp::Neg(a) | SOp::Sin(a) | SOp::Cos(a) => uses[a.0 as usize] += 1,
-                _ => {}
+            for x in op.operands() {
+                uses[x.0 as usize] += 1;
             }
         }
         let mut into = vec![None; n];

@@ -2,39 +2,42 @@
 //!
 //! The lowering accumulates a sum from the right, so that sums sharing a suffix share their
 //! additions (ω3 = w3 + ω2 reuses ω2), and balances only the outputs' sums. Inside a kernel that
-//! leaves chains whose first operand waits for the last: eq21 general's longest path was 44
-//! cycles (with the latencies below, and FMA) where the hand-written recursion's is 33, although
-//! it has fewer operations. One state at a time, the longest path is a bound on a call that an
-//! out-of-order core can only partly hide behind the next call's work.
+//! leaves chains whose first operand waits for the last. One state at a time, the longest path
+//! through a program is a bound on a call that an out-of-order core can only partly hide behind
+//! the next call's work.
 //!
 //! A tree of additions and subtractions whose partial sums nothing else reads (not another
 //! operation, not an output) can be added in any order with the same operations. This pass
-//! rebuilds each such tree from its operands, the *leaves* (everything below it that is not
-//! such a partial sum: inputs, products, shared sums), by adding at each step the two operands
-//! that are ready first: Huffman's construction on ready times, which gives each tree the
-//! earliest completion its leaves allow when every addition takes as long. A shared sum stays
-//! as it is, a leaf of the trees that read it, so nothing the lowering shares is lost.
+//! rebuilds every such tree from its operands, the *leaves* (everything below it that is not
+//! one of its partial sums: inputs, products, other trees' sums), by adding at each step the two
+//! operands that are ready first: Huffman's construction on ready times ([`latency`]), which
+//! gives each tree the earliest completion its leaves allow when every addition takes as long,
+//! and so, tree by tree, a program whose longest path is no longer than before. A sum that
+//! several operations read is the root of a tree of its own and a leaf of the trees that read
+//! it: its value is computed once, as before, so nothing the lowering shares is lost.
 //!
 //! Each addition is written as soon as both its operands are, in the program's order, as the
-//! chain's partial sums were; a product that one sum reads is written just before the addition
-//! that takes it, where it fuses into a multiply-add. Written where the tree's root stood, a
-//! tree's additions kept all its leaves live until then, and measured slower (the README's
-//! Performance section).
+//! chain's partial sums were. Written where the tree's root stood, a tree's additions kept all
+//! its leaves live until then, and measured slower (the README's Performance section). A
+//! product that one sum reads is written just before the addition that takes it, so that it is
+//! not live before; whether it fuses into that addition is [`crate::emit::fused`]'s to decide.
 //!
-//! The operations are the same: n leaves take n − 1 additions and subtractions either way, and a
-//! sign never costs a negation. A leaf's sign is + or −; two negative operands add into a
-//! negative partial sum, which a later subtraction takes, and the first leaf of every tree is
-//! positive (`a + b` and `a − b` both keep their first operand's sign), so a positive operand
-//! always remains to take the last one. Reassociating changes the rounding, not the value.
+//! No operation is added: n leaves take n − 1 additions and subtractions either way, and a sign
+//! is carried beside each value (two negative operands add into a negative partial sum, which a
+//! later subtraction takes). A tree's first leaf is positive (`a + b` and `a − b` keep their
+//! first operand's sign), so a positive operand always remains to take the last negative one,
+//! unless constant leaves fold into a zero, which two operations fewer then pay for with one
+//! negation. Interning may find a rebuilt sum already computed, so a program can lose
+//! operations. Reassociating changes the rounding, not the value.
 
 use super::{SDag, SId, SOp};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// Cycles from an operation's operands to its result: an addition and a multiplication 3, a
-/// division 13, as on current x86 cores (a fused multiply-add, where the target has one, is 4
-/// from its three operands); a sign flip 1; a sine or cosine, a call, about 20. Inputs are
-/// ready at 0.
+/// Cycles from an operation's operands to its result, the model the trees are built by: an
+/// addition and a multiplication 3, a division 13, a sign flip 1, a sine or cosine 20. Inputs
+/// are ready at 0. (This is a target without FMA, where nothing is fused: a fused multiply-add
+/// is 4 cycles from every operand, which the model does not see.)
 fn latency(op: &SOp) -> u32 {
     match op {
         SOp::Add(..) | SOp::Sub(..) | SOp::Mul(..) => 3,
@@ -45,19 +48,13 @@ fn latency(op: &SOp) -> u32 {
     }
 }
 
-/// An operation's operands.
-fn operands(op: &SOp) -> impl Iterator<Item = SId> {
-    let (a, b) = match *op {
-        SOp::Add(a, b) | SOp::Sub(a, b) | SOp::Mul(a, b) | SOp::Div(a, b) => (Some(a), Some(b)),
-        SOp::Neg(a) | SOp::Sin(a) | SOp::Cos(a) => (Some(a), None),
-        _ => (None, None),
-    };
-    a.into_iter().chain(b)
-}
-
 /// When `op` is ready, its operands' ready times in `ready`.
 fn ready_at(op: &SOp, ready: &[u32]) -> u32 {
-    operands(op).map(|x| ready[x.0 as usize]).max().unwrap_or(0) + latency(op)
+    op.operands()
+        .map(|x| ready[x.0 as usize])
+        .max()
+        .unwrap_or(0)
+        + latency(op)
 }
 
 impl SDag {
@@ -73,31 +70,27 @@ impl SDag {
 
     /// The program of `roots` with each tree of additions whose partial sums nothing else reads
     /// added in the order its operands are ready (the module's doc), and the new roots. It has
-    /// no more operations than this one (interning may find a rebuilt sum already computed).
+    /// no more operations than this one.
     pub(crate) fn reassociated(&self, roots: &[SId]) -> (SDag, Vec<SId>) {
-        let live = self.live(roots);
-        let trees = Trees::of(self, &live, roots);
-        let plans = trees.plans(&live);
-        // Each addition of a plan is written as soon as both its operands are, in the program's
-        // order: where the lowering wrote a chain, its partial sums were written among their
-        // operands, and writing a tree only where its root stood would keep all its leaves live
-        // until then. `due[i]`: the additions written once operation i is.
+        let trees = Trees::of(self, roots);
+        let plans = trees.plans();
+        // `due[i]`: the additions written once operation i is, each (plan, node).
         let mut due: Vec<Vec<(usize, usize)>> = vec![Vec::new(); self.ops.len()];
         for (t, plan) in plans.iter().enumerate() {
             let mut after: Vec<usize> = Vec::with_capacity(plan.nodes.len());
             for (k, node) in plan.nodes.iter().enumerate() {
-                let at = match *node {
-                    Node::Leaf(x, _) => match self.ops[x.0 as usize] {
-                        SOp::Mul(a, b) if trees.deferred(x.0 as usize) => a.0.max(b.0) as usize,
-                        _ => x.0 as usize,
+                let position = match *node {
+                    Node::Leaf(x, _) => match trees.deferred_product(x) {
+                        Some((a, b)) => a.0.max(b.0) as usize,
+                        None => x.0 as usize,
                     },
                     Node::Sum(a, b) => {
-                        let at = after[a].max(after[b]);
-                        due[at].push((t, k));
-                        at
+                        let position = after[a].max(after[b]);
+                        due[position].push((t, k));
+                        position
                     }
                 };
-                after.push(at);
+                after.push(position);
             }
         }
         let mut new = SDag::new(self.intern, self.fold).with_recips(self.recips.clone());
@@ -107,18 +100,18 @@ impl SDag {
             .map(|p| vec![(SId(0), false); p.nodes.len()])
             .collect();
         for (i, op) in self.ops.iter().enumerate() {
-            if !live[i] {
+            if !trees.live[i] {
                 continue;
             }
-            let at = |x: &SId| map[x.0 as usize];
-            let written = !(trees.partial(i) || trees.deferred(i) || trees.root(i));
-            if written {
+            if trees.written(i) {
+                let new_of = |x: &SId| map[x.0 as usize];
                 map[i] = match op {
-                    SOp::Mul(a, b) => new.mul(at(a), at(b)),
-                    SOp::Div(a, b) => new.push(SOp::Div(at(a), at(b))),
-                    SOp::Neg(a) => new.push(SOp::Neg(at(a))),
-                    SOp::Sin(a) => new.push(SOp::Sin(at(a))),
-                    SOp::Cos(a) => new.push(SOp::Cos(at(a))),
+                    SOp::Mul(a, b) => new.mul(new_of(a), new_of(b)),
+                    SOp::Div(a, b) => new.push(SOp::Div(new_of(a), new_of(b))),
+                    SOp::Neg(a) => new.push(SOp::Neg(new_of(a))),
+                    SOp::Sin(a) => new.push(SOp::Sin(new_of(a))),
+                    SOp::Cos(a) => new.push(SOp::Cos(new_of(a))),
+                    SOp::Add(..) | SOp::Sub(..) => unreachable!("every sum is in a tree"),
                     leaf => new.push(leaf.clone()),
                 };
             }
@@ -129,11 +122,9 @@ impl SDag {
                 };
                 let mut operand = |n: usize| match plan.nodes[n] {
                     Node::Leaf(x, neg) => {
-                        let v = match self.ops[x.0 as usize] {
-                            SOp::Mul(p, q) if trees.deferred(x.0 as usize) => {
-                                new.mul(map[p.0 as usize], map[q.0 as usize])
-                            }
-                            _ => map[x.0 as usize],
+                        let v = match trees.deferred_product(x) {
+                            Some((p, q)) => new.mul(map[p.0 as usize], map[q.0 as usize]),
+                            None => map[x.0 as usize],
                         };
                         (v, neg)
                     }
@@ -143,11 +134,11 @@ impl SDag {
                 let v = new.signed_sum(x, y);
                 values[t][k] = v;
                 if k + 1 == plan.nodes.len() {
-                    debug_assert!(
-                        !v.1,
-                        "the first leaf is positive, and so is every sum it is in"
-                    );
-                    map[plan.root.0 as usize] = if v.1 { new.push(SOp::Neg(v.0)) } else { v.0 };
+                    // Negative only where constant leaves folded into a zero (the module's doc).
+                    map[plan.root.0 as usize] = match v {
+                        (x, true) => new.push(SOp::Neg(x)),
+                        (x, false) => x,
+                    };
                 }
             }
         }
@@ -165,57 +156,51 @@ struct Plan {
 }
 
 /// A node of a [`Plan`]: a leaf (an operation of the old program) with its sign, or the sum
-/// of two earlier nodes, with the signs they carry.
+/// of two earlier nodes (each with the sign it carries).
 #[derive(Debug, Clone, Copy)]
 enum Node {
     Leaf(SId, bool),
     Sum(usize, usize),
 }
 
-/// A sum's operands, and whether it subtracts the second.
-fn sum_operands(op: &SOp) -> (SId, SId, bool) {
-    match *op {
-        SOp::Add(a, b) => (a, b, false),
-        SOp::Sub(a, b) => (a, b, true),
-        _ => unreachable!("only sums have leaves"),
-    }
-}
-
-/// The trees of sums of a program: who reads each operation.
+/// The trees of sums of a program: which operations are live, and who reads each.
 struct Trees<'p> {
     p: &'p SDag,
+    live: Vec<bool>,
     uses: Vec<u32>,
     read_by_sum: Vec<bool>,
 }
 
 impl<'p> Trees<'p> {
-    fn of(p: &'p SDag, live: &[bool], roots: &[SId]) -> Self {
+    fn of(p: &'p SDag, roots: &[SId]) -> Self {
+        let live = p.live(roots);
         let mut uses = vec![0u32; p.ops.len()];
         let mut read_by_sum = vec![false; p.ops.len()];
         for r in roots {
             uses[r.0 as usize] += 1;
         }
-        for (op, _) in p.ops.iter().zip(live).filter(|(_, live)| **live) {
+        for (op, _) in p.ops.iter().zip(&live).filter(|(_, live)| **live) {
             let sum = matches!(op, SOp::Add(..) | SOp::Sub(..));
-            for x in operands(op) {
+            for x in op.operands() {
                 uses[x.0 as usize] += 1;
                 read_by_sum[x.0 as usize] |= sum;
             }
         }
         Trees {
             p,
+            live,
             uses,
             read_by_sum,
         }
     }
 
+    fn is_sum(&self, i: usize) -> bool {
+        matches!(self.p.ops[i], SOp::Add(..) | SOp::Sub(..))
+    }
+
     /// Read once, by a sum, and not an output (an output is read by its root).
     fn once_by_a_sum(&self, i: usize) -> bool {
         self.uses[i] == 1 && self.read_by_sum[i]
-    }
-
-    fn is_sum(&self, i: usize) -> bool {
-        matches!(self.p.ops[i], SOp::Add(..) | SOp::Sub(..))
     }
 
     /// A partial sum: a sum that only one sum reads, part of that sum's tree.
@@ -228,34 +213,50 @@ impl<'p> Trees<'p> {
         self.is_sum(i) && !self.once_by_a_sum(i)
     }
 
-    /// A product that only one sum reads: a leaf of that sum's tree, computed just before the
-    /// addition that takes it (where it fuses into a multiply-add).
-    fn deferred(&self, i: usize) -> bool {
-        matches!(self.p.ops[i], SOp::Mul(..)) && self.once_by_a_sum(i)
+    /// The operands of a product that only one sum reads: a leaf of that sum's tree, written
+    /// just before the addition that takes it.
+    fn deferred_product(&self, x: SId) -> Option<(SId, SId)> {
+        match self.p.ops[x.0 as usize] {
+            SOp::Mul(a, b) if self.once_by_a_sum(x.0 as usize) => Some((a, b)),
+            _ => None,
+        }
     }
 
-    /// The leaves of the tree of sums at `id`, each with its sign (`negated` flips them all),
-    /// left to right.
-    fn leaves(&self, id: SId, negated: bool, out: &mut Vec<(bool, SId)>) {
-        let (a, b, minus) = sum_operands(&self.p.ops[id.0 as usize]);
-        for (x, neg) in [(a, negated), (b, negated != minus)] {
-            if self.partial(x.0 as usize) {
-                self.leaves(x, neg, out);
-            } else {
-                out.push((neg, x));
+    /// Whether operation `i` is written where it stands: not a sum (written by its tree's plan)
+    /// and not a deferred product.
+    fn written(&self, i: usize) -> bool {
+        !self.is_sum(i) && self.deferred_product(SId(i as u32)).is_none()
+    }
+
+    /// The leaves of the tree of sums at `root`, each with its sign, left to right.
+    fn leaves(&self, root: SId, out: &mut Vec<(SId, bool)>) {
+        // (operation, negated), the right operand pushed first so that the left comes out first.
+        let mut stack = vec![(root, false)];
+        while let Some((x, negated)) = stack.pop() {
+            if x != root && !self.partial(x.0 as usize) {
+                out.push((x, negated));
+                continue;
             }
+            let (a, b, minus) = match self.p.ops[x.0 as usize] {
+                SOp::Add(a, b) => (a, b, false),
+                SOp::Sub(a, b) => (a, b, true),
+                _ => unreachable!("a tree's inner nodes are sums"),
+            };
+            stack.push((b, negated != minus));
+            stack.push((a, negated));
         }
     }
 
     /// Each tree's plan, in program order: its leaves added two at a time, the two that are
     /// ready first each time (ties in the leaves' order), with the ready times of the program
-    /// as the plans rebuild it (a deferred product ready as soon as its operands are).
-    fn plans(&self, live: &[bool]) -> Vec<Plan> {
+    /// as the plans rebuild it (a deferred product ready as soon as its operands are, plus its
+    /// own latency).
+    fn plans(&self) -> Vec<Plan> {
         let mut ready = vec![0u32; self.p.ops.len()];
         let mut plans = Vec::new();
         let mut leaves = Vec::new();
         for (i, op) in self.p.ops.iter().enumerate() {
-            if !live[i] || self.partial(i) {
+            if !self.live[i] || self.partial(i) {
                 continue;
             }
             if !self.root(i) {
@@ -263,23 +264,22 @@ impl<'p> Trees<'p> {
                 continue;
             }
             leaves.clear();
-            self.leaves(SId(i as u32), false, &mut leaves);
-            let mut nodes: Vec<Node> = leaves.iter().map(|&(neg, x)| Node::Leaf(x, neg)).collect();
-            // (ready, node, negated): the smallest first.
-            let mut heap: BinaryHeap<Reverse<(u32, usize, bool)>> = leaves
+            self.leaves(SId(i as u32), &mut leaves);
+            let mut nodes: Vec<Node> = leaves.iter().map(|&(x, neg)| Node::Leaf(x, neg)).collect();
+            // (ready, node): the smallest first; node numbers make every key distinct.
+            let mut heap: BinaryHeap<Reverse<(u32, usize)>> = leaves
                 .iter()
                 .enumerate()
-                .map(|(k, &(neg, x))| Reverse((ready[x.0 as usize], k, neg)))
+                .map(|(k, &(x, _))| Reverse((ready[x.0 as usize], k)))
                 .collect();
-            let done = loop {
-                let Reverse((ta, a, na)) = heap.pop().expect("a tree has two leaves or more");
-                let Some(Reverse((tb, b, nb))) = heap.pop() else {
+            ready[i] = loop {
+                let Reverse((ta, a)) = heap.pop().expect("a tree has two leaves or more");
+                let Some(Reverse((tb, b))) = heap.pop() else {
                     break ta;
                 };
                 nodes.push(Node::Sum(a, b));
-                heap.push(Reverse((ta.max(tb) + 3, nodes.len() - 1, na && nb)));
+                heap.push(Reverse((ta.max(tb) + 3, nodes.len() - 1)));
             };
-            ready[i] = done;
             plans.push(Plan {
                 root: SId(i as u32),
                 nodes,
@@ -292,6 +292,7 @@ impl<'p> Trees<'p> {
 #[cfg(test)]
 mod tests {
     use super::super::{SDag, SId, SOp};
+    use dtilde_symbolic::poly::Q;
     use dtilde_symbolic::symbols::ScalarId;
 
     fn inputs<const N: usize>(p: &mut SDag) -> [SId; N] {
@@ -305,6 +306,7 @@ mod tests {
             let at = |s: &SId| v[s.0 as usize];
             v.push(match op {
                 SOp::Scalar(s) => x[s.0 as usize],
+                SOp::Const(q) => *q.numer() as f64 / *q.denom() as f64,
                 SOp::Add(a, b) => at(a) + at(b),
                 SOp::Sub(a, b) => at(a) - at(b),
                 SOp::Mul(a, b) => at(a) * at(b),
@@ -382,5 +384,81 @@ mod tests {
         assert_eq!(r.count(&roots).add, 2);
         let x = [1.0, 2.0, 3.0];
         assert_eq!(eval(&r, &roots, &x), vec![3.0, 6.0]);
+    }
+
+    #[test]
+    fn two_negative_leaves_add_into_a_negative_partial_sum() {
+        // (a b c) − x − y: x and y are ready first, x + y is negative, and a b c − (x + y)
+        // takes it: two subtractions and additions, no negation.
+        let mut p = SDag::new(true, true);
+        let [a, b, c, x, y] = inputs::<5>(&mut p);
+        let ab = p.mul(a, b);
+        let abc = p.mul(ab, c);
+        let s1 = p.sub(abc, x);
+        let s = p.sub(s1, y);
+        let (r, roots) = p.reassociated(&[s]);
+        let count = r.count(&roots);
+        assert_eq!((count.add, count.neg), (2, 0));
+        assert!(r.ops.contains(&SOp::Add(x.min(y), x.max(y))), "{:?}", r.ops);
+        assert_eq!(r.longest_path(&roots), 9);
+        let v = [0.5, -1.25, 2.0, 3.0, 0.75];
+        assert_eq!(eval(&p, &[s], &v), eval(&r, &roots, &v));
+    }
+
+    #[test]
+    fn constant_leaves_that_cancel_leave_a_negation_in_place_of_two_operations() {
+        // (1 − a b) − 1: the constants are ready first and fold into 0, so the tree is −(a b).
+        let mut p = SDag::new(true, true);
+        let [a, b] = inputs::<2>(&mut p);
+        let one = p.op(SOp::Const(Q::from(1)));
+        let ab = p.mul(a, b);
+        let s1 = p.sub(one, ab);
+        let s = p.sub(s1, one);
+        let (r, roots) = p.reassociated(&[s]);
+        let count = r.count(&roots);
+        assert_eq!((count.mul, count.add, count.neg), (1, 0, 1));
+        assert_eq!(eval(&r, &roots, &[1.5, -2.0]), vec![3.0]);
+    }
+
+    #[test]
+    fn random_programs_keep_their_values_and_shorten_their_longest_paths() {
+        // Programs of sums and products of small integers over six inputs (exact in f64),
+        // several outputs, some read again by later operations and one listed twice.
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = |n: usize| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % n as u64) as usize
+        };
+        for _ in 0..200 {
+            let mut p = SDag::new(true, true);
+            let mut values: Vec<SId> = inputs::<6>(&mut p).to_vec();
+            for _ in 0..24 {
+                let x = values[next(values.len())];
+                let v = match next(5) {
+                    // A product takes an input, so that the values stay small.
+                    0 => {
+                        let input = values[next(6)];
+                        p.mul(x, input)
+                    }
+                    1 | 2 => p.add(x, values[next(values.len())]),
+                    _ => p.sub(x, values[next(values.len())]),
+                };
+                values.push(v);
+            }
+            let n = values.len();
+            let roots = [values[n - 1], values[n - 5], values[n - 9], values[n - 1]];
+            let (r, new_roots) = p.reassociated(&roots);
+            let (before, after) = (p.count(&roots), r.count(&new_roots));
+            assert!(after.total() <= before.total() && after.neg <= before.neg);
+            assert!(r.longest_path(&new_roots) <= p.longest_path(&roots));
+            for x in [
+                [1.0, -2.0, 3.0, 2.0, -1.0, 1.0],
+                [2.0, 1.0, -1.0, -2.0, 3.0, 1.0],
+            ] {
+                assert_eq!(eval(&p, &roots, &x), eval(&r, &new_roots, &x));
+            }
+        }
     }
 }
