@@ -301,20 +301,7 @@ mod tests {
 
     /// The values of `roots` with scalar input i equal to `x[i]`.
     fn eval(p: &SDag, roots: &[SId], x: &[f64]) -> Vec<f64> {
-        let mut v: Vec<f64> = Vec::with_capacity(p.ops.len());
-        for op in &p.ops {
-            let at = |s: &SId| v[s.0 as usize];
-            v.push(match op {
-                SOp::Scalar(s) => x[s.0 as usize],
-                SOp::Const(q) => *q.numer() as f64 / *q.denom() as f64,
-                SOp::Add(a, b) => at(a) + at(b),
-                SOp::Sub(a, b) => at(a) - at(b),
-                SOp::Mul(a, b) => at(a) * at(b),
-                SOp::Neg(a) => -at(a),
-                other => unreachable!("not in these programs: {other:?}"),
-            });
-        }
-        roots.iter().map(|r| v[r.0 as usize]).collect()
+        p.values_at(roots, x)
     }
 
     #[test]
