@@ -523,6 +523,21 @@ impl SDag {
         live
     }
 
+    /// How many times each operation is read: by the `live` operations and as one of `roots`
+    /// (a root listed twice counts twice).
+    pub(crate) fn uses(&self, live: &[bool], roots: &[SId]) -> Vec<u32> {
+        let mut uses = vec![0u32; self.ops.len()];
+        for r in roots {
+            uses[r.0 as usize] += 1;
+        }
+        for (op, _) in self.ops.iter().zip(live).filter(|(_, live)| **live) {
+            for x in op.operands() {
+                uses[x.0 as usize] += 1;
+            }
+        }
+        uses
+    }
+
     /// The values of `roots` with scalar input i equal to `x[i]` (the unit tests' programs:
     /// scalar inputs, constants and arithmetic).
     #[cfg(test)]

@@ -31,18 +31,7 @@ impl Fusion {
     /// there (not by another operation, not as an output), its second operand first.
     pub(crate) fn plan(p: &SDag, live: &[bool], roots: &[SId]) -> Fusion {
         let n = p.ops.len();
-        let mut uses = vec![0u32; n];
-        for r in roots {
-            uses[r.0 as usize] += 1;
-        }
-        for (i, op) in p.ops.iter().enumerate() {
-            if !live[i] {
-                continue;
-            }
-            for x in op.operands() {
-                uses[x.0 as usize] += 1;
-            }
-        }
+        let uses = p.uses(live, roots);
         let mut into = vec![None; n];
         let mut absorbed = vec![false; n];
         let mut fused = 0;

@@ -174,16 +174,13 @@ struct Trees<'p> {
 impl<'p> Trees<'p> {
     fn of(p: &'p SDag, roots: &[SId]) -> Self {
         let live = p.live(roots);
-        let mut uses = vec![0u32; p.ops.len()];
+        let uses = p.uses(&live, roots);
         let mut read_by_sum = vec![false; p.ops.len()];
-        for r in roots {
-            uses[r.0 as usize] += 1;
-        }
         for (op, _) in p.ops.iter().zip(&live).filter(|(_, live)| **live) {
-            let sum = matches!(op, SOp::Add(..) | SOp::Sub(..));
-            for x in op.operands() {
-                uses[x.0 as usize] += 1;
-                read_by_sum[x.0 as usize] |= sum;
+            if matches!(op, SOp::Add(..) | SOp::Sub(..)) {
+                for x in op.operands() {
+                    read_by_sum[x.0 as usize] = true;
+                }
             }
         }
         Trees {
@@ -299,11 +296,6 @@ mod tests {
         std::array::from_fn(|i| p.op(SOp::Scalar(ScalarId(i as u32))))
     }
 
-    /// The values of `roots` with scalar input i equal to `x[i]`.
-    fn eval(p: &SDag, roots: &[SId], x: &[f64]) -> Vec<f64> {
-        p.values_at(roots, x)
-    }
-
     #[test]
     fn a_chain_behind_a_late_operand_is_added_first() {
         // ((a b) c) d is ready at 9; e + f + g + (a b c d) from the right: g + p at 12,
@@ -324,7 +316,7 @@ mod tests {
         let first = |f: fn(&SOp) -> bool| r.ops.iter().position(f).expect("an operation");
         assert!(first(|op| matches!(op, SOp::Add(..))) < first(|op| matches!(op, SOp::Mul(..))));
         let x = [0.5, -1.25, 2.0, 3.0, 0.75, -2.5, 1.5];
-        assert_eq!(eval(&p, &[s3], &x), eval(&r, &roots, &x));
+        assert_eq!(p.values_at(&[s3], &x), r.values_at(&roots, &x));
     }
 
     #[test]
@@ -341,7 +333,7 @@ mod tests {
         assert_eq!((count.add, count.neg), (4, 0));
         assert_eq!(r.longest_path(&roots), 9);
         for x in [[0.5, -1.25, 2.0, 3.0, 0.75], [1.0, 2.0, 4.0, 8.0, 16.0]] {
-            assert_eq!(eval(&p, &[s], &x), eval(&r, &roots, &x));
+            assert_eq!(p.values_at(&[s], &x), r.values_at(&roots, &x));
         }
     }
 
@@ -357,7 +349,7 @@ mod tests {
         let (r, roots) = p.reassociated(&[s, t]);
         assert_eq!(r.count(&roots).add, 3);
         let x = [1.5, -0.5, 0.25, 2.0];
-        assert_eq!(eval(&p, &[s, t], &x), eval(&r, &roots, &x));
+        assert_eq!(p.values_at(&[s, t], &x), r.values_at(&roots, &x));
     }
 
     #[test]
@@ -370,7 +362,7 @@ mod tests {
         let (r, roots) = p.reassociated(&[u, v]);
         assert_eq!(r.count(&roots).add, 2);
         let x = [1.0, 2.0, 3.0];
-        assert_eq!(eval(&r, &roots, &x), vec![3.0, 6.0]);
+        assert_eq!(r.values_at(&roots, &x), vec![3.0, 6.0]);
     }
 
     #[test]
@@ -389,7 +381,7 @@ mod tests {
         assert!(r.ops.contains(&SOp::Add(x.min(y), x.max(y))), "{:?}", r.ops);
         assert_eq!(r.longest_path(&roots), 9);
         let v = [0.5, -1.25, 2.0, 3.0, 0.75];
-        assert_eq!(eval(&p, &[s], &v), eval(&r, &roots, &v));
+        assert_eq!(p.values_at(&[s], &v), r.values_at(&roots, &v));
     }
 
     #[test]
@@ -404,7 +396,7 @@ mod tests {
         let (r, roots) = p.reassociated(&[s]);
         let count = r.count(&roots);
         assert_eq!((count.mul, count.add, count.neg), (1, 0, 1));
-        assert_eq!(eval(&r, &roots, &[1.5, -2.0]), vec![3.0]);
+        assert_eq!(r.values_at(&roots, &[1.5, -2.0]), vec![3.0]);
     }
 
     #[test]
@@ -444,7 +436,7 @@ mod tests {
                 [1.0, -2.0, 3.0, 2.0, -1.0, 1.0],
                 [2.0, 1.0, -1.0, -2.0, 3.0, 1.0],
             ] {
-                assert_eq!(eval(&p, &roots, &x), eval(&r, &new_roots, &x));
+                assert_eq!(p.values_at(&roots, &x), r.values_at(&new_roots, &x));
             }
         }
     }

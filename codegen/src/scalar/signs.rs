@@ -122,11 +122,6 @@ mod tests {
     use dtilde_symbolic::poly::Q;
     use dtilde_symbolic::symbols::ScalarId;
 
-    /// The values of `roots` with scalar input i equal to `x[i]`.
-    fn eval(p: &SDag, roots: &[SId], x: &[f64]) -> Vec<f64> {
-        p.values_at(roots, x)
-    }
-
     fn inputs(p: &mut SDag) -> [SId; 3] {
         [0, 1, 2].map(|i| p.op(SOp::Scalar(ScalarId(i))))
     }
@@ -135,7 +130,7 @@ mod tests {
     fn check(p: &SDag, roots: &[SId], ops: usize) {
         let (new, new_roots) = p.signs_folded(roots).expect("fewer operations");
         for x in [[0.3, -1.7, 2.5], [-0.9, 0.4, 1.1], [1.5, 2.0, -0.25]] {
-            assert_eq!(eval(p, roots, &x), eval(&new, &new_roots, &x));
+            assert_eq!(p.values_at(roots, &x), new.values_at(&new_roots, &x));
         }
         let c = new.count(&new_roots);
         assert_eq!(c.total() + c.trig, ops, "{:?}", new.ops);
