@@ -7,7 +7,7 @@
 //! angular-velocity sums come from (ω1 = Ω + w1 in 2 (Ω + w1) × d̃1 p); interning the DAG computes
 //! each of them, and every other repeated subexpression, once.
 
-use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
+use dtilde_symbolic::poly::{smallvec, Limits, SFactor, SPoly, VPoly, Word, Q};
 use dtilde_symbolic::symbols::{Letter, TensorLetter};
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
 use std::collections::{BTreeMap, HashMap};
@@ -380,7 +380,7 @@ impl VDag {
                 rest = others;
                 let inner: Vec<(Q, Word)> = group
                     .into_iter()
-                    .map(|(q, w)| (q, w[1..].to_vec()))
+                    .map(|(q, w)| (q, Word::from_slice(&w[1..])))
                     .collect();
                 let (c, inner) = Self::common(inner);
                 let a = self.input(head);
@@ -391,8 +391,10 @@ impl VDag {
                 let (group, others): (Vec<_>, Vec<_>) =
                     rest.into_iter().partition(|(_, w)| w[1..] == tail[..]);
                 rest = others;
-                let heads: Vec<(Q, Word)> =
-                    group.into_iter().map(|(q, w)| (q, vec![w[0]])).collect();
+                let heads: Vec<(Q, Word)> = group
+                    .into_iter()
+                    .map(|(q, w)| (q, smallvec![w[0]]))
+                    .collect();
                 let (c, heads) = Self::common(heads);
                 let h = self.factor(heads);
                 let t = self.word(&tail);

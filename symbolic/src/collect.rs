@@ -61,34 +61,75 @@ impl Collector {
 
     /// The collected terms as a canonical polynomial.
     pub(crate) fn finish(self) -> VPoly {
-        // Sorted on a key that holds the length and the first letter, so that many
-        // comparisons never reach the words on the heap; ties compare the terms. The keys are
-        // sorted beside the terms' indices, so the sort moves 24 bytes an entry, not a term.
+        // Each term is sorted by a key of integers, which for a word of up to three letters
+        // (nearly all) is the term order itself: the word's length and the ranks of its letters
+        // among the sum's, then the rank of its scalar monomial among the sum's. Longer words with
+        // equal keys (the same length and first three letters) are then put in order as terms.
+        // The keys are sorted beside the terms' indices, so the sort moves 32 bytes an entry, not
+        // a term, and never reaches the heap. (A rank or an index fits 32 bits: 2^32 terms of 88
+        // bytes would not fit in memory.)
+        let mut scalars: Vec<usize> = (0..self.words.len()).collect();
+        scalars.sort_unstable_by(|&a, &b| self.words[a].0.cmp(&self.words[b].0));
+        let mut scalar_rank = vec![0u32; scalars.len()];
+        for (r, &g) in scalars.iter().enumerate() {
+            scalar_rank[g] = r as u32;
+        }
+        let mut letter_rank: HashMap<Letter, u32, Fast> = HashMap::default();
+        for (_, words) in &self.words {
+            let short = words.short.keys().map(|(n, w)| &w[..*n as usize]);
+            for word in short.chain(words.long.keys().map(|w| &w[..])) {
+                for l in word.iter().take(3) {
+                    letter_rank.entry(*l).or_insert(0);
+                }
+            }
+        }
+        let mut letters: Vec<Letter> = letter_rank.keys().copied().collect();
+        letters.sort_unstable();
+        for (r, l) in letters.iter().enumerate() {
+            letter_rank.insert(*l, r as u32 + 1);
+        }
         let mut terms = Vec::with_capacity(self.len);
         let mut keys = Vec::with_capacity(self.len);
-        for (scalar, words) in self.words {
+        for ((scalar, words), rank) in self.words.into_iter().zip(scalar_rank) {
             let short = words
                 .short
                 .into_iter()
-                .map(|((n, w), q)| (w[..n as usize].to_vec(), q));
+                .map(|((n, w), q)| (Word::from_slice(&w[..n as usize]), q));
             for (word, q) in short.chain(words.long) {
-                // The word's length, then its first letter (a letter's key is 64 bits): a prefix
-                // of the term order, so the keys order the terms wherever they differ.
-                let first = word.first().map_or(0, |l| l.key());
-                let key = (word.len() as u128) << 64 | first as u128;
-                keys.push((key, terms.len()));
-                let scalar = scalar.clone();
-                terms.push(Some((Term { scalar, word }, q)));
+                // A length past 255 is told apart by the terms' order, as a tie.
+                let mut key = word.len().min(255) as u128;
+                for i in 0..3 {
+                    key = key << 32 | u128::from(word.get(i).map_or(0, |l| letter_rank[l]));
+                }
+                // A longer word's monomial comes after the rest of its word in the order.
+                let rank = if word.len() > 3 { 0 } else { rank };
+                keys.push((key, rank, terms.len() as u32));
+                terms.push(Some((
+                    Term {
+                        scalar: scalar.clone(),
+                        word,
+                    },
+                    q,
+                )));
             }
         }
-        keys.sort_unstable_by(|a, b| {
-            let term = |i: usize| &terms[i].as_ref().expect("each index once").0;
-            a.0.cmp(&b.0).then_with(|| term(a.1).cmp(term(b.1)))
-        });
+        keys.sort_unstable();
+        // Equal keys are words of four letters or more that agree on their length (up to 255) and
+        // first three letters.
+        let term = |i: u32| &terms[i as usize].as_ref().expect("each index once").0;
+        let mut run = 0;
+        while run < keys.len() {
+            let same = |k: &(u128, u32, u32)| (k.0, k.1) == (keys[run].0, keys[run].1);
+            let end = run + keys[run..].iter().take_while(|k| same(k)).count();
+            if end - run > 1 {
+                keys[run..end].sort_unstable_by(|a, b| term(a.2).cmp(term(b.2)));
+            }
+            run = end;
+        }
         VPoly {
             terms: crate::terms::Terms::from_sorted(
                 keys.into_iter()
-                    .map(|(_, i)| terms[i].take().expect("each index once"))
+                    .map(|(_, _, i)| terms[i as usize].take().expect("each index once"))
                     .collect(),
             ),
         }
@@ -112,18 +153,27 @@ impl Collector {
 }
 
 impl Group<'_> {
-    /// Adds `q · word`, checking the term limit as [`VPoly`]'s own sums do.
+    /// Adds `q · word` (nothing, for a zero `q`), checking the term limit as [`VPoly`]'s own
+    /// sums do.
     pub(crate) fn add(
         &mut self,
         word: &[Letter],
         q: Q,
         limits: &Limits,
     ) -> Result<(), DeriveError> {
+        if q.is_zero() {
+            return Ok(());
+        }
         let new = match *word {
             [a] => add_to(&mut self.words.short, &(1, [a; 3]), |k| *k, q)?,
             [a, b] => add_to(&mut self.words.short, &(2, [a, b, a]), |k| *k, q)?,
             [a, b, c] => add_to(&mut self.words.short, &(3, [a, b, c]), |k| *k, q)?,
-            _ => add_to(&mut self.words.long, word, <[Letter]>::to_vec, q)?,
+            _ => add_to(
+                &mut self.words.long,
+                word,
+                |w: &[Letter]| Word::from_slice(w),
+                q,
+            )?,
         };
         match new {
             Some(true) => *self.len += 1,
@@ -186,6 +236,10 @@ impl std::hash::Hasher for FastHasher {
         }
     }
 
+    fn write_u8(&mut self, n: u8) {
+        self.mix(n.into());
+    }
+
     fn write_u32(&mut self, n: u32) {
         self.mix(n.into());
     }
@@ -205,3 +259,50 @@ impl std::hash::Hasher for FastHasher {
 }
 
 type Fast = std::hash::BuildHasherDefault<FastHasher>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::symbols::{ScalarId, VectorId};
+    use proptest::prelude::*;
+
+    fn letter(i: u8) -> Letter {
+        Letter::new(VectorId(u32::from(i)), i < 2, 0)
+    }
+
+    proptest! {
+        /// The sum comes out as the ordered map of the same additions would hold it: words of
+        /// one to six letters over few letters (so long words share their first three), under a
+        /// few scalar monomials, some added twice and some cancelled.
+        #[test]
+        fn a_sum_comes_out_in_the_term_order(
+            adds in prop::collection::vec(
+                (prop::collection::vec(0u8..5, 1..7), 0usize..4, -2i64..3),
+                0..200,
+            )
+        ) {
+            let monomials: [SMono; 4] = [
+                vec![],
+                vec![SFactor::Sym(ScalarId(0))],
+                vec![SFactor::Sym(ScalarId(1))],
+                vec![SFactor::Sym(ScalarId(0)), SFactor::Sym(ScalarId(1))],
+            ];
+            let limits = Limits::default();
+            let mut sum = Collector::default();
+            let mut truth: std::collections::BTreeMap<Term, i128> = Default::default();
+            for (letters, m, c) in &adds {
+                let word: Word = letters.iter().map(|&i| letter(i)).collect();
+                sum.group(&monomials[*m]).add(&word, Q::from(i128::from(*c)), &limits).unwrap();
+                let term = Term { scalar: monomials[*m].clone(), word };
+                *truth.entry(term).or_default() += i128::from(*c);
+            }
+            let got: Vec<(Term, Q)> = sum.finish().terms.into_iter().collect();
+            let want: Vec<(Term, Q)> = truth
+                .into_iter()
+                .filter(|(_, c)| *c != 0)
+                .map(|(t, c)| (t, Q::from(c)))
+                .collect();
+            prop_assert_eq!(got, want);
+        }
+    }
+}

@@ -7,7 +7,7 @@
 
 use crate::collect::{Collector, Group};
 use crate::error::DeriveError;
-use crate::poly::{mono_mul, mul_q, prepended, Limits, SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{mono_mul, mul_q, prepended, Limits, SFactor, SPoly, Term, VPoly, Word, Q};
 use crate::symbols::{FrameId, Letter, Symbols, TensorLetter};
 use crate::syntax::Motion;
 use crate::tensor;
@@ -167,8 +167,8 @@ impl<'a> Differentiator<'a> {
         if tail.is_empty() {
             return self.cross_outer(outer, w, c, sink);
         }
-        for (v, k) in self.limits.cross_scaled(w, tail, &c)? {
-            self.cross_outer(outer, &v, k, sink)?;
+        for (v, k) in self.limits.cross_pair(w, tail)? {
+            self.cross_outer(outer, &v, mul_q(&c, &Q::from(k as i128))?, sink)?;
         }
         Ok(())
     }
@@ -199,8 +199,8 @@ impl<'a> Differentiator<'a> {
                 return sink.group.add(sink.scratch, c, lim);
             }
         }
-        for (v, k) in lim.cross_scaled(&[x], w, &c)? {
-            self.cross_outer(rest, &v, k, sink)?;
+        for (v, k) in lim.cross_pair(&[x], w)? {
+            self.cross_outer(rest, &v, mul_q(&c, &Q::from(k as i128))?, sink)?;
         }
         Ok(())
     }
@@ -281,7 +281,7 @@ struct Sink<'s> {
 
 impl VPoly {
     /// A basis word as a polynomial with coefficient one.
-    pub fn from_word(word: Vec<Letter>) -> VPoly {
+    pub fn from_word(word: Word) -> VPoly {
         let mut p = VPoly::zero();
         p.terms.insert(
             Term {

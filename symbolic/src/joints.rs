@@ -27,7 +27,7 @@ pub mod coordinates;
 use crate::error::ModelError;
 use crate::mode::Mode;
 use crate::model::{Error, Model};
-use crate::poly::{SFactor, SPoly, Term, VPoly, Q};
+use crate::poly::{smallvec, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId, VectorId};
 use crate::syntax::{Constant, FrameDecl, Item, JointKind, ModelAst, Name, Number};
 use num_traits::{One, Zero};
@@ -861,7 +861,7 @@ impl Joints {
                 out.terms.insert(
                     Term {
                         scalar: term.scalar.clone(),
-                        word: vec![applied],
+                        word: smallvec![applied],
                     },
                     *q,
                 );

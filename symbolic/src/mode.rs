@@ -7,6 +7,7 @@
 
 use crate::poly::{factor_letters, SFactor, Term, VPoly};
 use crate::symbols::{Letter, ScalarId, VectorId};
+use crate::terms::Terms;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Terms of degree `degree` or more in `letters` and `scalars` are dropped.
@@ -81,7 +82,7 @@ impl Mode {
 
     /// Applies the mode to a fully expanded form.
     pub fn apply(&self, p: &VPoly) -> Applied {
-        // Both parts come out in order, so each map is built at once from its sorted terms.
+        // Both parts come out in order, so each is taken as it is, sorted.
         let (neglected, kept): (Vec<_>, Vec<_>) = p
             .terms
             .iter()
@@ -90,10 +91,10 @@ impl Mode {
             .partition(|(t, _)| self.truncated(t));
         Applied {
             kept: VPoly {
-                terms: kept.into_iter().collect(),
+                terms: Terms::from_sorted(kept),
             },
             neglected: VPoly {
-                terms: neglected.into_iter().collect(),
+                terms: Terms::from_sorted(neglected),
             },
         }
     }

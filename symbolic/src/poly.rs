@@ -17,6 +17,7 @@ use crate::symbols::{Letter, ScalarId, TensorLetter};
 use crate::terms::Terms;
 use num_rational::Ratio;
 use num_traits::{One, Zero};
+pub use smallvec::{smallvec, SmallVec};
 use std::collections::BTreeMap;
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -26,7 +27,12 @@ use std::sync::Arc;
 pub type Q = Ratio<i128>;
 
 /// A right-nested cross product of letters, `w[0] × (w[1] × (…))`; one letter is the letter itself.
-pub type Word = Vec<Letter>;
+/// Up to three letters (nearly every word) are held inline, without a heap allocation.
+pub type Word = SmallVec<[Letter; 3]>;
+
+/// Basis words with integer coefficients, as a cross product of two words is rewritten: mostly
+/// one or two words ((a × b) × c by Jacobi's identity), held inline.
+pub type Words = SmallVec<[(Word, i64); 2]>;
 
 /// A scalar factor of a term.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -168,7 +174,7 @@ impl Limits {
     }
 
     /// The cross product of two words, its words spent from the work budget.
-    fn words(&self, u: &[Letter], v: &[Letter]) -> Result<Vec<(Word, i64)>, DeriveError> {
+    fn words(&self, u: &[Letter], v: &[Letter]) -> Result<Words, DeriveError> {
         let left = self.work_limit.saturating_sub(self.work_done());
         let mut budget = left;
         let words = cross_words(u, v, &mut budget);
@@ -178,19 +184,11 @@ impl Limits {
         })
     }
 
-    /// `c · (u × v)` for two basis words, as basis words with coefficients, spending one pair
+    /// `u × v` for two basis words, as basis words with integer coefficients, spending one pair
     /// and the words of the rewriting: the product of one term by one word.
-    pub(crate) fn cross_scaled(
-        &self,
-        u: &[Letter],
-        v: &[Letter],
-        c: &Q,
-    ) -> Result<Vec<(Word, Q)>, DeriveError> {
+    pub(crate) fn cross_pair(&self, u: &[Letter], v: &[Letter]) -> Result<Words, DeriveError> {
         self.spend(1)?;
-        self.words(u, v)?
-            .into_iter()
-            .map(|(w, k)| Ok((w, mul_q(c, &Q::from(k as i128))?)))
-            .collect()
+        self.words(u, v)
     }
 
     /// Spends `pairs` products of terms, or stops at the work limit.
@@ -282,7 +280,13 @@ pub(crate) fn add_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
 /// `a · b`, exact, or [`DeriveError::Overflow`].
 pub(crate) fn mul_q(a: &Q, b: &Q) -> Result<Q, DeriveError> {
     let product = if a.is_integer() && b.is_integer() {
-        a.numer().checked_mul(*b.numer()).map(Q::from_integer)
+        let (x, y) = (*a.numer(), *b.numer());
+        // Two integers of 64 bits cannot overflow 128 (i128's checked product is a library
+        // call, and this is most of a derivation's products).
+        if let (Ok(x), Ok(y)) = (i64::try_from(x), i64::try_from(y)) {
+            return Ok(Q::from_integer(i128::from(x) * i128::from(y)));
+        }
+        x.checked_mul(y).map(Q::from_integer)
     } else {
         num_traits::CheckedMul::checked_mul(a, b)
     };
@@ -329,7 +333,7 @@ pub(crate) fn prepended(x: Letter, w: &[Letter], buf: &mut Vec<Letter>) -> Optio
 }
 
 /// Pushes a word unless the budget of words is spent.
-fn push(out: &mut Vec<(Word, i64)>, word: Word, c: i64, budget: &mut u64) {
+fn push(out: &mut Words, word: Word, c: i64, budget: &mut u64) {
     if *budget > 0 {
         *budget -= 1;
         out.push((word, c));
@@ -338,21 +342,21 @@ fn push(out: &mut Vec<(Word, i64)>, word: Word, c: i64, budget: &mut u64) {
 
 /// `x × w` for a letter and a basis word, as basis words with integer coefficients. Every word
 /// produced, final or intermediate, spends one unit of `budget`; at zero the recursion stops.
-fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &mut u64) {
+fn ad(x: Letter, w: &[Letter], out: &mut Words, sign: i64, budget: &mut u64) {
     if *budget == 0 {
         return;
     }
     match w {
         [] => {}
         [y] => match x.cmp(y) {
-            std::cmp::Ordering::Less => push(out, vec![x, *y], sign, budget),
+            std::cmp::Ordering::Less => push(out, smallvec![x, *y], sign, budget),
             std::cmp::Ordering::Equal => {}
-            std::cmp::Ordering::Greater => push(out, vec![*y, x], -sign, budget),
+            std::cmp::Ordering::Greater => push(out, smallvec![*y, x], -sign, budget),
         },
         [v1, rest @ ..] => {
             let last = *w.last().expect("nonempty");
             if x <= last {
-                let mut word = Vec::with_capacity(w.len() + 1);
+                let mut word = Word::with_capacity(w.len() + 1);
                 word.push(x);
                 word.extend_from_slice(w);
                 push(out, word, sign, budget);
@@ -360,7 +364,7 @@ fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &m
                 // x is greater than every letter of w: move it inwards with the derivation rule
                 // x × (v1 × W) = (x × v1) × W + v1 × (x × W), where (x × v1) × W = W × (v1 × x).
                 lie(rest, &[*v1, x], out, sign, budget);
-                let mut inner = Vec::new();
+                let mut inner = Words::new();
                 ad(x, rest, &mut inner, 1, budget);
                 for (word, c) in inner {
                     ad(*v1, &word, out, sign * c, budget);
@@ -372,7 +376,7 @@ fn ad(x: Letter, w: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &m
 
 /// `u × v` for two basis words, as basis words with integer coefficients (Jacobi:
 /// (u1 × U) × V = u1 × (U × V) − U × (u1 × V)).
-fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget: &mut u64) {
+fn lie(u: &[Letter], v: &[Letter], out: &mut Words, sign: i64, budget: &mut u64) {
     if *budget == 0 {
         return;
     }
@@ -380,12 +384,12 @@ fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget
         [] => {}
         [x] => ad(*x, v, out, sign, budget),
         [u1, rest @ ..] => {
-            let mut uv = Vec::new();
+            let mut uv = Words::new();
             lie(rest, v, &mut uv, 1, budget);
             for (word, c) in uv {
                 ad(*u1, &word, out, sign * c, budget);
             }
-            let mut u1v = Vec::new();
+            let mut u1v = Words::new();
             ad(*u1, v, &mut u1v, 1, budget);
             for (word, c) in u1v {
                 lie(rest, &word, out, -sign * c, budget);
@@ -396,8 +400,8 @@ fn lie(u: &[Letter], v: &[Letter], out: &mut Vec<(Word, i64)>, sign: i64, budget
 
 /// The cross product of two basis words in the basis, or `None` when it would take more than
 /// `budget` words to compute (long words expand exponentially under the Jacobi identity).
-pub fn cross_words(u: &[Letter], v: &[Letter], budget: &mut u64) -> Option<Vec<(Word, i64)>> {
-    let mut out = Vec::new();
+pub fn cross_words(u: &[Letter], v: &[Letter], budget: &mut u64) -> Option<Words> {
+    let mut out = Words::new();
     lie(u, v, &mut out, 1, budget);
     (*budget > 0).then_some(out)
 }
@@ -483,7 +487,7 @@ impl VPoly {
         p.terms.insert(
             Term {
                 scalar: Vec::new(),
-                word: vec![l],
+                word: smallvec![l],
             },
             Q::one(),
         );
@@ -815,7 +819,7 @@ mod tests {
     #[test]
     fn products_stay_in_the_basis() {
         let letters: Vec<Letter> = (0..4).map(l).collect();
-        let mut words: Vec<Word> = letters.iter().map(|x| vec![*x]).collect();
+        let mut words: Vec<Word> = letters.iter().map(|x| smallvec![*x]).collect();
         for _ in 0..2 {
             let mut next = Vec::new();
             for a in &letters {

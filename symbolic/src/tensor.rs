@@ -8,7 +8,7 @@
 //! the rest (`Ω × (I Ω)` is the basis word `[Ω, (I Ω)]`).
 
 use crate::error::DeriveError;
-use crate::poly::{Limits, SFactor, SPoly, VPoly, Q};
+use crate::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
 use crate::symbols::{Letter, TensorLetter};
 use num_traits::One;
 
@@ -32,8 +32,8 @@ fn apply_word(t: TensorLetter, word: &[Letter], limits: &Limits) -> Result<VPoly
             .ok_or(DeriveError::NestedTensor),
         [a, rest @ ..] => {
             // T (a × W) = tr(T) a × W − (T a) × W − a × (T W)
-            let w = VPoly::from_word(rest.to_vec());
-            let whole = VPoly::from_word(word.to_vec());
+            let w = VPoly::from_word(Word::from_slice(rest));
+            let whole = VPoly::from_word(Word::from_slice(word));
             let mut out = whole.scale(&SPoly::factor(SFactor::Trace(t)), limits)?;
             let ta = apply_word(t, &[*a], limits)?;
             out.add_scaled(&ta.cross(&w, limits)?, &-Q::one(), limits)?;

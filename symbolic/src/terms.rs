@@ -150,7 +150,7 @@ mod tests {
     fn term(i: u32) -> Term {
         Term {
             scalar: Vec::new(),
-            word: vec![Letter::new(VectorId(i), false, 0)],
+            word: crate::poly::smallvec![Letter::new(VectorId(i), false, 0)],
         }
     }
 
