@@ -816,6 +816,67 @@ mod tests {
         w.iter().all(|x| *x <= last) && !(w.len() == 2 && w[0] == w[1])
     }
 
+    /// Every basis word of up to `len` letters over the first four letters.
+    fn basis_words(len: usize) -> Vec<Word> {
+        let letters: Vec<Letter> = (0..4).map(l).collect();
+        let mut words: Vec<Word> = letters.iter().map(|x| smallvec![*x]).collect();
+        for _ in 1..len {
+            let longer: Vec<Word> = words
+                .iter()
+                .flat_map(|w| {
+                    letters
+                        .iter()
+                        .map(move |x| w.iter().chain([x]).copied().collect())
+                })
+                .filter(|w: &Word| is_basis(w))
+                .collect();
+            words.extend(longer);
+            words.sort();
+            words.dedup();
+        }
+        words
+    }
+
+    /// A word's value when letter i is the integer vector `vs[i]`: right-nested cross products.
+    fn value(w: &[Letter], vs: &[[i64; 3]]) -> [i64; 3] {
+        let cross = |a: [i64; 3], b: [i64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let at = |x: &Letter| vs[(0..4).position(|i| l(i) == *x).unwrap()];
+        let (last, rest) = w.split_last().unwrap();
+        rest.iter().rev().fold(at(last), |acc, x| cross(at(x), acc))
+    }
+
+    #[test]
+    fn cross_words_is_the_cross_product_of_vectors() {
+        // Exact in integers: the rewriting into the basis (Jacobi's identity) against u × v
+        // computed from the vectors themselves, for every pair of basis words of up to three
+        // letters over four letters.
+        let vs = [[2, -1, 3], [1, 4, -2], [-3, 1, 5], [4, 2, 1]];
+        let words = basis_words(3);
+        for u in &words {
+            for v in &words {
+                let mut sum = [0i64; 3];
+                for (w, c) in cross_words(u, v, &mut { u64::MAX }).unwrap() {
+                    assert!(is_basis(&w), "{u:?} x {v:?} -> {w:?}");
+                    let x = value(&w, &vs);
+                    (0..3).for_each(|i| sum[i] += c * x[i]);
+                }
+                let (a, b) = (value(u, &vs), value(v, &vs));
+                let want = [
+                    a[1] * b[2] - a[2] * b[1],
+                    a[2] * b[0] - a[0] * b[2],
+                    a[0] * b[1] - a[1] * b[0],
+                ];
+                assert_eq!(sum, want, "{u:?} x {v:?}");
+            }
+        }
+    }
+
     #[test]
     fn products_stay_in_the_basis() {
         let letters: Vec<Letter> = (0..4).map(l).collect();
