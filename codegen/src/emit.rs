@@ -8,7 +8,7 @@ use dtilde_symbolic::Model;
 use num_traits::ToPrimitive;
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 pub(crate) mod fused;
 
@@ -20,8 +20,8 @@ fn ident(s: &str) -> Ident {
 fn operand(
     p: &SDag,
     id: SId,
-    args: &HashMap<InputKind, Ident>,
-    names: &HashMap<SId, usize>,
+    args: &FxHashMap<InputKind, Ident>,
+    names: &FxHashMap<SId, usize>,
 ) -> TokenStream {
     match &p.ops[id.0 as usize] {
         SOp::Component(l, i) => {
@@ -39,7 +39,7 @@ fn operand(
             quote!(#arg[(#i, #j)])
         }
         // Constants and temporaries are written as for any kernel.
-        _ => operand_of(p, id, &HashMap::new(), names),
+        _ => operand_of(p, id, &FxHashMap::default(), names),
     }
 }
 
@@ -48,8 +48,8 @@ fn operand(
 pub(crate) fn operand_of(
     p: &SDag,
     id: SId,
-    args: &HashMap<SOp, TokenStream>,
-    names: &HashMap<SId, usize>,
+    args: &FxHashMap<SOp, TokenStream>,
+    names: &FxHashMap<SId, usize>,
 ) -> TokenStream {
     let op = &p.ops[id.0 as usize];
     if let Some(read) = args.get(op) {
@@ -108,11 +108,11 @@ pub(crate) fn arithmetic(op: &SOp, o: impl Fn(&SId) -> TokenStream) -> Option<To
 pub(crate) fn statements(
     p: &SDag,
     roots: &[SId],
-    read: impl Fn(SId, &HashMap<SId, usize>) -> TokenStream,
-) -> (Vec<TokenStream>, HashMap<SId, usize>) {
+    read: impl Fn(SId, &FxHashMap<SId, usize>) -> TokenStream,
+) -> (Vec<TokenStream>, FxHashMap<SId, usize>) {
     let live = p.live(roots);
     let fusion = fused::Fusion::plan(p, &live, roots);
-    let mut names: HashMap<SId, usize> = HashMap::new();
+    let mut names: FxHashMap<SId, usize> = FxHashMap::default();
     let mut lets = Vec::new();
     if fusion.fused > 0 {
         lets.push(fused::helper());
@@ -136,7 +136,8 @@ pub(crate) fn statements(
 /// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a
 /// `Matrix3` from each three outputs, its columns.
 fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStream {
-    let args: HashMap<InputKind, Ident> = inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
+    let args: FxHashMap<InputKind, Ident> =
+        inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
     let roots: Vec<SId> = outs.concat();
     let (lets, names) = statements(p, &roots, |id, names| operand(p, id, &args, names));
     let vectors: Vec<TokenStream> = if tensor {

@@ -19,7 +19,7 @@ use dtilde_symbolic::symbols::{Letter, ScalarId, TensorId, TensorLetter};
 use dtilde_symbolic::Model;
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// The scalar program as the coordinates' arithmetic.
 struct Program<'a> {
@@ -327,7 +327,7 @@ impl<'m> JointKernel<'m> {
             .map(|j| j.rotation_names())
             .unwrap_or_default();
         // Each input read: a field of the state.
-        let mut args: HashMap<SOp, TokenStream> = HashMap::new();
+        let mut args: FxHashMap<SOp, TokenStream> = FxHashMap::default();
         for (i, op) in p.ops.iter().enumerate() {
             if !live[i] {
                 continue;

@@ -5,6 +5,7 @@ use crate::vector::{VDag, VId};
 use dtilde_symbolic::poly::VPoly;
 use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use dtilde_symbolic::{Model, Renderer};
+use std::cell::OnceCell;
 
 /// Which optimisation passes run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -115,7 +116,15 @@ pub struct Kernel<'m> {
     /// Whether the kernel is emitted from `structured`: its program has fewer operations than
     /// the canonical form's (decided once, when the kernel is made).
     emits_structured: bool,
+    /// The canonical form's program with every pass, built once: the choice above, the counts
+    /// and the emission all read it.
+    canonical: OnceCell<Program>,
+    /// The structured lowering's program with every pass, built once.
+    structured_program: OnceCell<Option<Program>>,
 }
+
+/// A scalar program and the components of its outputs.
+type Program = (SDag, Vec<[SId; 3]>);
 
 /// A kernel that cannot be emitted, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -226,10 +235,12 @@ impl<'m> Kernel<'m> {
             probe,
             structured,
             emits_structured: false,
+            canonical: OnceCell::new(),
+            structured_program: OnceCell::new(),
         };
         k.emits_structured = k
-            .structured_program()
-            .is_some_and(|s| total(&s) < total(&k.program(&[&k.kept], Options::OPTIMISED)));
+            .structured_built()
+            .is_some_and(|s| total(s) < total(k.canonical()));
         Ok(k)
     }
 
@@ -270,30 +281,58 @@ impl<'m> Kernel<'m> {
 
     /// The operation count of the canonical form's program under `options`.
     pub fn count(&self, options: Options) -> OpCount {
+        if options == Options::OPTIMISED {
+            let (p, outs) = self.canonical();
+            return p.count(&outs.concat());
+        }
         let (p, outs) = self.program(&[&self.kept], options);
         p.count(&outs.concat())
     }
 
+    /// The canonical form's program with every pass.
+    fn canonical(&self) -> &Program {
+        self.canonical
+            .get_or_init(|| self.program(&[&self.kept], Options::OPTIMISED))
+    }
+
+    /// The structured lowering's program with every pass, where there is one.
+    fn structured_built(&self) -> Option<&Program> {
+        self.structured_program
+            .get_or_init(|| {
+                let (dag, root) = self.structured.as_ref()?;
+                Some(program(
+                    dag,
+                    &[*root],
+                    true,
+                    true,
+                    recip_masses(self.model),
+                    self.probe,
+                ))
+            })
+            .as_ref()
+    }
+
     /// The program of the structured lowering, with every pass.
     pub fn structured_program(&self) -> Option<(SDag, Vec<[SId; 3]>)> {
-        let (dag, root) = self.structured.as_ref()?;
-        Some(program(
-            dag,
-            &[*root],
-            true,
-            true,
-            recip_masses(self.model),
-            self.probe,
-        ))
+        self.structured_built().cloned()
+    }
+
+    /// The program the kernel is emitted from with every pass: the structured program where it
+    /// has fewer operations than the canonical form's.
+    fn emitted(&self) -> &Program {
+        match self.structured_built() {
+            Some(s) if self.emits_structured => s,
+            _ => self.canonical(),
+        }
     }
 
     /// The program the kernel is emitted from under `options`: with every pass, the structured
     /// program where it has fewer operations than the canonical form's.
     pub fn program_of(&self, options: Options) -> (SDag, Vec<[SId; 3]>) {
-        match self.structured_program() {
-            Some(s) if self.emits_structured && options == Options::OPTIMISED => s,
-            _ => self.program(&[&self.kept], options),
+        if options == Options::OPTIMISED {
+            return self.emitted().clone();
         }
+        self.program(&[&self.kept], options)
     }
 
     /// Whether the kernel is emitted from its structured program.
@@ -303,7 +342,7 @@ impl<'m> Kernel<'m> {
 
     /// The operation count of the emitted kernel.
     pub fn emitted_count(&self) -> OpCount {
-        let (p, outs) = self.program_of(Options::OPTIMISED);
+        let (p, outs) = self.emitted();
         p.count(&outs.concat())
     }
 
@@ -375,7 +414,7 @@ pub fn written_count(model: &Model, expr: dtilde_symbolic::ExprId) -> Result<OpC
 }
 
 /// The number of operations of a program.
-fn total((p, outs): &(SDag, Vec<[SId; 3]>)) -> usize {
+fn total((p, outs): &Program) -> usize {
     let c = p.count(&outs.concat());
     c.mul + c.add + c.neg
 }
@@ -392,7 +431,7 @@ fn structured(model: &Model, equation: &str, mode: &str, inputs: &[Input]) -> Op
     let eq = model.equation(equation).ok()?;
     let mode = model.mode(mode).ok()?;
     let flat = Flat::new(&model.symbols);
-    let kinds: std::collections::HashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
+    let kinds: rustc_hash::FxHashSet<InputKind> = inputs.iter().map(|i| i.kind).collect();
     let ops = |(dag, root): &(VDag, VId)| {
         let (p, outs) = program(dag, &[*root], true, true, recip_masses(model), None);
         crate::emit::fused::cost(&p, &outs.concat())

@@ -5,7 +5,7 @@ use crate::vector::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
 use dtilde_symbolic::symbols::{Letter, ScalarId, TensorLetter, VectorId};
 use num_traits::{CheckedAdd, CheckedMul, CheckedSub, One, Signed, ToPrimitive, Zero};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// A scalar operation's id.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -77,11 +77,11 @@ impl OpCount {
 }
 
 /// The scalar program; with `intern`, equal operations are one (component-level CSE).
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct SDag {
     /// The operations, operands before their uses.
     pub ops: Vec<SOp>,
-    memo: HashMap<SOp, SId>,
+    memo: FxHashMap<SOp, SId>,
     intern: bool,
     fold: bool,
     /// The masses each reciprocal of the model sums.
@@ -99,11 +99,11 @@ pub struct SDag {
 }
 
 /// The values a jointed kernel computes for its forms' letters ([`crate::joints`]).
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub(crate) struct Bound {
-    pub vectors: HashMap<Letter, [SId; 3]>,
-    pub tensors: HashMap<TensorLetter, [[SId; 3]; 3]>,
-    pub scalars: HashMap<ScalarId, SId>,
+    pub vectors: FxHashMap<Letter, [SId; 3]>,
+    pub tensors: FxHashMap<TensorLetter, [[SId; 3]; 3]>,
+    pub scalars: FxHashMap<ScalarId, SId>,
 }
 
 impl SDag {
@@ -113,6 +113,17 @@ impl SDag {
             intern,
             fold,
             ..SDag::default()
+        }
+    }
+
+    /// An empty program with this one's settings and reciprocals, with room for its operations
+    /// (a rebuilding pass's output, which has at most as many).
+    pub(crate) fn emptied(&self) -> Self {
+        let n = self.ops.len();
+        SDag {
+            ops: Vec::with_capacity(n),
+            memo: FxHashMap::with_capacity_and_hasher(n, Default::default()),
+            ..SDag::new(self.intern, self.fold).with_recips(self.recips.clone())
         }
     }
 

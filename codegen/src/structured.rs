@@ -39,7 +39,8 @@ use dtilde_symbolic::mode::{degree, Mode, Truncation};
 use dtilde_symbolic::poly::{SFactor, SPoly, VPoly, Q};
 use dtilde_symbolic::{ExprId, Model};
 use num_traits::{One, Zero};
-use std::collections::{BTreeSet, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeSet;
 
 /// What the part of `dag` that `roots` reach reads, as one polynomial: a term for each input
 /// letter and one for each scalar monomial. Its inputs (as a kernel's are found) are those the
@@ -161,7 +162,7 @@ pub struct Lowering<'m> {
     /// The mode's truncation, if it has one.
     truncation: Option<&'m Truncation>,
     expander: Expander<'m>,
-    memo: HashMap<ExprId, Graded>,
+    memo: FxHashMap<ExprId, Graded>,
     /// The memos of [`derivatives`]: expressions, letters and relative angular velocities by
     /// frame and order.
     derivs: derivatives::Memo,
@@ -213,7 +214,7 @@ impl<'m> Lowering<'m> {
             mode,
             truncation: mode.truncations.first(),
             expander: model.expander(),
-            memo: HashMap::new(),
+            memo: FxHashMap::default(),
             derivs: derivatives::Memo::default(),
             grouping,
             per_body: false,
@@ -655,7 +656,7 @@ mod tests {
         );
         let mut dag = VDag::new(true);
         let x = dag.build(&VPoly::letter(Letter::applied(i, a).unwrap()), true);
-        let subst = std::collections::HashMap::from([(b, x)]);
+        let subst = rustc_hash::FxHashMap::from_iter([(b, x)]);
         let y = dag.build_substituted(&VPoly::letter(Letter::applied(j, b).unwrap()), subst);
         assert!(matches!(dag.nodes[y.0 as usize], VNode::Apply(t, v) if t == j && v == x));
         let root = dag.lin(vec![

@@ -7,13 +7,15 @@
 //! angular-velocity sums come from (ω1 = Ω + w1 in 2 (Ω + w1) × d̃1 p); interning the DAG computes
 //! each of them, and every other repeated subexpression, once.
 
-use dtilde_symbolic::poly::{smallvec, Limits, SFactor, SPoly, VPoly, Word, Q};
+use dtilde_symbolic::poly::{Limits, SFactor, SPoly, VPoly, Word, Q};
 use dtilde_symbolic::symbols::{Letter, TensorLetter};
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
 
 mod absorb;
 mod distribute;
+mod factor;
 mod inward;
 mod offsets;
 mod parallel_axis;
@@ -133,10 +135,10 @@ impl VNode {
 pub struct VDag {
     /// The nodes, children before parents.
     pub nodes: Vec<VNode>,
-    memo: HashMap<VNode, VId>,
+    memo: FxHashMap<VNode, VId>,
     intern: bool,
     /// Letters that stand for nodes while a form is built ([`VDag::build_substituted`]).
-    subst: HashMap<Letter, VId>,
+    subst: FxHashMap<Letter, VId>,
 }
 
 impl VDag {
@@ -295,7 +297,7 @@ impl VDag {
 
     /// A canonical form as a DAG node, factored, with each letter of `subst` standing for its
     /// node (and a tensor applied to one for the tensor applied to the node).
-    pub fn build_substituted(&mut self, p: &VPoly, subst: HashMap<Letter, VId>) -> VId {
+    pub fn build_substituted(&mut self, p: &VPoly, subst: FxHashMap<Letter, VId>) -> VId {
         self.subst = subst;
         let v = self.build(p, true);
         self.subst.clear();
@@ -327,79 +329,6 @@ impl VDag {
         }
         if items.is_empty() {
             return self.lin(Vec::new());
-        }
-        self.lin(items)
-    }
-
-    /// Pulls a coefficient common to every item out: `(c, items / c)`.
-    fn common(items: Vec<(Q, Word)>) -> (Q, Vec<(Q, Word)>) {
-        let c = items[0].0;
-        if items.iter().all(|(q, _)| *q == c) {
-            (c, items.into_iter().map(|(_, w)| (Q::one(), w)).collect())
-        } else {
-            (Q::one(), items)
-        }
-    }
-
-    fn factor(&mut self, terms: Vec<(Q, Word)>) -> VId {
-        let mut items: Vec<(Q, VId)> = Vec::new();
-        let (singles, mut rest): (Vec<_>, Vec<_>) =
-            terms.into_iter().partition(|(_, w)| w.len() == 1);
-        for (q, w) in singles {
-            let x = self.input(w[0]);
-            items.push((q, x));
-        }
-        while !rest.is_empty() {
-            let mut heads: BTreeMap<Letter, usize> = BTreeMap::new();
-            let mut tails: BTreeMap<&[Letter], usize> = BTreeMap::new();
-            for (_, w) in &rest {
-                *heads.entry(w[0]).or_default() += 1;
-                *tails.entry(&w[1..]).or_default() += 1;
-            }
-            let best_head = heads
-                .iter()
-                .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)));
-            let best_tail = tails
-                .iter()
-                .max_by_key(|(t, n)| (**n, std::cmp::Reverse(*t)));
-            let (head, head_n) = best_head.map(|(l, n)| (*l, *n)).expect("terms remain");
-            let (tail, tail_n) = best_tail
-                .map(|(t, n)| (t.to_vec(), *n))
-                .expect("terms remain");
-            if head_n.max(tail_n) == 1 {
-                for (q, w) in rest.drain(..) {
-                    let x = self.word(&w);
-                    items.push((q, x));
-                }
-                break;
-            }
-            if head_n >= tail_n {
-                // a × x + a × y = a × (x + y)
-                let (group, others): (Vec<_>, Vec<_>) =
-                    rest.into_iter().partition(|(_, w)| w[0] == head);
-                rest = others;
-                let inner: Vec<(Q, Word)> = group
-                    .into_iter()
-                    .map(|(q, w)| (q, Word::from_slice(&w[1..])))
-                    .collect();
-                let (c, inner) = Self::common(inner);
-                let a = self.input(head);
-                let x = self.factor(inner);
-                items.push((c, self.cross(a, x)));
-            } else {
-                // a × t + b × t = (a + b) × t
-                let (group, others): (Vec<_>, Vec<_>) =
-                    rest.into_iter().partition(|(_, w)| w[1..] == tail[..]);
-                rest = others;
-                let heads: Vec<(Q, Word)> = group
-                    .into_iter()
-                    .map(|(q, w)| (q, smallvec![w[0]]))
-                    .collect();
-                let (c, heads) = Self::common(heads);
-                let h = self.factor(heads);
-                let t = self.word(&tail);
-                items.push((c, self.cross(h, t)));
-            }
         }
         self.lin(items)
     }

@@ -93,7 +93,7 @@ impl SDag {
                 after.push(position);
             }
         }
-        let mut new = SDag::new(self.intern, self.fold).with_recips(self.recips.clone());
+        let mut new = self.emptied();
         let mut map: Vec<SId> = vec![SId(0); self.ops.len()];
         let mut values: Vec<Vec<(SId, bool)>> = plans
             .iter()

@@ -21,7 +21,7 @@ use super::{OpCount, SDag, SId};
 use crate::vector::{VDag, VId, VNode};
 use dtilde_symbolic::poly::Q;
 use num_traits::One;
-use std::collections::{HashMap, HashSet};
+use rustc_hash::{FxHashMap, FxHashSet};
 
 /// Two items of a sum node, c (σ α × x + ω × (ω × x)), to be lowered as c K(σ α, ω) x.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,7 +37,7 @@ pub(crate) struct Pair {
 }
 
 /// The pairs of items to lower as K x, by sum node.
-pub(crate) type Pairs = HashMap<VId, Vec<Pair>>;
+pub(crate) type Pairs = FxHashMap<VId, Vec<Pair>>;
 
 /// The other operand of a cross product `c` one of whose operands is `known`, and the sign of
 /// `c` against known × other: +1 for (known, other), −1 for (other, known).
@@ -77,7 +77,7 @@ fn pairs(dag: &VDag, roots: &[VId]) -> Pairs {
         if !uses.contains_key(&id) {
             continue;
         }
-        let mut taken: HashSet<usize> = HashSet::new();
+        let mut taken: FxHashSet<usize> = FxHashSet::default();
         for (j, &(q, v)) in items.iter().enumerate() {
             if taken.contains(&j) || !used_once(v) {
                 continue;
@@ -118,14 +118,14 @@ fn pairs(dag: &VDag, roots: &[VId]) -> Pairs {
             }
         }
     }
-    let mut points: HashMap<(VId, bool, VId), HashSet<VId>> = HashMap::new();
+    let mut points: FxHashMap<(VId, bool, VId), FxHashSet<VId>> = FxHashMap::default();
     for (_, p) in &found {
         points
             .entry((p.alpha, p.negated, p.omega))
             .or_default()
             .insert(p.x);
     }
-    let mut by_sum: HashMap<VId, Vec<Pair>> = HashMap::new();
+    let mut by_sum: FxHashMap<VId, Vec<Pair>> = FxHashMap::default();
     for (id, p) in found {
         if points[&(p.alpha, p.negated, p.omega)].len() >= 2 {
             by_sum.entry(id).or_default().push(p);
@@ -150,9 +150,9 @@ pub(crate) fn both_ways<P>(
     let found = if intern {
         pairs(dag, roots)
     } else {
-        Pairs::new()
+        Pairs::default()
     };
-    let plain = build(Pairs::new());
+    let plain = build(Pairs::default());
     if found.is_empty() {
         return plain;
     }
@@ -167,15 +167,15 @@ pub(crate) fn both_ways<P>(
 
 /// How many times each node the roots reach is read (a root once more); the nodes they do not
 /// reach have no entry.
-fn uses(dag: &VDag, roots: &[VId]) -> HashMap<VId, usize> {
-    let mut live: HashSet<VId> = HashSet::new();
+fn uses(dag: &VDag, roots: &[VId]) -> FxHashMap<VId, usize> {
+    let mut live: FxHashSet<VId> = FxHashSet::default();
     let mut stack = roots.to_vec();
     while let Some(v) = stack.pop() {
         if live.insert(v) {
             stack.extend(dag.nodes[v.0 as usize].operands());
         }
     }
-    let mut uses: HashMap<VId, usize> = live.iter().map(|&v| (v, 0)).collect();
+    let mut uses: FxHashMap<VId, usize> = live.iter().map(|&v| (v, 0)).collect();
     for r in roots {
         *uses.entry(*r).or_default() += 1;
     }
@@ -197,7 +197,7 @@ impl SDag {
         pairs: &[Pair],
         out: &[[SId; 3]],
     ) -> [Vec<(Q, SId)>; 3] {
-        let taken: HashSet<usize> = pairs.iter().flat_map(|p| [p.items.0, p.items.1]).collect();
+        let taken: FxHashSet<usize> = pairs.iter().flat_map(|p| [p.items.0, p.items.1]).collect();
         let mut comps: [Vec<(Q, SId)>; 3] = [Vec::new(), Vec::new(), Vec::new()];
         for p in pairs {
             let k = self.rigid_tensor(out[p.alpha.0 as usize], p.negated, out[p.omega.0 as usize]);

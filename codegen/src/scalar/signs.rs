@@ -33,7 +33,7 @@ impl SDag {
     /// roots; `None` unless it has fewer operations.
     pub(crate) fn signs_folded(&self, roots: &[SId]) -> Option<(SDag, Vec<SId>)> {
         let live = self.live(roots);
-        let mut new = SDag::new(self.intern, self.fold).with_recips(self.recips.clone());
+        let mut new = self.emptied();
         // Each old operation's new one and whether it is negated: old = ±new.
         let mut map: Vec<(SId, bool)> = Vec::with_capacity(self.ops.len());
         for (i, op) in self.ops.iter().enumerate() {

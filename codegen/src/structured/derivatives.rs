@@ -30,7 +30,8 @@ use dtilde_symbolic::symbols::{FrameId, Letter};
 use dtilde_symbolic::syntax::Motion;
 use dtilde_symbolic::ExprId;
 use num_traits::One;
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
 
 /// Which linear forms a derivative is taken of as one: the choice between sharing each letter's
 /// derivative among every form that holds it and transporting the letters of one frame together.
@@ -56,13 +57,13 @@ type Key = Vec<(Term, Q)>;
 #[derive(Default)]
 pub(super) struct Memo {
     /// Whether an expression's derivatives in a frame can be lowered here.
-    derivable: HashMap<(ExprId, FrameId), bool>,
+    derivable: FxHashMap<(ExprId, FrameId), bool>,
     /// d̃F^n of an expression.
-    exprs: HashMap<(ExprId, FrameId, u32), Graded>,
+    exprs: FxHashMap<(ExprId, FrameId, u32), Graded>,
     /// d̃F^n of a linear form.
-    linear: HashMap<(Key, FrameId, u32), Graded>,
+    linear: FxHashMap<(Key, FrameId, u32), Graded>,
     /// d̃F^n of ω(H/F), less one letter of it (whose cross product with itself vanishes).
-    omegas: HashMap<(FrameId, FrameId, u32, Option<Letter>), Graded>,
+    omegas: FxHashMap<(FrameId, FrameId, u32, Option<Letter>), Graded>,
 }
 
 /// A linear form as a sum over its letters, each letter once times the sum of its coefficients

@@ -31,7 +31,8 @@ use dtilde_symbolic::poly::{SFactor, VPoly};
 use dtilde_symbolic::symbols::{FrameId, Letter, Symbols, VectorId, VectorSym};
 use dtilde_symbolic::syntax::Motion;
 use dtilde_symbolic::ExprId;
-use std::collections::{BTreeSet, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeSet;
 
 /// A model's symbols with its frame tree flattened.
 pub struct Flat {
@@ -39,7 +40,7 @@ pub struct Flat {
     pub symbols: Symbols,
     /// Each new angular velocity's vector and the frame whose angular velocity relative to the
     /// root it is.
-    omegas: HashMap<VectorId, FrameId>,
+    omegas: FxHashMap<VectorId, FrameId>,
 }
 
 impl Flat {
@@ -52,7 +53,7 @@ impl Flat {
             return None;
         }
         let mut flat = symbols.clone();
-        let mut omegas = HashMap::new();
+        let mut omegas = FxHashMap::default();
         for (k, frame) in symbols.frames.iter().enumerate() {
             let id = FrameId(k as u32);
             if id == root {
@@ -127,8 +128,8 @@ impl Lowering<'_> {
             .map(|&a| (a, flat.frame_of(a).expect("a new letter")))
             .collect();
         // Each new letter's value: one node of one degree, or none (zero under the mode).
-        let mut subst: HashMap<Letter, VId> = HashMap::new();
-        let mut degrees: HashMap<Letter, usize> = HashMap::new();
+        let mut subst: FxHashMap<Letter, VId> = FxHashMap::default();
+        let mut degrees: FxHashMap<Letter, usize> = FxHashMap::default();
         let mut zero: BTreeSet<Letter> = BTreeSet::new();
         for (a, k) in frames {
             let value = self.omega_value(dag, k, root, u32::from(a.order()))?;
@@ -156,8 +157,8 @@ impl Lowering<'_> {
         );
         // New letters that stand for one node are one letter, so that the factoring groups
         // them (every link of an arm the mode holds fixed turns with Ω).
-        let mut first: HashMap<VId, Letter> = HashMap::new();
-        let mut rename: HashMap<Letter, Letter> = HashMap::new();
+        let mut first: FxHashMap<VId, Letter> = FxHashMap::default();
+        let mut rename: FxHashMap<Letter, Letter> = FxHashMap::default();
         for (&a, &v) in subst.iter().collect::<std::collections::BTreeMap<_, _>>() {
             rename.insert(a, *first.entry(v).or_insert(a));
         }

@@ -19,7 +19,7 @@
 use super::{VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
 use num_traits::{CheckedDiv, CheckedMul, One, Zero};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// Which side of the sum's products a product's operand sums.
 #[derive(Clone, Copy, PartialEq)]
@@ -39,7 +39,7 @@ impl VDag {
         let uses = self.uses(roots);
         let once = |v: VId| uses[v.0 as usize] == 1;
         // For each sum, the product it absorbs and the products that change.
-        let mut plans: HashMap<usize, Plan> = HashMap::new();
+        let mut plans: FxHashMap<usize, Plan> = FxHashMap::default();
         for (i, node) in self.nodes.iter().enumerate() {
             let VNode::Lin(items) = node else {
                 continue;
@@ -152,7 +152,7 @@ impl VDag {
                 let VNode::Lin(parts) = &self.nodes[summed.0 as usize] else {
                     continue;
                 };
-                let mut changed = HashMap::new();
+                let mut changed = FxHashMap::default();
                 let ok = parts.iter().all(|(rk, part)| {
                     let found = crosses.iter().find(|(i, _, a, b)| {
                         *i != j && !changed.contains_key(i) && {
@@ -221,7 +221,7 @@ struct Plan {
     monomial: Vec<SFactor>,
     /// Each changed product's item: the coefficient c and the node x (old) of its new operand,
     /// the old one plus c · monomial · x.
-    changed: HashMap<usize, (Q, VId)>,
+    changed: FxHashMap<usize, (Q, VId)>,
 }
 
 #[cfg(test)]

@@ -30,7 +30,8 @@ use super::{VDag, VId, VNode};
 use dtilde_symbolic::poly::{SFactor, Q};
 use dtilde_symbolic::recip::Rule;
 use num_traits::{CheckedAdd, CheckedMul, One, Zero};
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
 
 /// How many nodes the items of one vector's sums may reach when they are read for an offset.
 const OFFSET_NODES: usize = 64;
@@ -56,7 +57,7 @@ impl VDag {
     /// and the others).
     pub fn offsets(&self, roots: &[VId], rules: &[Rule<SFactor>]) -> Option<(VDag, Vec<VId>)> {
         let uses = self.uses(roots);
-        let mut offsets: HashMap<usize, Offset> = HashMap::new();
+        let mut offsets: FxHashMap<usize, Offset> = FxHashMap::default();
         for (i, node) in self.nodes.iter().enumerate() {
             if let (VNode::Lin(items), true) = (node, uses[i] > 0) {
                 if let Some(o) = self.offset(items, &uses) {
@@ -67,7 +68,7 @@ impl VDag {
         if offsets.is_empty() {
             return None;
         }
-        let mut centres: HashMap<usize, Centre> = HashMap::new();
+        let mut centres: FxHashMap<usize, Centre> = FxHashMap::default();
         for (i, node) in self.nodes.iter().enumerate() {
             if let (VNode::Scaled(f, s), true) = (node, uses[i] > 0) {
                 if let Some(c) = self.centre(f, *s, &offsets, rules) {
@@ -79,10 +80,10 @@ impl VDag {
             old: self,
             new: VDag::new(true),
             map: vec![None; self.nodes.len()],
-            stripped: HashMap::new(),
+            stripped: FxHashMap::default(),
         };
         // Each centre from its offset's end, c − y.
-        let mut moved: HashMap<usize, VId> = HashMap::new();
+        let mut moved: FxHashMap<usize, VId> = FxHashMap::default();
         for i in 0..self.nodes.len() {
             if uses[i] == 0 {
                 continue;
@@ -173,7 +174,7 @@ impl VDag {
         &self,
         f: &[SFactor],
         s: VId,
-        offsets: &HashMap<usize, Offset>,
+        offsets: &FxHashMap<usize, Offset>,
         rules: &[Rule<SFactor>],
     ) -> Option<Centre> {
         let [r @ SFactor::Recip(_)] = f else {
@@ -208,8 +209,8 @@ impl VDag {
     fn difference_offset(
         &self,
         items: &[(Q, VId)],
-        centres: &HashMap<usize, Centre>,
-        offsets: &HashMap<usize, Offset>,
+        centres: &FxHashMap<usize, Centre>,
+        offsets: &FxHashMap<usize, Offset>,
     ) -> Option<VId> {
         let mut found = items
             .iter()
@@ -234,7 +235,7 @@ struct Builder<'a> {
     new: VDag,
     map: Vec<Option<VId>>,
     /// Old nodes with an offset left out of their sums, by node and offset.
-    stripped: HashMap<(VId, VId), Option<VId>>,
+    stripped: FxHashMap<(VId, VId), Option<VId>>,
 }
 
 impl Builder<'_> {
@@ -303,8 +304,8 @@ impl Builder<'_> {
         &mut self,
         items: &[(Q, VId)],
         y: VId,
-        centres: &HashMap<usize, Centre>,
-        moved: &HashMap<usize, VId>,
+        centres: &FxHashMap<usize, Centre>,
+        moved: &FxHashMap<usize, VId>,
     ) -> Option<Vec<(Q, VId)>> {
         let mut out = Vec::new();
         for (q, v) in items {

@@ -33,7 +33,8 @@ use super::{TensorSum, VDag, VId, VNode};
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Q};
 use dtilde_symbolic::recip::Rule;
 use num_traits::{CheckedDiv, CheckedSub, One, Zero};
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap;
+use std::collections::BTreeMap;
 use std::rc::Rc;
 
 /// A node as a linear form Σ c · b over the nodes b that are not sums or scalar multiples.
@@ -50,7 +51,7 @@ impl VDag {
             new: VDag::new(true),
             map: vec![None; self.nodes.len()],
             linear: vec![None; self.nodes.len()],
-            forms: HashMap::new(),
+            forms: FxHashMap::default(),
             limits: Limits::default(),
         };
         let roots = roots.iter().map(|x| r.node(*x)).collect();
@@ -69,7 +70,7 @@ struct Rewriter<'a> {
     linear: Vec<Option<Option<Rc<Linear>>>>,
     /// The new node of each linear form made so far, so that a sum written two ways (the
     /// centre's Σ mₖ rₖ, and the same sum gathered from W's terms) is one node.
-    forms: HashMap<FormKey, VId>,
+    forms: FxHashMap<FormKey, VId>,
     limits: Limits,
 }
 

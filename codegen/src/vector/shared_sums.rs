@@ -21,8 +21,9 @@
 use super::{VDag, VId, VNode};
 use dtilde_symbolic::poly::Q;
 use num_traits::{CheckedAdd, CheckedDiv, CheckedMul, One, Zero};
+use rustc_hash::FxHashMap;
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet};
 
 /// How many items the written-out sums may hold together, and how many pairs of items one round
 /// of the pairing may count; past either, [`VDag::shared_sums`] leaves the DAG as it is.
@@ -86,7 +87,7 @@ impl VDag {
             made: vec![None; pairs.len()],
             base: n as Item,
         };
-        let mut forms: HashMap<usize, Form> = sums.into_iter().collect();
+        let mut forms: FxHashMap<usize, Form> = sums.into_iter().collect();
         for (i, node) in self.nodes.iter().enumerate() {
             if !reached[i] {
                 continue;
@@ -150,7 +151,7 @@ struct Pair {
 /// How often each pair occurs, kept sorted by that count too.
 #[derive(Default)]
 struct Counts {
-    of: HashMap<Pair, u32>,
+    of: FxHashMap<Pair, u32>,
     /// `(count, pair)`, the pairs in two sums or more; the last is the next one to make, of
     /// equal counts the first by its items.
     ranked: BTreeSet<(u32, Reverse<Pair>)>,
