@@ -215,50 +215,9 @@ where
     Ok(None)
 }
 
-/// A multiply-rotate hash (FxHash's) for words and monomials of small integers: the default
-/// hasher's resistance to chosen keys costs more than the rest of a sum, and is not needed for
-/// keys that come from the model.
-#[derive(Default, Clone, Copy)]
-struct FastHasher(u64);
-
-impl FastHasher {
-    fn mix(&mut self, n: u64) {
-        self.0 = (self.0.rotate_left(5) ^ n).wrapping_mul(0x517c_c1b7_2722_0a95);
-    }
-}
-
-impl std::hash::Hasher for FastHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut b = [0u8; 8];
-            b[..chunk.len()].copy_from_slice(chunk);
-            self.mix(u64::from_le_bytes(b));
-        }
-    }
-
-    fn write_u8(&mut self, n: u8) {
-        self.mix(n.into());
-    }
-
-    fn write_u32(&mut self, n: u32) {
-        self.mix(n.into());
-    }
-
-    fn write_u64(&mut self, n: u64) {
-        self.mix(n);
-    }
-
-    fn write_usize(&mut self, n: usize) {
-        self.mix(n as u64);
-    }
-
-    fn finish(&self) -> u64 {
-        // The multiply leaves the low bits, which pick the bucket, the weakest: fold the high in.
-        self.0 ^ (self.0 >> 32)
-    }
-}
-
-type Fast = std::hash::BuildHasherDefault<FastHasher>;
+/// FxHash for words and monomials of small integers: the default hasher's resistance to chosen
+/// keys costs more than the rest of a sum, and is not needed for keys that come from the model.
+type Fast = rustc_hash::FxBuildHasher;
 
 #[cfg(test)]
 mod tests {
