@@ -124,3 +124,78 @@ fn common(items: Vec<(Q, Word)>) -> (Q, Vec<(Q, Word)>) {
         (Q::one(), items)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::VNode;
+    use super::*;
+    use dtilde_symbolic::poly::{Limits, VPoly};
+    use dtilde_symbolic::symbols::VectorId;
+    use dtilde_symbolic::{chain_model, Model, PAPER_MODEL};
+
+    /// The cross products among the nodes reachable from `root`.
+    fn crosses(dag: &VDag, root: VId) -> usize {
+        let mut seen = vec![false; dag.nodes.len()];
+        let mut stack = vec![root];
+        let mut n = 0;
+        while let Some(v) = stack.pop() {
+            if std::mem::replace(&mut seen[v.0 as usize], true) {
+                continue;
+            }
+            let node = &dag.nodes[v.0 as usize];
+            n += usize::from(matches!(node, VNode::Cross(..)));
+            stack.extend(node.operands());
+        }
+        n
+    }
+
+    #[test]
+    fn a_factored_form_expands_back_to_itself_with_fewer_products() {
+        // The canonical forms of the paper's kinematics and of eq21 for six links, every mode:
+        // the factored DAG expanded back by the engine's own products is the form exactly, and it
+        // has fewer cross products than the form term by term.
+        let cases = [
+            (PAPER_MODEL.to_string(), vec!["eq7", "eq21", "eq31"]),
+            (chain_model(6), vec!["eq21"]),
+        ];
+        let lim = Limits::default();
+        for (src, equations) in cases {
+            let model = Model::parse(&src).expect("the model parses");
+            for eq in equations {
+                for mode in ["general", "fixed", "limited"] {
+                    let kept: VPoly = model.derive(eq, mode).expect("derives").applied.kept;
+                    let mut factored = VDag::new(true);
+                    let root = factored.build(&kept, true);
+                    assert_eq!(factored.expand(root, &lim).unwrap(), kept, "{eq} {mode}");
+                    let mut plain = VDag::new(true);
+                    let flat = plain.build(&kept, false);
+                    let (f, p) = (crosses(&factored, root), crosses(&plain, flat));
+                    assert!(
+                        f < p,
+                        "{eq} {mode}: {f} cross products factored, {p} term by term"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_term_taken_by_one_group_is_not_taken_again_by_another() {
+        // a × x + b × x + c × x + d × x + a × y + a × z: the tail x (four terms) is taken first,
+        // a × x with it; the head a then has two terms left, not three.
+        let l = |i: u32| VPoly::letter(Letter::new(VectorId(i), false, 0));
+        let lim = Limits::default();
+        let (x, y, z) = (l(9), l(8), l(7));
+        let mut p = VPoly::zero();
+        for (u, v) in [(0, &x), (1, &x), (2, &x), (3, &x), (0, &y), (0, &z)] {
+            p.add_scaled(&l(u).cross(v, &lim).unwrap(), &Q::one(), &lim)
+                .unwrap();
+        }
+        assert_eq!(p.terms.len(), 6);
+        let mut dag = VDag::new(true);
+        let root = dag.build(&p, true);
+        assert_eq!(dag.expand(root, &lim).unwrap(), p);
+        // (a + b + c + d) × x + a × (y + z)
+        assert_eq!(crosses(&dag, root), 2);
+    }
+}
