@@ -374,6 +374,24 @@ impl VDag {
         rewritten.into_iter().chain(shared).collect()
     }
 
+    /// How many cross products the nodes reachable from `root` hold (the tests' measure of a
+    /// factoring).
+    #[cfg(test)]
+    pub(crate) fn crosses(&self, root: VId) -> usize {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack = vec![root];
+        let mut n = 0;
+        while let Some(v) = stack.pop() {
+            if std::mem::replace(&mut seen[v.0 as usize], true) {
+                continue;
+            }
+            let node = &self.nodes[v.0 as usize];
+            n += usize::from(matches!(node, VNode::Cross(..)));
+            stack.extend(node.operands());
+        }
+        n
+    }
+
     /// Node `root` expanded back into a canonical polynomial (not reduced by the reciprocals'
     /// rules): how the tests prove a program equal to the form it was made from.
     pub fn expand(

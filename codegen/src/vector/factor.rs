@@ -127,27 +127,10 @@ fn common(items: Vec<(Q, Word)>) -> (Q, Vec<(Q, Word)>) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::VNode;
     use super::*;
     use dtilde_symbolic::poly::{Limits, VPoly};
     use dtilde_symbolic::symbols::VectorId;
     use dtilde_symbolic::{chain_model, Model, PAPER_MODEL};
-
-    /// The cross products among the nodes reachable from `root`.
-    fn crosses(dag: &VDag, root: VId) -> usize {
-        let mut seen = vec![false; dag.nodes.len()];
-        let mut stack = vec![root];
-        let mut n = 0;
-        while let Some(v) = stack.pop() {
-            if std::mem::replace(&mut seen[v.0 as usize], true) {
-                continue;
-            }
-            let node = &dag.nodes[v.0 as usize];
-            n += usize::from(matches!(node, VNode::Cross(..)));
-            stack.extend(node.operands());
-        }
-        n
-    }
 
     #[test]
     fn a_factored_form_expands_back_to_itself_with_fewer_products() {
@@ -169,7 +152,7 @@ mod tests {
                     assert_eq!(factored.expand(root, &lim).unwrap(), kept, "{eq} {mode}");
                     let mut plain = VDag::new(true);
                     let flat = plain.build(&kept, false);
-                    let (f, p) = (crosses(&factored, root), crosses(&plain, flat));
+                    let (f, p) = (factored.crosses(root), plain.crosses(flat));
                     assert!(
                         f < p,
                         "{eq} {mode}: {f} cross products factored, {p} term by term"
@@ -196,6 +179,6 @@ mod tests {
         let root = dag.build(&p, true);
         assert_eq!(dag.expand(root, &lim).unwrap(), p);
         // (a + b + c + d) × x + a × (y + z)
-        assert_eq!(crosses(&dag, root), 2);
+        assert_eq!(dag.crosses(root), 2);
     }
 }

@@ -677,21 +677,8 @@ mod tests {
         let (p, q, r) = (d.cross(a3, b), d.cross(b, a), d.cross(ma, half_b));
         let root = d.lin(vec![(Q::from(2), p), (Q::from(-1), q), (Q::one(), r)]);
         let (n, roots) = d.parallel_axis(&[root], &[]);
-        let crosses = |dag: &VDag, root: VId| {
-            let mut seen = vec![false; dag.nodes.len()];
-            let mut stack = vec![root];
-            let mut n = 0;
-            while let Some(v) = stack.pop() {
-                if std::mem::replace(&mut seen[v.0 as usize], true) {
-                    continue;
-                }
-                n += usize::from(matches!(dag.nodes[v.0 as usize], VNode::Cross(..)));
-                stack.extend(dag.nodes[v.0 as usize].operands());
-            }
-            n
-        };
-        assert_eq!(crosses(&d, root), 3);
-        assert_eq!(crosses(&n, roots[0]), 1, "{:?}", n.nodes);
+        assert_eq!(d.crosses(root), 3);
+        assert_eq!(n.crosses(roots[0]), 1, "{:?}", n.nodes);
         assert_eq!(
             n.expand(roots[0], &lim).unwrap(),
             d.expand(root, &lim).unwrap()
