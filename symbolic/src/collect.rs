@@ -96,8 +96,9 @@ impl Collector {
                 .into_iter()
                 .map(|((n, w), q)| (Word::from_slice(&w[..n as usize]), q));
             for (word, q) in short.chain(words.long) {
-                // A length past 255 is told apart by the terms' order, as a tie.
-                let mut key = word.len().min(255) as u128;
+                // The whole length, the order's first criterion, in the top 32 bits (a word of
+                // 2^32 letters would take tens of GB, far past the term and work limits).
+                let mut key = u128::from(u32::try_from(word.len()).unwrap_or(u32::MAX));
                 for i in 0..3 {
                     key = key << 32 | u128::from(word.get(i).map_or(0, |l| letter_rank[l]));
                 }
@@ -114,8 +115,8 @@ impl Collector {
             }
         }
         keys.sort_unstable();
-        // Equal keys are words of four letters or more that agree on their length (up to 255) and
-        // first three letters.
+        // Equal keys are words of four letters or more that agree on their length and first three
+        // letters.
         let term = |i: u32| &terms[i as usize].as_ref().expect("each index once").0;
         let mut run = 0;
         while run < keys.len() {
@@ -263,5 +264,26 @@ mod tests {
                 .collect();
             prop_assert_eq!(got, want);
         }
+    }
+
+    #[test]
+    fn long_words_come_out_by_length_first() {
+        // 256 letters from b and 257 from a: the shorter first, whatever their letters (the key
+        // once held lengths only up to 255, and the letters decided).
+        let (a, b) = (letter(0), letter(1));
+        let limits = Limits::default();
+        let mut sum = Collector::default();
+        let short: Word = std::iter::repeat_n(b, 256).collect();
+        let long: Word = std::iter::repeat_n(a, 257).collect();
+        for w in [&long, &short] {
+            sum.group(&[]).add(w, Q::from(1), &limits).unwrap();
+        }
+        let lengths: Vec<usize> = sum
+            .finish()
+            .terms
+            .into_iter()
+            .map(|(t, _)| t.word.len())
+            .collect();
+        assert_eq!(lengths, [256, 257]);
     }
 }
