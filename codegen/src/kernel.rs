@@ -99,7 +99,8 @@ pub struct Kernel<'m> {
     pub mode: String,
     /// The function's name (`eq7_limited`).
     pub name: String,
-    /// What the mode keeps.
+    /// What the mode keeps. Read, not changed, once the kernel is made: its program is built
+    /// from it once, and the choice of the structured program made against that.
     pub kept: VPoly,
     /// What the mode's truncation neglects (empty without truncation).
     pub neglected: VPoly,
