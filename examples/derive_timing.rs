@@ -13,7 +13,9 @@
 //! - `dynamics-each`: the same nine, each mode a derivation of its own (`derive`, as the CLI's
 //!   `show` does it);
 //! - `kinematics`: eq7, eq21 and eq31, each mode a derivation of its own;
-//! - `chain32`: eq21 generalised to 32 links, general mode;
+//! - `chain32`, `chain64`: eq21 generalised to 32 or 64 links, general mode;
+//! - `chain4-kernel`, `chain64-kernel`: its kernel for 4 or 64 links as `chain_counts` makes it
+//!   (`Kernel::new`, the derivation included, and its count);
 //! - `kernels`: the nine dynamics kernels as the macro builds them (`Kernel::new`: the
 //!   derivation, the canonical program and the structured lowerings, the smallest chosen).
 
@@ -31,7 +33,13 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let paper = Model::paper();
     let chain = Model::parse(&chain_model(32)).expect("the chain model parses");
-    let jobs: [Job; 5] = [
+    let chain4 = Model::parse(&chain_model(4)).expect("the chain model parses");
+    let chain64 = Model::parse(&chain_model(64)).expect("the chain model parses");
+    let chain_kernel = |model: &Model| {
+        let k = dtilde_codegen::Kernel::new(model, "eq21", "general").expect("a kernel");
+        std::hint::black_box(k.count(dtilde_codegen::Options::OPTIMISED));
+    };
+    let jobs: [Job; 8] = [
         (
             "dynamics",
             Box::new(|| {
@@ -55,6 +63,14 @@ fn main() {
             }),
         ),
         (
+            "chain64",
+            Box::new(|| {
+                std::hint::black_box(chain64.derive("eq21", "general").expect("derives"));
+            }),
+        ),
+        ("chain4-kernel", Box::new(|| chain_kernel(&chain4))),
+        ("chain64-kernel", Box::new(|| chain_kernel(&chain64))),
+        (
             "kernels",
             Box::new(|| {
                 for eq in ["eq16", "eq24", "eq32"] {
@@ -72,7 +88,8 @@ fn main() {
                 Some((_, run)) => run(),
                 None => {
                     eprintln!(
-                        "unknown job `{job}`: dynamics, dynamics-each, kinematics, chain32, kernels"
+                        "unknown job `{job}`: {}",
+                        jobs.map(|(name, _)| name).join(", ")
                     );
                     std::process::exit(2);
                 }

@@ -8,7 +8,6 @@
 
 use super::{VDag, VId};
 use dtilde_symbolic::poly::{smallvec, Word, Q};
-use dtilde_symbolic::symbols::Letter;
 use num_traits::One;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet};
@@ -106,8 +105,7 @@ impl VDag {
                     .collect();
                 let (c, heads) = common(heads);
                 let h = self.factor(heads);
-                let tail: Vec<Letter> = tail.to_vec();
-                let t = self.word(&tail);
+                let t = self.word(tail);
                 items.push((c, self.cross(h, t)));
             }
         }
@@ -129,7 +127,7 @@ fn common(items: Vec<(Q, Word)>) -> (Q, Vec<(Q, Word)>) {
 mod tests {
     use super::*;
     use dtilde_symbolic::poly::{Limits, VPoly};
-    use dtilde_symbolic::symbols::VectorId;
+    use dtilde_symbolic::symbols::{Letter, VectorId};
     use dtilde_symbolic::{chain_model, Model, PAPER_MODEL};
 
     #[test]
