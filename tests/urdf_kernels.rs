@@ -567,6 +567,94 @@ macro_rules! tests_of {
 tests_of!(arm7_planar, Arm7);
 tests_of!(paper_floating, Paper);
 
+// ---------------------------------------------------------------------------------------------
+// Batched
+// ---------------------------------------------------------------------------------------------
+
+/// States per batched check: two chunks of 8 lanes and a tail, so that the 4- and 8-lane
+/// kernels each run on full chunks and the scalar kernel on the rest.
+const BATCHED: usize = 21;
+
+/// The largest |lane − scalar| over every entry of every state, relative to the state's largest
+/// scalar entry (floored at 1), of the values of one kernel; infinite where a lane is not a
+/// number (an output left unwritten: the outputs start as NaN).
+fn lanes_against_scalar<const R: usize, const C: usize, T: nalgebra::RealField + Copy>(
+    lanes: &[nalgebra::SMatrix<T, R, C>],
+    scalar: &[nalgebra::SMatrix<T, R, C>],
+) -> T {
+    let mut worst = T::zero();
+    for (l, s) in lanes.iter().zip(scalar) {
+        if l.iter().any(|x| !x.is_finite()) {
+            return T::max_value().expect("a real type has a largest value");
+        }
+        let scale = s.amax().max(T::one());
+        worst = worst.max((l - s).amax() / scale);
+    }
+    worst
+}
+
+/// Every kernel of robot `$m` batched: on one f64 lane bit for bit the scalar kernel (the same
+/// function on the same scalar); on `WideF64x4` and, in f32, `WideF32x8`, each lane, those of
+/// the short last call too (21 states: a tail of 1 past four, of 5 past eight), within the
+/// rounding of the lane type's own sine and cosine (wide's polynomials, where the scalar kernel
+/// takes the library's); with `out` of another length, `LengthMismatch` and nothing written.
+macro_rules! batched_of {
+    ($name:ident, $m:ident, $ty:ident) => {
+        #[test]
+        fn $name() {
+            use dtilde_generated::{WideF32x8, WideF64x4};
+            let (_, states) = states::<$ty>(9, BATCHED);
+            let js: Vec<$m::JointState<f64>> = states.iter().map(|s| $m::state(&f64_state(s))).collect();
+            let js32: Vec<$m::JointState<f32>> = states
+                .iter()
+                .map(|s| $m::state(&GState::of(s, |x| x as f32)))
+                .collect();
+            let (mut worst, mut worst32) = (0.0_f64, 0.0_f32);
+            macro_rules! check_kernel {
+                ($kernel:ident, $batch:ident) => {{
+                    let want: Vec<_> = js.iter().map($m::$kernel).collect();
+                    let mut out: Vec<_> = want.iter().map(|w| w.map(|_| f64::NAN)).collect();
+                    $m::$batch::<f64>(&js, &mut out).unwrap();
+                    assert_eq!(out, want, "{}: one lane", stringify!($kernel));
+                    out.iter_mut().for_each(|o| o.fill(f64::NAN));
+                    $m::$batch::<WideF64x4>(&js, &mut out).unwrap();
+                    let e = lanes_against_scalar(&out, &want);
+                    assert!(e <= 1e-13, "{}: WideF64x4 lanes off by {e:e}", stringify!($kernel));
+                    worst = worst.max(e);
+
+                    let want32: Vec<_> = js32.iter().map($m::$kernel).collect();
+                    let mut out32: Vec<_> = want32.iter().map(|w| w.map(|_| f32::NAN)).collect();
+                    $m::$batch::<WideF32x8>(&js32, &mut out32).unwrap();
+                    let e = lanes_against_scalar(&out32, &want32);
+                    assert!(e <= 1e-5, "{}: WideF32x8 lanes off by {e:e}", stringify!($kernel));
+                    worst32 = worst32.max(e);
+
+                    let mut short: Vec<_> = out[1..].iter().map(|w| w.map(|_| 0.0)).collect();
+                    assert_eq!(
+                        $m::$batch::<WideF64x4>(&js, &mut short),
+                        Err($m::LengthMismatch { states: BATCHED, out: BATCHED - 1 })
+                    );
+                    assert!(short.iter().all(|w| w.iter().all(|x| *x == 0.0)), "nothing written");
+                }};
+            }
+            check_kernel!(tau_general, tau_general_batch);
+            check_kernel!(tau_fixed, tau_fixed_batch);
+            check_kernel!(tau_limited, tau_limited_batch);
+            check_kernel!(bias_general, bias_general_batch);
+            check_kernel!(bias_fixed, bias_fixed_batch);
+            check_kernel!(bias_limited, bias_limited_batch);
+            check_kernel!(mass_matrix, mass_matrix_batch);
+            println!(
+                "{}: batched against scalar, worst relative difference {worst:e} (WideF64x4), {worst32:e} (WideF32x8)",
+                stringify!($m)
+            );
+        }
+    };
+}
+
+batched_of!(arm7_planar_batched, arm7, Arm7);
+batched_of!(paper_floating_batched, paper, Paper);
+
 /// A spherical joint: a body turning freely about the joint's centre, with its orientation and
 /// angular velocity as inputs. Its kernels take `R_s`, `w_s` and `dL_w_s` (the angular
 /// acceleration, d̃_L w = d/dt w), all in the common basis but R_s, the rotation of the child

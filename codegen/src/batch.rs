@@ -5,15 +5,21 @@
 //! fields of `L::LANES` states into the lanes of `L`, runs the kernel once, and unpacks the lanes
 //! into the outputs, with the scalar kernel for the tail. Every lane does the operations of the
 //! scalar kernel in the same order, so its result is the scalar kernel's, bit for bit.
+//!
+//! A jointed model's kernels read one `JointState` (SPEC section 9), so theirs pack that state
+//! (`joint_state_lanes`) and return an `SMatrix` (`joint_batch`): τ and the bias forces a vector
+//! of `DOF` rows, the mass matrix `DOF` × `DOF`. Their lanes take the sines and cosines of the
+//! joint angles by the lane type's own functions, so they agree with the scalar kernel to the
+//! rounding of those, not bit for bit.
 
 use crate::kernel::{InputKind, Kernel};
 use crate::state::state_name;
+use dtilde_symbolic::joints::coordinates::Shape;
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::{format_ident, quote};
 
 /// The batched form of a kernel, `{kernel}_batch`.
 pub fn batch(k: &Kernel<'_>) -> TokenStream {
-    let name = format_ident!("{}_batch", k.name);
     let kernel = Ident::new(&k.name, Span::call_site());
     let state = state_name(&k.name);
     let packed = k.inputs.iter().map(|i| {
@@ -28,27 +34,60 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
         let f = Ident::new(&i.rust, Span::call_site());
         quote!(s.#f)
     });
-    let doc = format!(
-        "[`{kernel}`] on every state of `states`, `L::LANES` states per call of the kernel on \
-         the lanes of `L`, into `out`: `out[i]` is the kernel on `states[i]`, bit for bit.\n\n\
-         `L` is the SIMD type whose lanes are the states' scalar, for f64 simba's `WideF64x4` \
-         (re-exported by `dtilde-generated`), for f32 `WideF32x8`:\n\n\
-         ```ignore\n{kernel}_batch::<WideF64x4>(&states, &mut out)?;\n```\n\n\
-         The states past the last multiple of `L::LANES` go through the scalar kernel. \
-         Returns [`LengthMismatch`], and writes nothing, unless `out` is as long as `states`."
-    );
-    let doc = crate::emit::doc_attrs(&doc);
     let (output, unpack) = if k.is_tensor() {
         (quote!(Matrix3), quote!(unpack_matrix))
     } else {
         (quote!(Vector3), quote!(unpack))
     };
+    let element = quote!(<L as ::nalgebra::SimdValue>::Element);
+    batched(
+        &kernel,
+        ", bit for bit",
+        " (re-exported by `dtilde-generated`), ",
+        "The states past the last multiple of `L::LANES` go through the scalar kernel.",
+        quote!(#state<#element>),
+        quote!(::nalgebra::#output<#element>),
+        quote! {
+            for (chunk, o) in (&mut chunks).zip(&mut outs) {
+                #unpack(#kernel::<L>(#(#packed),*), o);
+            }
+            for (s, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+                *o = #kernel(#(#tail),*);
+            }
+        },
+    )
+}
+
+/// `{kernel}_batch` over `states: &[state]` into `out: &mut [output]`, with its doc (`exact`
+/// after "`out[i]` is the kernel on `states[i]`", `lanes` after the lane types, `tail` on the
+/// states past the last chunk) and its length check; `body` evaluates the chunks (`chunks`,
+/// `outs`) and the tail.
+fn batched(
+    kernel: &Ident,
+    exact: &str,
+    lanes: &str,
+    tail: &str,
+    state: TokenStream,
+    output: TokenStream,
+    body: TokenStream,
+) -> TokenStream {
+    let name = format_ident!("{kernel}_batch");
+    let doc = format!(
+        "[`{kernel}`] on every state of `states`, `L::LANES` states per call of the kernel on \
+         the lanes of `L`, into `out`: `out[i]` is the kernel on `states[i]`{exact}.\n\n\
+         `L` is the SIMD type whose lanes are the states' scalar, for f64 simba's \
+         `WideF64x4`{lanes}for f32 `WideF32x8`:\n\n\
+         ```ignore\n{kernel}_batch::<WideF64x4>(&states, &mut out)?;\n```\n\n\
+         {tail} \
+         Returns [`LengthMismatch`], and writes nothing, unless `out` is as long as `states`."
+    );
+    let doc = crate::emit::doc_attrs(&doc);
     quote! {
         #doc
         #[inline]
         pub fn #name<L>(
-            states: &[#state<<L as ::nalgebra::SimdValue>::Element>],
-            out: &mut [::nalgebra::#output<<L as ::nalgebra::SimdValue>::Element>],
+            states: &[#state],
+            out: &mut [#output],
         ) -> ::core::result::Result<(), LengthMismatch>
         where
             L: ::nalgebra::SimdRealField + Copy,
@@ -59,12 +98,7 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
             }
             let mut chunks = states.chunks_exact(L::LANES);
             let mut outs = out.chunks_exact_mut(L::LANES);
-            for (chunk, o) in (&mut chunks).zip(&mut outs) {
-                #unpack(#kernel::<L>(#(#packed),*), o);
-            }
-            for (s, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
-                *o = #kernel(#(#tail),*);
-            }
+            #body
             Ok(())
         }
     }
@@ -123,6 +157,7 @@ pub fn support() -> TokenStream {
 
         /// The tensor fields of `L::LANES` states as one tensor over `L`.
         #[inline(always)]
+        #[allow(dead_code)]
         fn pack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar, S>(
             chunk: &[S],
             get: impl Fn(&S) -> &::nalgebra::Matrix3<<L as ::nalgebra::SimdValue>::Element>,
@@ -161,4 +196,75 @@ pub fn support() -> TokenStream {
             }
         }
     }
+}
+
+/// A jointed model's state struct in lanes: `pack_joint_state`, which puts the fields of
+/// `L::LANES` states of `JointState<L::Element>` into one `JointState<L>`, each field packed as
+/// its shape asks (`fields`: each field's name and shape).
+pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
+    let packed = fields.iter().map(|(f, shape)| {
+        let value = match shape {
+            Shape::Scalar => quote!(pack::<L, _>(chunk, |s| s.#f)),
+            Shape::Vector => quote!(pack_vector::<L, _>(chunk, |s| &s.#f)),
+            Shape::Matrix => quote!(pack_matrix::<L, _>(chunk, |s| &s.#f)),
+        };
+        quote!(#f: #value,)
+    });
+    quote! {
+        /// The states of `chunk` (at most `L::LANES` of them) as one state over `L`, a state a
+        /// lane; the lanes past a shorter chunk hold its first state.
+        #[inline(always)]
+        #[allow(unused_variables)]
+        fn pack_joint_state<L>(chunk: &[JointState<<L as ::nalgebra::SimdValue>::Element>]) -> JointState<L>
+        where
+            L: ::nalgebra::SimdValue + ::nalgebra::Scalar + Copy,
+            <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar + Copy,
+        {
+            JointState { #(#packed)* }
+        }
+
+        /// Lane `i` of the vector or matrix `m` into `out[i]`.
+        #[inline(always)]
+        fn unpack_lanes<L, const R: usize, const C: usize>(
+            m: ::nalgebra::SMatrix<L, R, C>,
+            out: &mut [::nalgebra::SMatrix<<L as ::nalgebra::SimdValue>::Element, R, C>],
+        ) where
+            L: ::nalgebra::SimdValue + ::nalgebra::Scalar,
+            <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar,
+        {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = m.map(|x| x.extract(i));
+            }
+        }
+    }
+}
+
+/// The batched form of the jointed kernel `kernel` (`{kernel}_batch`), whose value is an
+/// `SMatrix<T, rows, cols>` (τ a vector of `DOF` rows, the mass matrix `DOF` × `DOF`).
+pub fn joint_batch(kernel: &Ident, rows: usize, cols: usize) -> TokenStream {
+    let element = quote!(<L as ::nalgebra::SimdValue>::Element);
+    batched(
+        kernel,
+        "",
+        ", ",
+        "Each lane does the scalar kernel's operations in the same order, but its sines and \
+         cosines are the lane type's own (for `WideF64x4` and `WideF32x8`, `wide`'s \
+         polynomials), so a lane agrees with the scalar kernel to their rounding, not bit for \
+         bit; with `L` the scalar itself, it is the scalar kernel. The states past the last \
+         multiple of `L::LANES` take one more call on lanes (its spare lanes repeat the first \
+         of them).",
+        quote!(JointState<#element>),
+        quote!(::nalgebra::SMatrix<#element, #rows, #cols>),
+        quote! {
+            for (chunk, o) in (&mut chunks).zip(&mut outs) {
+                unpack_lanes(#kernel::<L>(&pack_joint_state::<L>(chunk)), o);
+            }
+            // The tail in one more call on lanes, the lanes past it holding its first state
+            // (`pack` splats it): no second, scalar, instance of the kernel.
+            let rest = chunks.remainder();
+            if !rest.is_empty() {
+                unpack_lanes(#kernel::<L>(&pack_joint_state::<L>(rest)), outs.into_remainder());
+            }
+        },
+    )
 }

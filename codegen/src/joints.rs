@@ -493,12 +493,24 @@ fn joint_kernels_of(
         (1, 0, 0)
     };
     inputs.sort_by_key(|(n, _)| rank(n));
+    let dof = joints.entries.len();
     let functions: Vec<TokenStream> = kernels
         .iter()
         .filter(|k| keep(k))
-        .map(|k| k.function())
+        .map(|k| {
+            let cols = if k.quantity == "mass_matrix" { dof } else { 1 };
+            let batch = crate::batch::joint_batch(&format_ident!("{}", k.name), dof, cols);
+            let function = k.function();
+            quote!(#function #batch)
+        })
         .collect();
-    let dof = joints.entries.len();
+    let lanes = crate::batch::joint_state_lanes(
+        &inputs
+            .iter()
+            .map(|(name, shape)| (format_ident!("{}", field_name(name)), *shape))
+            .collect::<Vec<_>>(),
+    );
+    let support = crate::batch::support();
     let fields: Vec<TokenStream> = inputs
         .iter()
         .map(|(name, shape)| {
@@ -549,6 +561,8 @@ fn joint_kernels_of(
             #(#fields)*
         }
         #from
+        #support
+        #lanes
         #(#functions)*
     })
 }
