@@ -22,6 +22,7 @@ mod arm7 {
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_codegen::joints::JointKernel;
 use dtilde_codegen::Options;
+use dtilde_generated::WideF64x4;
 use hand_rnea::HandChain;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -112,6 +113,58 @@ fn pass_mass(s: &[arm7::JointState<f64>], out: &mut [nalgebra::SMatrix<f64, N, N
     }
 }
 
+type Tau = nalgebra::SVector<f64, N>;
+type Mass = nalgebra::SMatrix<f64, N, N>;
+/// A state of four lanes: what a caller that keeps its states in lanes passes.
+type Lanes = arm7::JointState<WideF64x4>;
+
+/// The states four at a time, in lanes.
+fn packed(states: &[S]) -> Vec<Lanes> {
+    states
+        .chunks_exact(4)
+        .map(|c| {
+            let lanes = |f: fn(&S) -> &[f64; N]| -> [WideF64x4; N] {
+                std::array::from_fn(|i| {
+                    WideF64x4::from([f(&c[0])[i], f(&c[1])[i], f(&c[2])[i], f(&c[3])[i]])
+                })
+            };
+            arm7::JointState::from_coordinates(
+                &lanes(|s| &s.q),
+                &lanes(|s| &s.qd),
+                &lanes(|s| &s.qdd),
+            )
+        })
+        .collect()
+}
+
+fn pass_tau_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::tau_general(s);
+    }
+}
+
+fn pass_bias_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::bias_general(s);
+    }
+}
+
+fn pass_mass_lanes(s: &[Lanes], out: &mut [nalgebra::SMatrix<WideF64x4, N, N>]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::mass_matrix(s);
+    }
+}
+
+/// The largest |batched − scalar| of `got` against `want`, relative to max(1, max |want|).
+fn worst_of<const C: usize>(
+    got: &[nalgebra::SMatrix<f64, N, C>],
+    want: impl Iterator<Item = nalgebra::SMatrix<f64, N, C>>,
+) -> f64 {
+    got.iter()
+        .zip(want)
+        .fold(0.0, |w, (g, h)| w.max(rel_err(g.as_slice(), h.as_slice())))
+}
+
 /// The generated kernels' op counts, from the same URDF through the same pipeline as the macro.
 fn op_counts() {
     let path = format!("{}/{URDF}", env!("CARGO_MANIFEST_DIR"));
@@ -172,6 +225,37 @@ fn joints(c: &mut Criterion) {
         "generated and hand RNEA disagree"
     );
 
+    // The batched kernels on `&[JointState<f64>]`, and the kernels on states already in lanes,
+    // against the scalar kernels (their lanes' sines and cosines are wide's, so not bit for bit).
+    let lanes = packed(&states);
+    let mut tau_b = vec![Tau::zeros(); BATCH];
+    let mut bias_b = vec![Tau::zeros(); BATCH];
+    let mut mass_b = vec![Mass::zeros(); BATCH];
+    let mut tau_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
+    let mut bias_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
+    let mut mass_l = vec![nalgebra::SMatrix::<WideF64x4, N, N>::zeros(); BATCH / 4];
+    arm7::tau_general_batch::<WideF64x4>(&js, &mut tau_b).expect("as many outputs as states");
+    arm7::bias_general_batch::<WideF64x4>(&js, &mut bias_b).expect("as many outputs as states");
+    arm7::mass_matrix_batch::<WideF64x4>(&js, &mut mass_b).expect("as many outputs as states");
+    pass_tau_lanes(&lanes, &mut tau_l);
+    let unlaned = |v: &[nalgebra::SVector<WideF64x4, N>]| -> Vec<Tau> {
+        v.iter()
+            .flat_map(|w| (0..4).map(move |i| w.map(|x| x.0.to_array()[i])))
+            .collect()
+    };
+    let worst_batch = [
+        worst_of(&tau_b, gen.iter().map(|t| Tau::from(*t))),
+        worst_of(&bias_b, bias.iter().map(|t| Tau::from(*t))),
+        worst_of(&mass_b, mass.iter().copied()),
+        worst_of(&unlaned(&tau_l), gen.iter().map(|t| Tau::from(*t))),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    println!(
+        "batched (WideF64x4) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
+    );
+    assert!(worst_batch <= 1e-13, "batched and scalar kernels disagree");
+
     let mut g = c.benchmark_group("arm7_planar");
     g.throughput(criterion::Throughput::Elements(BATCH as u64));
     g.bench_function("tau_general", |b| {
@@ -186,10 +270,18 @@ fn joints(c: &mut Criterion) {
     g.bench_function("bias_general", |b| {
         b.iter(|| pass_bias(black_box(&js), &mut bias))
     });
+    g.bench_function("tau_general_batch_f64x4", |b| {
+        b.iter(|| arm7::tau_general_batch::<WideF64x4>(black_box(&js), &mut tau_b))
+    });
+    g.bench_function("tau_general_lanes_f64x4", |b| {
+        b.iter(|| pass_tau_lanes(black_box(&lanes), &mut tau_l))
+    });
     g.finish();
 
     let (mut t_gen, mut t_hand, mut t_mass, mut t_bias) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // Batched on `&[JointState<f64>]` and on lanes: tau_general, bias_general, mass_matrix.
+    let (mut tb, mut tl) = ([(); 3].map(|_| Vec::new()), [(); 3].map(|_| Vec::new()));
     for _ in 0..ROUNDS {
         let t = Instant::now();
         pass_tau(black_box(&js), &mut gen);
@@ -203,7 +295,26 @@ fn joints(c: &mut Criterion) {
         let t = Instant::now();
         pass_bias(black_box(&js), &mut bias);
         t_bias.push(t.elapsed());
+        let t = Instant::now();
+        let _ = arm7::tau_general_batch::<WideF64x4>(black_box(&js), &mut tau_b);
+        tb[0].push(t.elapsed());
+        let t = Instant::now();
+        let _ = arm7::bias_general_batch::<WideF64x4>(black_box(&js), &mut bias_b);
+        tb[1].push(t.elapsed());
+        let t = Instant::now();
+        let _ = arm7::mass_matrix_batch::<WideF64x4>(black_box(&js), &mut mass_b);
+        tb[2].push(t.elapsed());
+        let t = Instant::now();
+        pass_tau_lanes(black_box(&lanes), &mut tau_l);
+        tl[0].push(t.elapsed());
+        let t = Instant::now();
+        pass_bias_lanes(black_box(&lanes), &mut bias_l);
+        tl[1].push(t.elapsed());
+        let t = Instant::now();
+        pass_mass_lanes(black_box(&lanes), &mut mass_l);
+        tl[2].push(t.elapsed());
     }
+    black_box((&tau_b, &bias_b, &mass_b, &tau_l, &bias_l, &mass_l));
     black_box((&gen, &by_hand, &mass, &bias));
     let (g_ns, h_ns, m_ns, b_ns) = (
         median_ns(t_gen),
@@ -217,6 +328,27 @@ fn joints(c: &mut Criterion) {
     println!("  generated / hand        {:>10.2}", g_ns / h_ns);
     println!("  mass_matrix             {m_ns:>10.1}");
     println!("  bias_general            {b_ns:>10.1}");
+    println!(
+        "\nbatched, median ns per state over the same passes; the ratios: per-state throughput against the single-state kernel"
+    );
+    println!("  kernel          single    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)");
+    let [tb, tl] = [tb, tl].map(|t| t.map(median_ns));
+    for (i, (name, single)) in [
+        ("tau_general", g_ns),
+        ("bias_general", b_ns),
+        ("mass_matrix", m_ns),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        println!(
+            "  {name:<14} {single:>7.1}    {:>7.1} {:>5.2}x    {:>7.1} {:>5.2}x",
+            tb[i],
+            single / tb[i],
+            tl[i],
+            single / tl[i]
+        );
+    }
     op_counts();
 }
 
