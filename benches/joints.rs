@@ -8,7 +8,10 @@
 //! generated, hand, mass matrix, bias, tau generated, ...), so that a change in the machine's load
 //! affects every side alike. It also prints the op counts of the three generated kernels
 //! (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF) and of
-//! the hand RNEA (counted by hand from its code: see [`HAND_OPS`]).
+//! the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
+//! kernels' batched forms on `WideF64x4`, through the batch API on `&[JointState<f64>]` and on
+//! states already in lanes, each per state against the single-state kernel (checked to agree
+//! with it first; the lanes' sines and cosines are wide's, so to 1e-13, not bit for bit).
 //!
 //! The scaling of the derivation with the chain's length is `examples/joint_scaling.rs`.
 
@@ -238,16 +241,22 @@ fn joints(c: &mut Criterion) {
     arm7::bias_general_batch::<WideF64x4>(&js, &mut bias_b).expect("as many outputs as states");
     arm7::mass_matrix_batch::<WideF64x4>(&js, &mut mass_b).expect("as many outputs as states");
     pass_tau_lanes(&lanes, &mut tau_l);
-    let unlaned = |v: &[nalgebra::SVector<WideF64x4, N>]| -> Vec<Tau> {
+    pass_bias_lanes(&lanes, &mut bias_l);
+    pass_mass_lanes(&lanes, &mut mass_l);
+    fn unlaned<const C: usize>(
+        v: &[nalgebra::SMatrix<WideF64x4, N, C>],
+    ) -> Vec<nalgebra::SMatrix<f64, N, C>> {
         v.iter()
             .flat_map(|w| (0..4).map(move |i| w.map(|x| x.0.to_array()[i])))
             .collect()
-    };
+    }
     let worst_batch = [
         worst_of(&tau_b, gen.iter().map(|t| Tau::from(*t))),
         worst_of(&bias_b, bias.iter().map(|t| Tau::from(*t))),
         worst_of(&mass_b, mass.iter().copied()),
         worst_of(&unlaned(&tau_l), gen.iter().map(|t| Tau::from(*t))),
+        worst_of(&unlaned(&bias_l), bias.iter().map(|t| Tau::from(*t))),
+        worst_of(&unlaned(&mass_l), mass.iter().copied()),
     ]
     .into_iter()
     .fold(0.0, f64::max);
@@ -282,7 +291,7 @@ fn joints(c: &mut Criterion) {
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     // Batched on `&[JointState<f64>]` and on lanes: tau_general, bias_general, mass_matrix.
     let (mut tb, mut tl) = ([(); 3].map(|_| Vec::new()), [(); 3].map(|_| Vec::new()));
-    for _ in 0..ROUNDS {
+    for round in 0..ROUNDS {
         let t = Instant::now();
         pass_tau(black_box(&js), &mut gen);
         t_gen.push(t.elapsed());
@@ -295,24 +304,28 @@ fn joints(c: &mut Criterion) {
         let t = Instant::now();
         pass_bias(black_box(&js), &mut bias);
         t_bias.push(t.elapsed());
-        let t = Instant::now();
-        let _ = arm7::tau_general_batch::<WideF64x4>(black_box(&js), &mut tau_b);
-        tb[0].push(t.elapsed());
-        let t = Instant::now();
-        let _ = arm7::bias_general_batch::<WideF64x4>(black_box(&js), &mut bias_b);
-        tb[1].push(t.elapsed());
-        let t = Instant::now();
-        let _ = arm7::mass_matrix_batch::<WideF64x4>(black_box(&js), &mut mass_b);
-        tb[2].push(t.elapsed());
-        let t = Instant::now();
-        pass_tau_lanes(black_box(&lanes), &mut tau_l);
-        tl[0].push(t.elapsed());
-        let t = Instant::now();
-        pass_bias_lanes(black_box(&lanes), &mut bias_l);
-        tl[1].push(t.elapsed());
-        let t = Instant::now();
-        pass_mass_lanes(black_box(&lanes), &mut mass_l);
-        tl[2].push(t.elapsed());
+        // The batched passes, batch API and lanes alternately first from one round to the next.
+        for k in 0..6 {
+            let k = if round % 2 == 0 { k } else { (k + 3) % 6 };
+            let t = Instant::now();
+            match k {
+                0 => arm7::tau_general_batch::<WideF64x4>(black_box(&js), &mut tau_b)
+                    .expect("as many outputs as states"),
+                1 => arm7::bias_general_batch::<WideF64x4>(black_box(&js), &mut bias_b)
+                    .expect("as many outputs as states"),
+                2 => arm7::mass_matrix_batch::<WideF64x4>(black_box(&js), &mut mass_b)
+                    .expect("as many outputs as states"),
+                3 => pass_tau_lanes(black_box(&lanes), &mut tau_l),
+                4 => pass_bias_lanes(black_box(&lanes), &mut bias_l),
+                _ => pass_mass_lanes(black_box(&lanes), &mut mass_l),
+            }
+            let elapsed = t.elapsed();
+            if k < 3 {
+                tb[k].push(elapsed);
+            } else {
+                tl[k - 3].push(elapsed);
+            }
+        }
     }
     black_box((&tau_b, &bias_b, &mass_b, &tau_l, &bias_l, &mass_l));
     black_box((&gen, &by_hand, &mass, &bias));

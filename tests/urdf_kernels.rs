@@ -572,7 +572,7 @@ tests_of!(paper_floating, Paper);
 // ---------------------------------------------------------------------------------------------
 
 /// States per batched check: two chunks of 8 lanes and a tail, so that the 4- and 8-lane
-/// kernels each run on full chunks and the scalar kernel on the rest.
+/// kernels each run on full chunks and one short chunk (of 1 and of 5 states).
 const BATCHED: usize = 21;
 
 /// The largest |lane − scalar| over every entry of every state, relative to the state's largest
@@ -597,7 +597,8 @@ fn lanes_against_scalar<const R: usize, const C: usize, T: nalgebra::RealField +
 /// function on the same scalar); on `WideF64x4` and, in f32, `WideF32x8`, each lane, those of
 /// the short last call too (21 states: a tail of 1 past four, of 5 past eight), within the
 /// rounding of the lane type's own sine and cosine (wide's polynomials, where the scalar kernel
-/// takes the library's); with `out` of another length, `LengthMismatch` and nothing written.
+/// takes the library's); with `out` of another length, shorter or longer, `LengthMismatch` and
+/// nothing written.
 macro_rules! batched_of {
     ($name:ident, $m:ident, $ty:ident) => {
         #[test]
@@ -629,12 +630,17 @@ macro_rules! batched_of {
                     assert!(e <= 1e-5, "{}: WideF32x8 lanes off by {e:e}", stringify!($kernel));
                     worst32 = worst32.max(e);
 
-                    let mut short: Vec<_> = out[1..].iter().map(|w| w.map(|_| 0.0)).collect();
-                    assert_eq!(
-                        $m::$batch::<WideF64x4>(&js, &mut short),
-                        Err($m::LengthMismatch { states: BATCHED, out: BATCHED - 1 })
-                    );
-                    assert!(short.iter().all(|w| w.iter().all(|x| *x == 0.0)), "nothing written");
+                    // `out` shorter and longer than `states`: an error, nothing written; no
+                    // states, no outputs: nothing to do.
+                    for len in [BATCHED - 1, BATCHED + 1] {
+                        let mut wrong: Vec<_> = (0..len).map(|_| out[0].map(|_| 0.0)).collect();
+                        assert_eq!(
+                            $m::$batch::<WideF64x4>(&js, &mut wrong),
+                            Err($m::LengthMismatch { states: BATCHED, out: len })
+                        );
+                        assert!(wrong.iter().all(|w| w.iter().all(|x| *x == 0.0)), "nothing written");
+                    }
+                    assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
                 }};
             }
             check_kernel!(tau_general, tau_general_batch);
@@ -711,4 +717,47 @@ fn spherical_joint_matches_the_rigid_body_about_a_point() {
             .max((Vector3::new(bias[0], bias[1], bias[2]) - w.cross(&(i_o * w))).amax() / scale);
     }
     assert!(worst <= TOL, "worst relative error {worst:e}");
+}
+
+/// The spherical joint's batched kernels: its state has a matrix field (R_s) and vector fields
+/// and no joint angle, so no sine or cosine: every lane is the scalar kernel's, bit for bit, on
+/// `WideF64x4` and in f32 on `WideF32x8`, a short last call included (9 states).
+#[test]
+fn spherical_joint_batched_is_the_scalar_kernel_lane_by_lane() {
+    use dtilde_generated::{WideF32x8, WideF64x4};
+    use nalgebra::Rotation3;
+    use rand::Rng;
+    let mut rng = StdRng::seed_from_u64(18);
+    let states: Vec<ball::JointState<f64>> = (0..9)
+        .map(|_| {
+            let mut v = || Vector3::<f64>::from_fn(|_, _| rng.random_range(-2.0..2.0));
+            let (axis, w, dw) = (v(), v(), v());
+            ball::JointState {
+                r_s: Rotation3::from_scaled_axis(axis).into_inner(),
+                w_s: w,
+                dl_w_s: dw,
+            }
+        })
+        .collect();
+    let tau: Vec<_> = states.iter().map(ball::tau_general).collect();
+    let mass: Vec<_> = states.iter().map(ball::mass_matrix).collect();
+    let mut out = vec![nalgebra::SVector::<f64, 3>::repeat(f64::NAN); states.len()];
+    ball::tau_general_batch::<WideF64x4>(&states, &mut out).unwrap();
+    assert_eq!(out, tau);
+    let mut out = vec![nalgebra::SMatrix::<f64, 3, 3>::repeat(f64::NAN); states.len()];
+    ball::mass_matrix_batch::<WideF64x4>(&states, &mut out).unwrap();
+    assert_eq!(out, mass);
+
+    let states32: Vec<ball::JointState<f32>> = states
+        .iter()
+        .map(|s| ball::JointState {
+            r_s: s.r_s.map(|x| x as f32),
+            w_s: s.w_s.map(|x| x as f32),
+            dl_w_s: s.dl_w_s.map(|x| x as f32),
+        })
+        .collect();
+    let tau32: Vec<_> = states32.iter().map(ball::tau_general).collect();
+    let mut out32 = vec![nalgebra::SVector::<f32, 3>::repeat(f32::NAN); states.len()];
+    ball::tau_general_batch::<WideF32x8>(&states32, &mut out32).unwrap();
+    assert_eq!(out32, tau32);
 }

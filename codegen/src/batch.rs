@@ -10,7 +10,9 @@
 //! (`joint_state_lanes`) and return an `SMatrix` (`joint_batch`): τ and the bias forces a vector
 //! of `DOF` rows, the mass matrix `DOF` × `DOF`. Their lanes take the sines and cosines of the
 //! joint angles by the lane type's own functions, so they agree with the scalar kernel to the
-//! rounding of those, not bit for bit.
+//! rounding of those, not bit for bit, and their tail takes one more call on lanes, not the
+//! scalar kernel (a second instance of the f64 kernel changed how the compiler inlined the
+//! first into a caller's loop).
 
 use crate::kernel::{InputKind, Kernel};
 use crate::state::state_name;
@@ -122,6 +124,8 @@ pub fn support() -> TokenStream {
                 write!(f, "{} states but room for {} outputs", self.states, self.out)
             }
         }
+
+        impl ::core::error::Error for LengthMismatch {}
 
         /// One scalar of each state of `chunk` (`L::LANES` of them), one a lane.
         #[inline(always)]

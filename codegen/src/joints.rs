@@ -315,6 +315,15 @@ impl<'m> JointKernel<'m> {
         p.count(&outs)
     }
 
+    /// The columns of the value: the mass matrix is `dof` × `dof`, τ and the bias a vector.
+    fn columns(&self) -> usize {
+        if self.quantity == "mass_matrix" {
+            self.dof
+        } else {
+            1
+        }
+    }
+
     /// The function's tokens, over `state`, the model's state struct.
     fn function(&self) -> TokenStream {
         let (p, outs) = self.program(Options::OPTIMISED);
@@ -498,8 +507,7 @@ fn joint_kernels_of(
         .iter()
         .filter(|k| keep(k))
         .map(|k| {
-            let cols = if k.quantity == "mass_matrix" { dof } else { 1 };
-            let batch = crate::batch::joint_batch(&format_ident!("{}", k.name), dof, cols);
+            let batch = crate::batch::joint_batch(&format_ident!("{}", k.name), dof, k.columns());
             let function = k.function();
             quote!(#function #batch)
         })
