@@ -64,6 +64,19 @@ mechanism! {
     derive vel = d[A](p_BO1 + p_O1O2 + p_O2E);
 }
 
+// A caller's own items named like the batched kernels' private helpers, beside `kernels!`: the
+// helpers live in a module of their own, so this file compiling is the test.
+#[allow(dead_code)]
+fn pack() {}
+#[allow(dead_code)]
+fn pack_vector() {}
+#[allow(dead_code)]
+fn pack_matrix() {}
+#[allow(dead_code)]
+fn unpack() {}
+#[allow(dead_code)]
+fn unpack_matrix() {}
+
 const STATES: usize = 1000;
 const TOLERANCE: f64 = 1e-12;
 

@@ -677,6 +677,15 @@ mod ball {
         tensor I = [[0.3, 0.01, -0.02], [0.01, 0.25, 0.03], [-0.02, 0.03, 0.1]] fixed in L;
         body L in L { mass m; at o + c; inertia I; }
     }
+
+    // The caller's own items named like the batched kernels' private helpers, beside
+    // `kernels!`: the helpers live in a module of their own, so this compiling is the test.
+    #[allow(dead_code)]
+    fn pack_joint_state() {}
+    #[allow(dead_code)]
+    fn unpack_lanes() {}
+    #[allow(dead_code)]
+    fn pack() {}
 }
 
 /// The closed form of a rigid body turning about a fixed point O: M_O = I_O α + ω × (I_O ω), with

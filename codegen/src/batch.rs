@@ -24,12 +24,13 @@ use quote::{format_ident, quote};
 pub fn batch(k: &Kernel<'_>) -> TokenStream {
     let kernel = Ident::new(&k.name, Span::call_site());
     let state = state_name(&k.name);
+    let lanes = lanes_module();
     let packed = k.inputs.iter().map(|i| {
         let f = Ident::new(&i.rust, Span::call_site());
         match i.kind {
-            InputKind::Vector(_) => quote!(pack_vector::<L, _>(chunk, |s| &s.#f)),
-            InputKind::Scalar(_) => quote!(pack::<L, _>(chunk, |s| s.#f)),
-            InputKind::Tensor(_) => quote!(pack_matrix::<L, _>(chunk, |s| &s.#f)),
+            InputKind::Vector(_) => quote!(#lanes::pack_vector::<L, _>(chunk, |s| &s.#f)),
+            InputKind::Scalar(_) => quote!(#lanes::pack::<L, _>(chunk, |s| s.#f)),
+            InputKind::Tensor(_) => quote!(#lanes::pack_matrix::<L, _>(chunk, |s| &s.#f)),
         }
     });
     let tail = k.inputs.iter().map(|i| {
@@ -51,7 +52,7 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
         quote!(::nalgebra::#output<#element>),
         quote! {
             for (chunk, o) in (&mut chunks).zip(&mut outs) {
-                #unpack(#kernel::<L>(#(#packed),*), o);
+                #lanes::#unpack(#kernel::<L>(#(#packed),*), o);
             }
             for (s, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
                 *o = #kernel(#(#tail),*);
@@ -106,9 +107,18 @@ fn batched(
     }
 }
 
-/// What every model's batched kernels share: the error for slices of different lengths, and
-/// packing into lanes and back.
-pub fn support() -> TokenStream {
+/// The module of the batched kernels' private helpers, `__dtilde_lanes`: a name of its own, so
+/// that a caller's items beside `kernels!` (a `fn pack` of its own, say) do not clash with them.
+fn lanes_module() -> Ident {
+    Ident::new("__dtilde_lanes", Span::call_site())
+}
+
+/// What every model's batched kernels share: the error for slices of different lengths (public,
+/// beside the kernels), and packing into lanes and back (in [`lanes_module`], with `extra`: a
+/// jointed model's `pack_joint_state`, from [`joint_state_lanes`]).
+pub fn support(extra: TokenStream) -> TokenStream {
+    let lanes = lanes_module();
+    let helpers = helpers();
     quote! {
         /// A batched kernel was given `states` and `out` of different lengths.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -127,10 +137,22 @@ pub fn support() -> TokenStream {
 
         impl ::core::error::Error for LengthMismatch {}
 
+        /// Packing states into lanes and back, for the batched kernels.
+        #[doc(hidden)]
+        mod #lanes {
+            #helpers
+            #extra
+        }
+    }
+}
+
+/// The helpers of [`lanes_module`] that every model's batched kernels share.
+fn helpers() -> TokenStream {
+    quote! {
         /// One scalar of each state of `chunk` (`L::LANES` of them), one a lane.
         #[inline(always)]
         #[allow(dead_code)]
-        fn pack<L: ::nalgebra::SimdValue, S>(
+        pub(super) fn pack<L: ::nalgebra::SimdValue, S>(
             chunk: &[S],
             get: impl Fn(&S) -> <L as ::nalgebra::SimdValue>::Element,
         ) -> L {
@@ -145,7 +167,7 @@ pub fn support() -> TokenStream {
         /// One vector of each state of `chunk`, one a lane of each component.
         #[inline(always)]
         #[allow(dead_code)]
-        fn pack_vector<L: ::nalgebra::SimdValue + ::nalgebra::Scalar, S>(
+        pub(super) fn pack_vector<L: ::nalgebra::SimdValue + ::nalgebra::Scalar, S>(
             chunk: &[S],
             get: impl Fn(&S) -> &::nalgebra::Vector3<<L as ::nalgebra::SimdValue>::Element>,
         ) -> ::nalgebra::Vector3<L>
@@ -162,7 +184,7 @@ pub fn support() -> TokenStream {
         /// The tensor fields of `L::LANES` states as one tensor over `L`.
         #[inline(always)]
         #[allow(dead_code)]
-        fn pack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar, S>(
+        pub(super) fn pack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar, S>(
             chunk: &[S],
             get: impl Fn(&S) -> &::nalgebra::Matrix3<<L as ::nalgebra::SimdValue>::Element>,
         ) -> ::nalgebra::Matrix3<L>
@@ -175,7 +197,7 @@ pub fn support() -> TokenStream {
         /// Lane `i` of the tensor `m` into `out[i]`.
         #[inline(always)]
         #[allow(dead_code)]
-        fn unpack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar>(
+        pub(super) fn unpack_matrix<L: ::nalgebra::SimdValue + ::nalgebra::Scalar>(
             m: ::nalgebra::Matrix3<L>,
             out: &mut [::nalgebra::Matrix3<<L as ::nalgebra::SimdValue>::Element>],
         ) where
@@ -189,7 +211,7 @@ pub fn support() -> TokenStream {
         /// Lane `i` of `v` into `out[i]`.
         #[inline(always)]
         #[allow(dead_code)]
-        fn unpack<L: ::nalgebra::SimdValue + ::nalgebra::Scalar>(
+        pub(super) fn unpack<L: ::nalgebra::SimdValue + ::nalgebra::Scalar>(
             v: ::nalgebra::Vector3<L>,
             out: &mut [::nalgebra::Vector3<<L as ::nalgebra::SimdValue>::Element>],
         ) where
@@ -202,7 +224,8 @@ pub fn support() -> TokenStream {
     }
 }
 
-/// A jointed model's state struct in lanes: `pack_joint_state`, which puts the fields of
+/// A jointed model's state struct in lanes, for [`support`]'s `extra`: `pack_joint_state`,
+/// which puts the fields of
 /// `L::LANES` states of `JointState<L::Element>` into one `JointState<L>`, each field packed as
 /// its shape asks (`fields`: each field's name and shape).
 pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
@@ -219,17 +242,19 @@ pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
         /// lane; the lanes past a shorter chunk hold its first state.
         #[inline(always)]
         #[allow(unused_variables)]
-        fn pack_joint_state<L>(chunk: &[JointState<<L as ::nalgebra::SimdValue>::Element>]) -> JointState<L>
+        pub(super) fn pack_joint_state<L>(
+            chunk: &[super::JointState<<L as ::nalgebra::SimdValue>::Element>],
+        ) -> super::JointState<L>
         where
             L: ::nalgebra::SimdValue + ::nalgebra::Scalar + Copy,
             <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar + Copy,
         {
-            JointState { #(#packed)* }
+            super::JointState { #(#packed)* }
         }
 
         /// Lane `i` of the vector or matrix `m` into `out[i]`.
         #[inline(always)]
-        fn unpack_lanes<L, const R: usize, const C: usize>(
+        pub(super) fn unpack_lanes<L, const R: usize, const C: usize>(
             m: ::nalgebra::SMatrix<L, R, C>,
             out: &mut [::nalgebra::SMatrix<<L as ::nalgebra::SimdValue>::Element, R, C>],
         ) where
@@ -247,6 +272,7 @@ pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
 /// `SMatrix<T, rows, cols>` (τ a vector of `DOF` rows, the mass matrix `DOF` × `DOF`).
 pub fn joint_batch(kernel: &Ident, rows: usize, cols: usize) -> TokenStream {
     let element = quote!(<L as ::nalgebra::SimdValue>::Element);
+    let lanes = lanes_module();
     batched(
         kernel,
         "",
@@ -261,13 +287,16 @@ pub fn joint_batch(kernel: &Ident, rows: usize, cols: usize) -> TokenStream {
         quote!(::nalgebra::SMatrix<#element, #rows, #cols>),
         quote! {
             for (chunk, o) in (&mut chunks).zip(&mut outs) {
-                unpack_lanes(#kernel::<L>(&pack_joint_state::<L>(chunk)), o);
+                #lanes::unpack_lanes(#kernel::<L>(&#lanes::pack_joint_state::<L>(chunk)), o);
             }
             // The tail in one more call on lanes, the lanes past it holding its first state
             // (`pack` splats it): no second, scalar, instance of the kernel.
             let rest = chunks.remainder();
             if !rest.is_empty() {
-                unpack_lanes(#kernel::<L>(&pack_joint_state::<L>(rest)), outs.into_remainder());
+                #lanes::unpack_lanes(
+                    #kernel::<L>(&#lanes::pack_joint_state::<L>(rest)),
+                    outs.into_remainder(),
+                );
             }
         },
     )

@@ -400,7 +400,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
             });
         }
     }
-    let batch_support = crate::batch::support();
+    let batch_support = crate::batch::support(quote!());
     Ok(quote! {
         #(#items)*
 

@@ -518,7 +518,7 @@ fn joint_kernels_of(
             .map(|(name, shape)| (format_ident!("{}", field_name(name)), *shape))
             .collect::<Vec<_>>(),
     );
-    let support = crate::batch::support();
+    let support = crate::batch::support(lanes);
     let fields: Vec<TokenStream> = inputs
         .iter()
         .map(|(name, shape)| {
@@ -570,7 +570,6 @@ fn joint_kernels_of(
         }
         #from
         #support
-        #lanes
         #(#functions)*
     })
 }
