@@ -71,10 +71,33 @@ fn to_f64(q: &Q) -> f64 {
     *q.numer() as f64 / *q.denom() as f64
 }
 
-/// The rotation of roll, pitch, yaw (URDF: R = Rz(y) Ry(p) Rx(r)), as rationals within 2⁻⁶².
+/// The sine and cosine of an rpy angle, exactly 0 and ±1 at a whole number of quarter turns.
+///
+/// An angle within 8 ε of k π/2 (relative to the larger of |k π/2| and 1) is that quarter turn:
+/// the text `1.5707963267948966`, which URDF files write for π/2, is the double nearest π/2, and
+/// its library cosine, 6.1e-17, is the rounding of π/2 to a double, not a tilt of the frame.
+/// Taken as such it would be a coefficient of its own in every product through the joint, where
+/// the quarter turn has a zero. `1.5708`, a tilt of 3.7e-6 from π/2 as written, is not snapped.
+fn rpy_sin_cos(a: f64) -> (f64, f64) {
+    use std::f64::consts::FRAC_PI_2;
+    let k = (a / FRAC_PI_2).round();
+    let quarter = k * FRAC_PI_2;
+    if k.abs() <= 1024.0 && (a - quarter).abs() <= 8.0 * f64::EPSILON * quarter.abs().max(1.0) {
+        match (k as i64).rem_euclid(4) {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        }
+    } else {
+        a.sin_cos()
+    }
+}
+
+/// The rotation of roll, pitch, yaw (URDF: R = Rz(y) Ry(p) Rx(r)), as rationals within 2⁻⁶²; a
+/// whole number of quarter turns in an angle is exact (`rpy_sin_cos`).
 pub fn rpy_matrix(rpy: &[Q; 3]) -> [[Q; 3]; 3] {
-    let [r, p, y] = rpy.map(|a| to_f64(&a));
-    let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());
+    let [(sr, cr), (sp, cp), (sy, cy)] = rpy.map(|a| rpy_sin_cos(to_f64(&a)));
     let m = [
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -563,4 +586,39 @@ pub fn project(values: &Values<f64>, axis: Letter, form: &VPoly) -> f64 {
     let v = assignment.eval(form);
     let a = nalgebra::Vector3::from(values.vectors[&axis]);
     a.dot(&v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    #[test]
+    fn quarter_turns_are_exact_and_other_angles_the_library_s() {
+        assert_eq!(rpy_sin_cos(FRAC_PI_2), (1.0, 0.0));
+        assert_eq!(rpy_sin_cos(-FRAC_PI_2), (-1.0, 0.0));
+        assert_eq!(rpy_sin_cos(PI), (0.0, -1.0));
+        assert_eq!(rpy_sin_cos(-PI), (0.0, -1.0));
+        assert_eq!(rpy_sin_cos(3.0 * FRAC_PI_2), (-1.0, 0.0));
+        assert_eq!(rpy_sin_cos(0.0), (0.0, 1.0));
+        // π/2 written to 16 digits, two ulps from the nearest double.
+        assert_eq!(
+            rpy_sin_cos("1.570796326794897".parse().unwrap()),
+            (1.0, 0.0)
+        );
+        // A tilt written as such, and any other angle, are the library's.
+        for a in [1.5708, 1.5707963, 0.3, -2.0, 1e-9, 100.0] {
+            assert_eq!(rpy_sin_cos(a), a.sin_cos(), "{a}");
+        }
+    }
+
+    #[test]
+    fn a_quarter_turn_about_x_is_the_exact_matrix() {
+        let q = |x: i64| Q::from_integer(x.into());
+        let m = rpy_matrix(&[to_q(FRAC_PI_2), Q::zero(), Q::zero()]);
+        assert_eq!(
+            m,
+            [[q(1), q(0), q(0)], [q(0), q(0), q(-1)], [q(0), q(1), q(0)]]
+        );
+    }
 }
