@@ -593,6 +593,8 @@ mod tests {
     use super::*;
     use std::f64::consts::{FRAC_PI_2, PI};
 
+    // 1.5708 and 1.5707963 are the point: angles near π/2 as written, not π/2.
+    #[allow(clippy::approx_constant)]
     #[test]
     fn quarter_turns_are_exact_and_other_angles_the_library_s() {
         assert_eq!(rpy_sin_cos(FRAC_PI_2), (1.0, 0.0));
