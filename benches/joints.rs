@@ -5,13 +5,16 @@
 //!
 //! Criterion measures `tau_general`, the hand RNEA, `mass_matrix` and `bias_general`; the summary
 //! at the end is computed here from the medians of `ROUNDS` alternating passes of the batch (tau
-//! generated, hand, mass matrix, bias, tau generated, ...), so that a change in the machine's load
-//! affects every side alike. It also prints the op counts of the three generated kernels
+//! generated, hand, mass matrix, bias, in a plain loop and then one state at a time, each state
+//! through `black_box`; then the batched passes), so that a change in the machine's load affects
+//! every side alike. One at a time is what a controller does, one state per tick, and the
+//! comparison that counts: in a plain loop the compiler may evaluate four states at once in the
+//! vector registers, a batch of its own. It also prints the op counts of the three generated kernels
 //! (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF) and of
 //! the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
 //! kernels' batched forms on `WideF64x4`, through the batch API on `&[JointState<f64>]` and on
-//! states already in lanes, each per state against the single-state kernel (checked to agree
-//! with it first; the lanes' sines and cosines are wide's, so to 1e-13, not bit for bit).
+//! states already in lanes, each per state against the single-state kernel (checked first to
+//! equal it bit for bit).
 //!
 //! The scaling of the derivation with the chain's length is `examples/joint_scaling.rs`.
 
@@ -92,27 +95,69 @@ fn median_ns(mut t: Vec<Duration>) -> f64 {
     t[t.len() / 2].as_nanos() as f64 / BATCH as f64
 }
 
+#[inline(never)]
 fn pass_tau(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::tau_general(s).into();
     }
 }
 
+#[inline(never)]
 fn pass_hand(h: &HandChain, s: &[S], out: &mut [[f64; N]]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         h.tau(&s.q, &s.qd, &s.qdd, o);
     }
 }
 
+#[inline(never)]
 fn pass_bias(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::bias_general(s).into();
     }
 }
 
+#[inline(never)]
 fn pass_mass(s: &[arm7::JointState<f64>], out: &mut [nalgebra::SMatrix<f64, N, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::mass_matrix(s);
+    }
+}
+
+/// Each pass is a function of its own (`#[inline(never)]`), so that the bench's layout does not
+/// decide how the compiler treats a kernel; inside a pass the kernel is inlined or not as the
+/// compiler chooses, as in a caller's loop.
+///
+/// The passes above one state at a time: each state goes through `black_box`, so that the
+/// compiler cannot evaluate several states at once in the vector registers, as it does with a
+/// plain loop over a kernel without calls (gathering four states' inputs into the lanes of one
+/// register; the disassembly of `pass_tau` shows `vgatherqpd` and `vscatterqpd`). A controller
+/// that evaluates one state per tick gets this.
+#[inline(never)]
+fn pass_tau_one(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::tau_general(black_box(s)).into();
+    }
+}
+
+#[inline(never)]
+fn pass_hand_one(h: &HandChain, s: &[S], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        let s = black_box(s);
+        h.tau(&s.q, &s.qd, &s.qdd, o);
+    }
+}
+
+#[inline(never)]
+fn pass_bias_one(s: &[arm7::JointState<f64>], out: &mut [[f64; N]]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::bias_general(black_box(s)).into();
+    }
+}
+
+#[inline(never)]
+fn pass_mass_one(s: &[arm7::JointState<f64>], out: &mut [nalgebra::SMatrix<f64, N, N>]) {
+    for (s, o) in s.iter().zip(out.iter_mut()) {
+        *o = arm7::mass_matrix(black_box(s));
     }
 }
 
@@ -140,18 +185,21 @@ fn packed(states: &[S]) -> Vec<Lanes> {
         .collect()
 }
 
+#[inline(never)]
 fn pass_tau_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::tau_general(s);
     }
 }
 
+#[inline(never)]
 fn pass_bias_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::bias_general(s);
     }
 }
 
+#[inline(never)]
 fn pass_mass_lanes(s: &[Lanes], out: &mut [nalgebra::SMatrix<WideF64x4, N, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::mass_matrix(s);
@@ -229,7 +277,8 @@ fn joints(c: &mut Criterion) {
     );
 
     // The batched kernels on `&[JointState<f64>]`, and the kernels on states already in lanes,
-    // against the scalar kernels (their lanes' sines and cosines are wide's, so not bit for bit).
+    // against the scalar kernels: bit for bit (their sines and cosines are one function of the
+    // scalar, `emit/trig.rs`).
     let lanes = packed(&states);
     let mut tau_b = vec![Tau::zeros(); BATCH];
     let mut bias_b = vec![Tau::zeros(); BATCH];
@@ -263,7 +312,7 @@ fn joints(c: &mut Criterion) {
     println!(
         "batched (WideF64x4) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
     );
-    assert!(worst_batch <= 1e-13, "batched and scalar kernels disagree");
+    assert!(worst_batch == 0.0, "batched and scalar kernels differ");
 
     let mut g = c.benchmark_group("arm7_planar");
     g.throughput(criterion::Throughput::Elements(BATCH as u64));
@@ -287,23 +336,25 @@ fn joints(c: &mut Criterion) {
     });
     g.finish();
 
-    let (mut t_gen, mut t_hand, mut t_mass, mut t_bias) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // tau generated, hand, mass matrix, bias: in a loop, then one state at a time.
+    let mut single: [Vec<Duration>; 8] = [(); 8].map(|_| Vec::new());
     // Batched on `&[JointState<f64>]` and on lanes: tau_general, bias_general, mass_matrix.
     let (mut tb, mut tl) = ([(); 3].map(|_| Vec::new()), [(); 3].map(|_| Vec::new()));
     for round in 0..ROUNDS {
-        let t = Instant::now();
-        pass_tau(black_box(&js), &mut gen);
-        t_gen.push(t.elapsed());
-        let t = Instant::now();
-        pass_hand(&hand, black_box(&states), &mut by_hand);
-        t_hand.push(t.elapsed());
-        let t = Instant::now();
-        pass_mass(black_box(&js), &mut mass);
-        t_mass.push(t.elapsed());
-        let t = Instant::now();
-        pass_bias(black_box(&js), &mut bias);
-        t_bias.push(t.elapsed());
+        for (k, t_k) in single.iter_mut().enumerate() {
+            let t = Instant::now();
+            match k {
+                0 => pass_tau(black_box(&js), &mut gen),
+                1 => pass_hand(&hand, black_box(&states), &mut by_hand),
+                2 => pass_mass(black_box(&js), &mut mass),
+                3 => pass_bias(black_box(&js), &mut bias),
+                4 => pass_tau_one(black_box(&js), &mut gen),
+                5 => pass_hand_one(&hand, black_box(&states), &mut by_hand),
+                6 => pass_mass_one(black_box(&js), &mut mass),
+                _ => pass_bias_one(black_box(&js), &mut bias),
+            }
+            t_k.push(t.elapsed());
+        }
         // The batched passes, batch API and lanes alternately first from one round to the next.
         for k in 0..6 {
             let k = if round % 2 == 0 { k } else { (k + 3) % 6 };
@@ -329,37 +380,42 @@ fn joints(c: &mut Criterion) {
     }
     black_box((&tau_b, &bias_b, &mass_b, &tau_l, &bias_l, &mass_l));
     black_box((&gen, &by_hand, &mass, &bias));
-    let (g_ns, h_ns, m_ns, b_ns) = (
-        median_ns(t_gen),
-        median_ns(t_hand),
-        median_ns(t_mass),
-        median_ns(t_bias),
-    );
-    println!("\nmedian ns per call over {ROUNDS} alternating passes of {BATCH} random states, f64");
-    println!("  tau_general (generated) {g_ns:>10.1}");
-    println!("  hand RNEA tau           {h_ns:>10.1}");
-    println!("  generated / hand        {:>10.2}", g_ns / h_ns);
-    println!("  mass_matrix             {m_ns:>10.1}");
-    println!("  bias_general            {b_ns:>10.1}");
+    let [g_ns, h_ns, m_ns, b_ns, g1, h1, m1, b1] = single.map(median_ns);
     println!(
-        "\nbatched, median ns per state over the same passes; the ratios: per-state throughput against the single-state kernel"
+        "\nmedian ns per call over {ROUNDS} alternating passes of {BATCH} random states, f64,"
     );
-    println!("  kernel          single    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)");
+    println!("in a plain loop and one state at a time (each state through black_box)");
+    println!("                           loop   one at a time");
+    println!("  tau_general (generated) {g_ns:>7.1} {g1:>10.1}");
+    println!("  hand RNEA tau           {h_ns:>7.1} {h1:>10.1}");
+    println!(
+        "  generated / hand        {:>7.2} {:>10.2}",
+        g_ns / h_ns,
+        g1 / h1
+    );
+    println!("  mass_matrix             {m_ns:>7.1} {m1:>10.1}");
+    println!("  bias_general            {b_ns:>7.1} {b1:>10.1}");
+    println!(
+        "\nbatched, median ns per state over the same passes; the ratios: per-state throughput against the single-state kernel one at a time (and in the loop)"
+    );
+    println!("  kernel           one   loop    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)");
     let [tb, tl] = [tb, tl].map(|t| t.map(median_ns));
-    for (i, (name, single)) in [
-        ("tau_general", g_ns),
-        ("bias_general", b_ns),
-        ("mass_matrix", m_ns),
+    for (i, (name, one, looped)) in [
+        ("tau_general", g1, g_ns),
+        ("bias_general", b1, b_ns),
+        ("mass_matrix", m1, m_ns),
     ]
     .into_iter()
     .enumerate()
     {
         println!(
-            "  {name:<14} {single:>7.1}    {:>7.1} {:>5.2}x    {:>7.1} {:>5.2}x",
+            "  {name:<14} {one:>6.1} {looped:>6.1}    {:>7.1} {:>5.2}x ({:.2}x)          {:>7.1} {:>5.2}x ({:.2}x)",
             tb[i],
-            single / tb[i],
+            one / tb[i],
+            looped / tb[i],
             tl[i],
-            single / tl[i]
+            one / tl[i],
+            looped / tl[i]
         );
     }
     op_counts();

@@ -575,42 +575,24 @@ tests_of!(paper_floating, Paper);
 /// kernels each run on full chunks and one short chunk (of 1 and of 5 states).
 const BATCHED: usize = 21;
 
-/// The largest |lane − scalar| over every entry of every state, relative to the state's largest
-/// scalar entry (floored at 1), of the values of one kernel; infinite where a lane is not a
-/// number (an output left unwritten: the outputs start as NaN).
-fn lanes_against_scalar<const R: usize, const C: usize, T: nalgebra::RealField + Copy>(
-    lanes: &[nalgebra::SMatrix<T, R, C>],
-    scalar: &[nalgebra::SMatrix<T, R, C>],
-) -> T {
-    let mut worst = T::zero();
-    for (l, s) in lanes.iter().zip(scalar) {
-        if l.iter().any(|x| !x.is_finite()) {
-            return T::max_value().expect("a real type has a largest value");
-        }
-        let scale = s.amax().max(T::one());
-        worst = worst.max((l - s).amax() / scale);
-    }
-    worst
-}
-
-/// Every kernel of robot `$m` batched: on one f64 lane bit for bit the scalar kernel (the same
-/// function on the same scalar); on `WideF64x4` and, in f32, `WideF32x8`, each lane, those of
-/// the short last call too (21 states: a tail of 1 past four, of 5 past eight), within the
-/// rounding of the lane type's own sine and cosine (wide's polynomials, where the scalar kernel
-/// takes the library's); with `out` of another length, shorter or longer, `LengthMismatch` and
-/// nothing written.
+/// Every kernel of robot `$m` batched, bit for bit the scalar kernel: on one f64 lane (the same
+/// function on the same scalar), and on `WideF64x4` and, in f32, `WideF32x8`, each lane, those of
+/// the short last call too (21 states: a tail of 1 past four, of 5 past eight), the sines and
+/// cosines being the same operations on a lane as on the scalar (`emit/trig.rs`); outputs start
+/// as NaN, so one left unwritten fails; with `out` of another length, shorter or longer,
+/// `LengthMismatch` and nothing written.
 macro_rules! batched_of {
     ($name:ident, $m:ident, $ty:ident) => {
         #[test]
         fn $name() {
             use dtilde_generated::{WideF32x8, WideF64x4};
             let (_, states) = states::<$ty>(9, BATCHED);
-            let js: Vec<$m::JointState<f64>> = states.iter().map(|s| $m::state(&f64_state(s))).collect();
+            let js: Vec<$m::JointState<f64>> =
+                states.iter().map(|s| $m::state(&f64_state(s))).collect();
             let js32: Vec<$m::JointState<f32>> = states
                 .iter()
                 .map(|s| $m::state(&GState::of(s, |x| x as f32)))
                 .collect();
-            let (mut worst, mut worst32) = (0.0_f64, 0.0_f32);
             macro_rules! check_kernel {
                 ($kernel:ident, $batch:ident) => {{
                     let want: Vec<_> = js.iter().map($m::$kernel).collect();
@@ -619,16 +601,12 @@ macro_rules! batched_of {
                     assert_eq!(out, want, "{}: one lane", stringify!($kernel));
                     out.iter_mut().for_each(|o| o.fill(f64::NAN));
                     $m::$batch::<WideF64x4>(&js, &mut out).unwrap();
-                    let e = lanes_against_scalar(&out, &want);
-                    assert!(e <= 1e-13, "{}: WideF64x4 lanes off by {e:e}", stringify!($kernel));
-                    worst = worst.max(e);
+                    assert_eq!(out, want, "{}: WideF64x4 lanes", stringify!($kernel));
 
                     let want32: Vec<_> = js32.iter().map($m::$kernel).collect();
                     let mut out32: Vec<_> = want32.iter().map(|w| w.map(|_| f32::NAN)).collect();
                     $m::$batch::<WideF32x8>(&js32, &mut out32).unwrap();
-                    let e = lanes_against_scalar(&out32, &want32);
-                    assert!(e <= 1e-5, "{}: WideF32x8 lanes off by {e:e}", stringify!($kernel));
-                    worst32 = worst32.max(e);
+                    assert_eq!(out32, want32, "{}: WideF32x8 lanes", stringify!($kernel));
 
                     // `out` shorter and longer than `states`: an error, nothing written; no
                     // states, no outputs: nothing to do.
@@ -636,9 +614,15 @@ macro_rules! batched_of {
                         let mut wrong: Vec<_> = (0..len).map(|_| out[0].map(|_| 0.0)).collect();
                         assert_eq!(
                             $m::$batch::<WideF64x4>(&js, &mut wrong),
-                            Err($m::LengthMismatch { states: BATCHED, out: len })
+                            Err($m::LengthMismatch {
+                                states: BATCHED,
+                                out: len
+                            })
                         );
-                        assert!(wrong.iter().all(|w| w.iter().all(|x| *x == 0.0)), "nothing written");
+                        assert!(
+                            wrong.iter().all(|w| w.iter().all(|x| *x == 0.0)),
+                            "nothing written"
+                        );
                     }
                     assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
                 }};
@@ -650,10 +634,6 @@ macro_rules! batched_of {
             check_kernel!(bias_fixed, bias_fixed_batch);
             check_kernel!(bias_limited, bias_limited_batch);
             check_kernel!(mass_matrix, mass_matrix_batch);
-            println!(
-                "{}: batched against scalar, worst relative difference {worst:e} (WideF64x4), {worst32:e} (WideF32x8)",
-                stringify!($m)
-            );
         }
     };
 }
@@ -769,4 +749,85 @@ fn spherical_joint_batched_is_the_scalar_kernel_lane_by_lane() {
     let mut out32 = vec![nalgebra::SVector::<f32, 3>::repeat(f32::NAN); states.len()];
     ball::tau_general_batch::<WideF32x8>(&states32, &mut out32).unwrap();
     assert_eq!(out32, tau32);
+}
+
+/// The sine and cosine the jointed kernels take (`__dtilde_lanes::sin_cos`, wide's polynomial
+/// written over the kernel's scalar) against the library's f64 `sin` and `cos` (for f32 too, of
+/// the f32 angle): the largest error in units of ε |v|, v the library's value (ε of the type, and
+/// |v| taken as at least 2⁻¹⁰, since near a zero of the sine what a reduction leaves is an
+/// absolute error), over angles up to ±1000 rad, ±8192 and ±1e6 (f64 only: f32's reduction is
+/// exact to 8192, `emit/trig.rs`). Each lane of `WideF64x4` and `WideF32x8`, four and eight
+/// different angles at once, is the scalar's bit for bit; NaN and ±∞ give NaN.
+#[test]
+fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
+    use arm7::__dtilde_lanes::sin_cos;
+    use dtilde_generated::{WideF32x8, WideF64x4};
+    use nalgebra::SimdValue;
+    use rand::Rng;
+    let mut rng = StdRng::seed_from_u64(90);
+    let err =
+        |got: f64, want: f64, eps: f64| (got - want).abs() / (want.abs().max(2f64.powi(-10)) * eps);
+    let (eps64, eps32) = (f64::EPSILON, f32::EPSILON as f64);
+    for range in [1000.0, 8192.0, 1e6] {
+        let with_f32 = range <= 8192.0;
+        let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
+        for _ in 0..25_000 {
+            let x: [f64; 8] = std::array::from_fn(|_| rng.random_range(-range..range));
+            let x32 = x.map(|x| x as f32);
+            let lanes64 = sin_cos(WideF64x4::from([x[0], x[1], x[2], x[3]]));
+            let lanes32 = sin_cos(WideF32x8::from(x32));
+            for (i, &x) in x.iter().enumerate() {
+                let (s, c) = sin_cos(x);
+                worst64 = worst64
+                    .max(err(s, x.sin(), eps64))
+                    .max(err(c, x.cos(), eps64));
+                if i < 4 {
+                    let lane = (
+                        lanes64.0.extract(i).to_bits(),
+                        lanes64.1.extract(i).to_bits(),
+                    );
+                    assert_eq!(lane, (s.to_bits(), c.to_bits()), "lane {i} of {x}");
+                }
+                let (s, c) = sin_cos(x32[i]);
+                let lane = (
+                    lanes32.0.extract(i).to_bits(),
+                    lanes32.1.extract(i).to_bits(),
+                );
+                assert_eq!(lane, (s.to_bits(), c.to_bits()), "lane {i} of {}", x32[i]);
+                if with_f32 {
+                    let t = x32[i] as f64;
+                    worst32 = worst32.max(err(s as f64, t.sin(), eps32)).max(err(
+                        c as f64,
+                        t.cos(),
+                        eps32,
+                    ));
+                }
+            }
+        }
+        println!("|x| < {range}: worst f64 {worst64:.3} eps |v|, f32 {worst32:.3} eps |v|");
+        assert!(
+            worst64 <= 2.0 && worst32 <= 2.0,
+            "|x| < {range}: f64 {worst64}, f32 {worst32}"
+        );
+    }
+    for x in [
+        0.0,
+        -0.0,
+        1e-300,
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::PI,
+        -3.0 * std::f64::consts::FRAC_PI_4,
+    ] {
+        let (s, c) = sin_cos(x);
+        assert!(
+            err(s, x.sin(), eps64) <= 1.0 && err(c, x.cos(), eps64) <= 1.0,
+            "{x}: {s} {c}"
+        );
+    }
+    for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let (s, c) = sin_cos(x);
+        assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
+        let (s, c) = sin_cos(x as f32);
+        assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
+    }
 }

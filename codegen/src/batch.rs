@@ -8,11 +8,11 @@
 //!
 //! A jointed model's kernels read one `JointState` (SPEC section 9), so theirs pack that state
 //! (`joint_state_lanes`) and return an `SMatrix` (`joint_batch`): τ and the bias forces a vector
-//! of `DOF` rows, the mass matrix `DOF` × `DOF`. Their lanes take the sines and cosines of the
-//! joint angles by the lane type's own functions, so they agree with the scalar kernel to the
-//! rounding of those, not bit for bit, and their tail takes one more call on lanes, not the
-//! scalar kernel (a second instance of the f64 kernel changed how the compiler inlined the
-//! first into a caller's loop).
+//! of `DOF` rows, the mass matrix `DOF` × `DOF`. Their sines and cosines are one function of the
+//! kernel's scalar (`emit/trig.rs`), the same operations on a lane as on f64, so their lanes are
+//! the scalar kernel bit for bit too; their tail takes one more call on lanes, not the scalar
+//! kernel (a second instance of the f64 kernel changed how the compiler inlined the first into a
+//! caller's loop).
 
 use crate::kernel::{InputKind, Kernel};
 use crate::state::state_name;
@@ -109,7 +109,7 @@ fn batched(
 
 /// The module of the batched kernels' private helpers, `__dtilde_lanes`: a name of its own, so
 /// that a caller's items beside `kernels!` (a `fn pack` of its own, say) do not clash with them.
-fn lanes_module() -> Ident {
+pub(crate) fn lanes_module() -> Ident {
     Ident::new("__dtilde_lanes", Span::call_site())
 }
 
@@ -137,9 +137,10 @@ pub fn support(extra: TokenStream) -> TokenStream {
 
         impl ::core::error::Error for LengthMismatch {}
 
-        /// Packing states into lanes and back, for the batched kernels.
+        /// Packing states into lanes and back, for the batched kernels; a jointed model's
+        /// sines and cosines.
         #[doc(hidden)]
-        mod #lanes {
+        pub mod #lanes {
             #helpers
             #extra
         }
@@ -275,14 +276,11 @@ pub fn joint_batch(kernel: &Ident, rows: usize, cols: usize) -> TokenStream {
     let lanes = lanes_module();
     batched(
         kernel,
-        "",
+        ", bit for bit",
         ", ",
-        "Each lane does the scalar kernel's operations in the same order, but its sines and \
-         cosines are the lane type's own (for `WideF64x4` and `WideF32x8`, `wide`'s \
-         polynomials), so a lane agrees with the scalar kernel to their rounding, not bit for \
-         bit; with `L` the scalar itself, it is the scalar kernel. The states past the last \
-         multiple of `L::LANES` take one more call on lanes (its spare lanes repeat the first \
-         of them).",
+        "Each lane does the scalar kernel's operations in the same order, its sines and \
+         cosines too (`__dtilde_lanes::sin_cos`, one function of the scalar). The states past the last multiple of \
+         `L::LANES` take one more call on lanes (its spare lanes repeat the first of them).",
         quote!(JointState<#element>),
         quote!(::nalgebra::SMatrix<#element, #rows, #cols>),
         quote! {

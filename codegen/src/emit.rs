@@ -11,6 +11,7 @@ use quote::{format_ident, quote};
 use rustc_hash::FxHashMap;
 
 pub(crate) mod fused;
+pub(crate) mod trig;
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
@@ -92,11 +93,13 @@ pub(crate) fn arithmetic(op: &SOp, o: impl Fn(&SId) -> TokenStream) -> Option<To
         }
         SOp::Sin(a) => {
             let a = o(a);
-            quote!(::nalgebra::SimdComplexField::simd_sin(#a))
+            let lanes = crate::batch::lanes_module();
+            quote!(#lanes::sin_cos(#a).0)
         }
         SOp::Cos(a) => {
             let a = o(a);
-            quote!(::nalgebra::SimdComplexField::simd_cos(#a))
+            let lanes = crate::batch::lanes_module();
+            quote!(#lanes::sin_cos(#a).1)
         }
         _ => return None,
     })
@@ -117,6 +120,7 @@ pub(crate) fn statements(
     if fusion.fused > 0 {
         lets.push(fused::helper());
     }
+
     for (i, op) in p.ops.iter().enumerate() {
         if !live[i] || fusion.absorbed[i] {
             continue;

@@ -518,7 +518,8 @@ fn joint_kernels_of(
             .map(|(name, shape)| (format_ident!("{}", field_name(name)), *shape))
             .collect::<Vec<_>>(),
     );
-    let support = crate::batch::support(lanes);
+    let trig = crate::emit::trig::helper();
+    let support = crate::batch::support(quote!(#lanes #trig));
     let fields: Vec<TokenStream> = inputs
         .iter()
         .map(|(name, shape)| {

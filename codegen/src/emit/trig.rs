@@ -1,0 +1,125 @@
+//! The sines and cosines of a kernel's angles, by one function of the kernel's scalar `T`, so that
+//! a lane of simba's `WideF64x4` computes what the f64 kernel computes, bit for bit.
+//!
+//! `T::simd_sin` is the library's `sin` for f64 and `wide`'s polynomial for its lanes, so the two
+//! kernels differed in the last bits, and the library's sine and cosine were, at about 9 ns the
+//! pair one state at a time on this project's machine, a third of a jointed kernel's time.
+//! `sin_cos` here is the polynomial of `wide` (Agner Fog's vector class library, after Cephes):
+//! the angle reduced by a whole number of quarter turns k in three parts of π/2 (Cody and Waite),
+//! a polynomial of degree 13 for the sine and 14 for the cosine on [−π/4, π/4], and k mod 4
+//! choosing between them and their signs. Every step is an operation of `T` (rounding to an
+//! integer by adding and subtracting 1.5 · 2⁵², not a library `floor`, which is a call at the
+//! baseline target), so the f64 kernel and each lane do the same operations.
+//!
+//! Single precision (`f32`, `WideF32x8`) takes Cephes' `sinf` constants: π/2 in three parts that
+//! suit a 24-bit significand, and polynomials of degree 7 and 8. Only lanes of floats and f64 and
+//! f32 themselves take the polynomial: any other scalar, such as a dual number (whose rounding
+//! here would carry a derivative), takes its own `simd_sin_cos`.
+//!
+//! Accuracy: within 2 ε |v| of the library's value v up to ±1e6 rad in f64 and ±8192 in f32
+//! (1.0 to 1.4 and 1.0 measured: `tests/urdf_kernels.rs`, `the_kernels_sines_and_cosines_*`).
+//! The reduction is exact for |x| below about 2²⁹ (f64) and 2¹³ (f32), angles far beyond any
+//! joint's; NaN and ±∞ give NaN.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// The `sin_cos` function of a jointed model's kernels, in the module of the batched kernels'
+/// helpers (public there, hidden, so that a test can measure it against the library's).
+pub(crate) fn helper() -> TokenStream {
+    quote! {
+        /// The sine and cosine of `x`, by the same operations for f64 and for every lane.
+        #[inline(always)]
+        // The constants as the reference implementation writes them.
+        #[allow(dead_code, clippy::excessive_precision)]
+        pub fn sin_cos<T: ::nalgebra::SimdRealField + Copy>(x: T) -> (T, T) {
+            #[inline(always)]
+            fn c<T: ::nalgebra::SimdRealField + Copy>(v: f64) -> T {
+                ::nalgebra::convert::<f64, T>(v)
+            }
+            #[inline(always)]
+            fn fma<T: ::nalgebra::SimdRealField + Copy>(a: T, b: T, c: T) -> T {
+                if cfg!(target_feature = "fma") {
+                    ::nalgebra::SimdComplexField::simd_mul_add(a, b, c)
+                } else {
+                    a * b + c
+                }
+            }
+            use ::nalgebra::{SimdPartialOrd, SimdValue};
+            // Lanes of IEEE floats, or f64 or f32 itself: the polynomial. Any other scalar
+            // (dual numbers, whose rounding below would carry a derivative) takes its own.
+            let id = ::core::any::TypeId::of::<T>;
+            let floats = <T as SimdValue>::LANES > 1
+                || id() == ::core::any::TypeId::of::<f64>()
+                || id() == ::core::any::TypeId::of::<f32>();
+            if !floats {
+                return ::nalgebra::SimdComplexField::simd_sin_cos(x);
+            }
+            let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4;
+            // Rounding to the nearest integer, ties to even, for 0 <= v < 2^51 (2^22 in f32).
+            let magic: T = c(if single { 12582912.0 } else { 6755399441055744.0 });
+            let round = |v: T| (v + magic) - magic;
+            let xa = ::nalgebra::SimdComplexField::simd_abs(x);
+            let k = round(xa * c(::core::f64::consts::FRAC_2_PI));
+            let (p1, p2, p3) = if single {
+                (1.5703125, 4.837512969970703125e-4, 7.54978995489188216e-8)
+            } else {
+                (
+                    7.853981554508209228515625e-1 * 2.0,
+                    7.94662735614792836714e-9 * 2.0,
+                    3.06161699786838294307e-17 * 2.0,
+                )
+            };
+            let r = fma(-k, c(p3), fma(-k, c(p2), fma(-k, c(p1), xa)));
+            let r2 = r * r;
+            let (s, co) = if single {
+                let s = fma(fma(c(-1.9515295891e-4), r2, c(8.3321608736e-3)), r2, c(-1.6666654611e-1));
+                let co = fma(
+                    fma(c(2.443315711809948e-5), r2, c(-1.388731625493765e-3)),
+                    r2,
+                    c(4.166664568298827e-2),
+                );
+                (s, co)
+            } else {
+                let s = fma(
+                    fma(
+                        fma(
+                            fma(fma(c(1.58962301576546568060e-10), r2, c(-2.50507477628578072866e-8)), r2, c(2.75573136213857245213e-6)),
+                            r2,
+                            c(-1.98412698295895385996e-4),
+                        ),
+                        r2,
+                        c(8.33333333332211858878e-3),
+                    ),
+                    r2,
+                    c(-1.66666666666666307295e-1),
+                );
+                let co = fma(
+                    fma(
+                        fma(
+                            fma(fma(c(-1.13585365213876817300e-11), r2, c(2.08757008419747316778e-9)), r2, c(-2.75573141792967388112e-7)),
+                            r2,
+                            c(2.48015872888517045348e-5),
+                        ),
+                        r2,
+                        c(-1.38888888888730564116e-3),
+                    ),
+                    r2,
+                    c(4.16666666666665929218e-2),
+                );
+                (s, co)
+            };
+            let s = fma(r * r2, s, r);
+            let co = fma(r2 * r2, co, fma(-r2, c(0.5), c(1.0)));
+            // k mod 4: k - 4 floor(k / 4), the floor of a quarter of a whole number being the
+            // nearest integer to k / 4 - 3/8 (never a tie).
+            let q = fma(-round(fma(k, c(0.25), c(-0.375))), c(4.0), k);
+            let odd = q.simd_eq(c(1.0)) | q.simd_eq(c(3.0));
+            let sine = co.select(odd, s);
+            let cosine = s.select(odd, co);
+            let negative_sine = q.simd_ge(c(2.0)) ^ x.simd_lt(c(0.0));
+            let negative_cosine = q.simd_eq(c(1.0)) | q.simd_eq(c(2.0));
+            ((-sine).select(negative_sine, sine), (-cosine).select(negative_cosine, cosine))
+        }
+    }
+}
