@@ -211,9 +211,14 @@ fn worst_of<const C: usize>(
     got: &[nalgebra::SMatrix<f64, N, C>],
     want: impl Iterator<Item = nalgebra::SMatrix<f64, N, C>>,
 ) -> f64 {
-    got.iter()
-        .zip(want)
-        .fold(0.0, |w, (g, h)| w.max(rel_err(g.as_slice(), h.as_slice())))
+    // `f64::max` passes over a NaN: an output left unwritten or not a number is infinitely off.
+    got.iter().zip(want).fold(0.0, |w, (g, h)| {
+        if g.iter().any(|x| x.is_nan()) {
+            f64::INFINITY
+        } else {
+            w.max(rel_err(g.as_slice(), h.as_slice()))
+        }
+    })
 }
 
 /// The generated kernels' op counts, from the same URDF through the same pipeline as the macro.

@@ -755,9 +755,10 @@ fn spherical_joint_batched_is_the_scalar_kernel_lane_by_lane() {
 /// written over the kernel's scalar) against the library's f64 `sin` and `cos` (for f32 too, of
 /// the f32 angle): the largest error in units of ε |v|, v the library's value (ε of the type, and
 /// |v| taken as at least 2⁻¹⁰, since near a zero of the sine what a reduction leaves is an
-/// absolute error), over angles up to ±1000 rad, ±8192 and ±1e6 (f64 only: f32's reduction is
-/// exact to 8192, `emit/trig.rs`). Each lane of `WideF64x4` and `WideF32x8`, four and eight
-/// different angles at once, is the scalar's bit for bit; NaN and ±∞ give NaN.
+/// absolute error), over angles up to ±1000 rad, ±8192, ±1e6 and ±1e8 (f64 only past 8192,
+/// where f32's reduction stops being exact, `emit/trig.rs`). Each lane of `WideF64x4` and
+/// `WideF32x8`, four and eight different angles at once, is the scalar's bit for bit; the sine
+/// of −0 is −0; NaN, ±∞ and angles past the exact range (2²⁸ rad, 8192 in f32) give NaN.
 #[test]
 fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
     use arm7::__dtilde_lanes::sin_cos;
@@ -768,7 +769,7 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
     let err =
         |got: f64, want: f64, eps: f64| (got - want).abs() / (want.abs().max(2f64.powi(-10)) * eps);
     let (eps64, eps32) = (f64::EPSILON, f32::EPSILON as f64);
-    for range in [1000.0, 8192.0, 1e6] {
+    for range in [1000.0, 8192.0, 1e6, 1e8] {
         let with_f32 = range <= 8192.0;
         let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
         for _ in 0..25_000 {
@@ -824,10 +825,29 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
             "{x}: {s} {c}"
         );
     }
-    for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+    // The sign of zero: sin(-0) = -0, as the library's.
+    assert!(sin_cos(-0.0f64).0.is_sign_negative() && sin_cos(-0.0f32).0.is_sign_negative());
+    assert!(sin_cos(0.0f64).0.is_sign_positive() && sin_cos(0.0f32).0.is_sign_positive());
+    // Not a number, infinite, or past the range where the reduction is exact (2^28 rad in f64,
+    // 8192 in f32): NaN, on every lane too.
+    for x in [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        2.7e8,
+        -3e8,
+        1e20,
+        1e300,
+    ] {
         let (s, c) = sin_cos(x);
         assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
-        let (s, c) = sin_cos(x as f32);
+        let (s, c) = sin_cos(WideF64x4::from([0.5, x, 0.5, 0.5]));
+        assert!(s.extract(1).is_nan() && c.extract(1).is_nan() && s.extract(0) == 0.5f64.sin());
+    }
+    for x in [f32::NAN, f32::INFINITY, 8193.0, -9000.0, 1e7, 1e30] {
+        let (s, c) = sin_cos(x);
         assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
     }
+    let (s, c) = sin_cos(8191.5f32);
+    assert!(s.is_finite() && c.is_finite(), "8191.5: {s} {c}");
 }

@@ -12,14 +12,21 @@
 //! baseline target), so the f64 kernel and each lane do the same operations.
 //!
 //! Single precision (`f32`, `WideF32x8`) takes Cephes' `sinf` constants: π/2 in three parts that
-//! suit a 24-bit significand, and polynomials of degree 7 and 8. Only lanes of floats and f64 and
-//! f32 themselves take the polynomial: any other scalar, such as a dual number (whose rounding
-//! here would carry a derivative), takes its own `simd_sin_cos`.
+//! suit a 24-bit significand, and polynomials of degree 7 and 8. The polynomials are wide's
+//! coefficients, evaluated by Horner's rule (wide uses Estrin's). Only lanes of floats and f64
+//! and f32 themselves take the polynomial: any other scalar, such as a dual number (whose
+//! rounding here would carry a derivative), takes its own `simd_sin_cos`.
 //!
-//! Accuracy: within 2 ε |v| of the library's value v up to ±1e6 rad in f64 and ±8192 in f32
-//! (1.0 to 1.4 and 1.0 measured: `tests/urdf_kernels.rs`, `the_kernels_sines_and_cosines_*`).
-//! The reduction is exact for |x| below about 2²⁹ (f64) and 2¹³ (f32), angles far beyond any
-//! joint's; NaN and ±∞ give NaN.
+//! Accuracy: within 2 ε |v| of the library's value v up to ±1e8 rad in f64 and ±8192 in f32
+//! (1.0 to 1.41 and 1.03 to 1.04 measured: `tests/urdf_kernels.rs`,
+//! `the_kernels_sines_and_cosines_*`). The reduction is exact while k times each part of π/2 is,
+//! for |x| up to 2²⁸ rad (f64) and 2¹³ = 8192 rad (f32, about 1300 turns); past that, and for NaN
+//! and ±∞, the sine and cosine are NaN, not a wrong value (the library's are right at any angle:
+//! a continuous joint in f32 that turns further must be wrapped by its caller).
+//!
+//! "Lanes of floats" is taken as every SIMD type (`LANES > 1`): simba's are lanes of f32 or f64.
+//! The sine and the cosine of an angle are two calls of `sin_cos`, which the compiler merges in
+//! an optimised build.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -27,6 +34,7 @@ use quote::quote;
 /// The `sin_cos` function of a jointed model's kernels, in the module of the batched kernels'
 /// helpers (public there, hidden, so that a test can measure it against the library's).
 pub(crate) fn helper() -> TokenStream {
+    let mul_add = super::fused::helper();
     quote! {
         /// The sine and cosine of `x`, by the same operations for f64 and for every lane.
         #[inline(always)]
@@ -37,14 +45,8 @@ pub(crate) fn helper() -> TokenStream {
             fn c<T: ::nalgebra::SimdRealField + Copy>(v: f64) -> T {
                 ::nalgebra::convert::<f64, T>(v)
             }
-            #[inline(always)]
-            fn fma<T: ::nalgebra::SimdRealField + Copy>(a: T, b: T, c: T) -> T {
-                if cfg!(target_feature = "fma") {
-                    ::nalgebra::SimdComplexField::simd_mul_add(a, b, c)
-                } else {
-                    a * b + c
-                }
-            }
+            // The kernels' own `mul_add`: fused where the target has FMA, as theirs are.
+            #mul_add
             use ::nalgebra::{SimdPartialOrd, SimdValue};
             // Lanes of IEEE floats, or f64 or f32 itself: the polynomial. Any other scalar
             // (dual numbers, whose rounding below would carry a derivative) takes its own.
@@ -70,21 +72,21 @@ pub(crate) fn helper() -> TokenStream {
                     3.06161699786838294307e-17 * 2.0,
                 )
             };
-            let r = fma(-k, c(p3), fma(-k, c(p2), fma(-k, c(p1), xa)));
+            let r = mul_add(-k, c(p3), mul_add(-k, c(p2), mul_add(-k, c(p1), xa)));
             let r2 = r * r;
             let (s, co) = if single {
-                let s = fma(fma(c(-1.9515295891e-4), r2, c(8.3321608736e-3)), r2, c(-1.6666654611e-1));
-                let co = fma(
-                    fma(c(2.443315711809948e-5), r2, c(-1.388731625493765e-3)),
+                let s = mul_add(mul_add(c(-1.9515295891e-4), r2, c(8.3321608736e-3)), r2, c(-1.6666654611e-1));
+                let co = mul_add(
+                    mul_add(c(2.443315711809948e-5), r2, c(-1.388731625493765e-3)),
                     r2,
                     c(4.166664568298827e-2),
                 );
                 (s, co)
             } else {
-                let s = fma(
-                    fma(
-                        fma(
-                            fma(fma(c(1.58962301576546568060e-10), r2, c(-2.50507477628578072866e-8)), r2, c(2.75573136213857245213e-6)),
+                let s = mul_add(
+                    mul_add(
+                        mul_add(
+                            mul_add(mul_add(c(1.58962301576546568060e-10), r2, c(-2.50507477628578072866e-8)), r2, c(2.75573136213857245213e-6)),
                             r2,
                             c(-1.98412698295895385996e-4),
                         ),
@@ -94,10 +96,10 @@ pub(crate) fn helper() -> TokenStream {
                     r2,
                     c(-1.66666666666666307295e-1),
                 );
-                let co = fma(
-                    fma(
-                        fma(
-                            fma(fma(c(-1.13585365213876817300e-11), r2, c(2.08757008419747316778e-9)), r2, c(-2.75573141792967388112e-7)),
+                let co = mul_add(
+                    mul_add(
+                        mul_add(
+                            mul_add(mul_add(c(-1.13585365213876817300e-11), r2, c(2.08757008419747316778e-9)), r2, c(-2.75573141792967388112e-7)),
                             r2,
                             c(2.48015872888517045348e-5),
                         ),
@@ -109,17 +111,25 @@ pub(crate) fn helper() -> TokenStream {
                 );
                 (s, co)
             };
-            let s = fma(r * r2, s, r);
-            let co = fma(r2 * r2, co, fma(-r2, c(0.5), c(1.0)));
+            let s = mul_add(r * r2, s, r);
+            let co = mul_add(r2 * r2, co, mul_add(-r2, c(0.5), c(1.0)));
             // k mod 4: k - 4 floor(k / 4), the floor of a quarter of a whole number being the
             // nearest integer to k / 4 - 3/8 (never a tie).
-            let q = fma(-round(fma(k, c(0.25), c(-0.375))), c(4.0), k);
+            let q = mul_add(-round(mul_add(k, c(0.25), c(-0.375))), c(4.0), k);
             let odd = q.simd_eq(c(1.0)) | q.simd_eq(c(3.0));
             let sine = co.select(odd, s);
             let cosine = s.select(odd, co);
-            let negative_sine = q.simd_ge(c(2.0)) ^ x.simd_lt(c(0.0));
+            // x's sign bit, so that the sine of -0 is -0.
+            let negative = c::<T>(1.0).simd_copysign(x).simd_lt(c(0.0));
+            let negative_sine = q.simd_ge(c(2.0)) ^ negative;
             let negative_cosine = q.simd_eq(c(1.0)) | q.simd_eq(c(2.0));
-            ((-sine).select(negative_sine, sine), (-cosine).select(negative_cosine, cosine))
+            // Past the range where the reduction is exact, no value rather than a wrong one.
+            let beyond = xa.simd_gt(c(if single { 8192.0 } else { 268435456.0 }));
+            let nan: T = c(f64::NAN);
+            (
+                nan.select(beyond, (-sine).select(negative_sine, sine)),
+                nan.select(beyond, (-cosine).select(negative_cosine, cosine)),
+            )
         }
     }
 }
