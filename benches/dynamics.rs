@@ -38,8 +38,8 @@ const TOLERANCE: f64 = 1e-12;
 /// item's through the `Fn::call` shim), into which the kernel is inlined, and the inliner may
 /// leave that out of line, on one side and not the other; a statically called
 /// `#[inline(always)]` method is inlined wherever it is called, and the kernels and hand forms
-/// inside it are `#[inline(always)]` too. The disassembly of every pass holds no call (README,
-/// "Both sides inlined").
+/// inside it are `#[inline(always)]` too. The disassembly of every pass holds no call
+/// (`docs/performance-history.md`, "Both sides inlined").
 trait Side: Copy {
     fn eval(self, s: &S) -> V;
 }

@@ -46,8 +46,8 @@ const HOT_BYTES: usize = 16 * 1024;
 /// method is inlined wherever it is called, and so, inside it, is each kernel and hand form, all
 /// `#[inline(always)]` themselves (the kernels up to codegen's `ALWAYS_INLINE_OPS`, which every
 /// kernel here is below). The lanes side is a closure over `State::eval`, which is `#[inline]`;
-/// what shows that every pass, its too, is free of calls is the disassembly (README,
-/// "Both sides inlined").
+/// what shows that every pass, its too, is free of calls is the disassembly
+/// (`docs/performance-history.md`, "Both sides inlined").
 trait Side<const N: usize>: Copy {
     fn eval(self, a: &[V; N]) -> V;
 }

@@ -1,4 +1,4 @@
-//! The cost of deriving the paper's equations, for the figures of README's "Deriving".
+//! The cost of deriving the paper's equations, for the figures of "Deriving" in `docs/performance-history.md`.
 //!
 //! ```text
 //! cargo run --release --example derive_timing            # fastest CPU time of each job

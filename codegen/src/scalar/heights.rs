@@ -18,7 +18,7 @@
 //!
 //! Each addition is written as soon as both its operands are, in the program's order, as the
 //! chain's partial sums were. Written where the tree's root stood, a tree's additions kept all
-//! its leaves live until then, and measured slower (the README's Performance section). A
+//! its leaves live until then, and measured slower (`docs/performance-history.md`). A
 //! product that one sum reads is written just before the addition that takes it, so that it is
 //! not live before; whether it fuses into that addition is [`crate::emit::fused`]'s to decide.
 //!
