@@ -6,7 +6,9 @@
 //!
 //! Criterion measures each; the summary table at the end is computed here from the medians of
 //! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
-//! a change in the load of the machine affects both sides alike (as `kernels.rs` does).
+//! a change in the load of the machine affects both sides alike (as `kernels.rs` does). The same
+//! rounds time the kernel on the states already in `WideF64x4` lanes (checked first to be the
+//! kernel on each state bit for bit), per state against the kernel one state at a time.
 
 #[path = "support/count.rs"]
 mod count;
@@ -16,6 +18,7 @@ mod hand_dynamics;
 use count::{Counted, Ops};
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_generated as k;
+use dtilde_generated::WideF64x4;
 use hand_dynamics::State;
 use nalgebra::{Matrix3, Vector3};
 use rand::rngs::StdRng;
@@ -24,6 +27,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 type V = Vector3<f64>;
+type W = Vector3<WideF64x4>;
 type S = State<f64>;
 
 /// States per batch: a state of every input is about 1 KB, so that the batch stays in L2.
@@ -46,12 +50,19 @@ trait Side: Copy {
 
 /// One kernel of `dtilde-generated` (called positionally with the state's fields) and its
 /// hand-written form, on f64 and on the counting scalar.
-struct Case<G, H> {
+struct Case<G, H, L> {
     equation: &'static str,
     mode: &'static str,
     generated: G,
     hand: H,
+    /// The generated kernel on four states in `WideF64x4` lanes.
+    lanes: L,
     counted: fn(&State<Counted>) -> Vector3<Counted>,
+}
+
+/// The generated kernel on states in lanes, inlined into its pass as the sides are.
+trait LaneSide: Copy {
+    fn eval(self, s: &State<WideF64x4>) -> W;
 }
 
 /// A kernel's case: the kernel called with the state's fields in its order, the hand-written
@@ -82,6 +93,17 @@ macro_rules! case {
                     }
                 }
                 Hand
+            },
+            lanes: {
+                #[derive(Clone, Copy)]
+                struct Lanes;
+                impl LaneSide for Lanes {
+                    #[inline(always)]
+                    fn eval(self, s: &State<WideF64x4>) -> W {
+                        k::$name($(s.$field$([$i])?),*)
+                    }
+                }
+                Lanes
             },
             counted: hand_dynamics::$name::<Counted>,
         }
@@ -127,6 +149,14 @@ fn pass(f: impl Side, states: &[S], out: &mut [V]) {
     }
 }
 
+/// One pass of `f` over states already in lanes, four a state.
+#[inline(never)]
+fn pass_lanes(f: impl LaneSide, states: &[State<WideF64x4>], out: &mut [W]) {
+    for (s, o) in states.iter().zip(out.iter_mut()) {
+        *o = f.eval(s);
+    }
+}
+
 /// One pass of `f` over the batch, one state at a time: each state goes through `black_box`, so
 /// that the compiler cannot evaluate several states at once in the lanes of a vector register
 /// (which it does in `pass`'s loop for some kernels, or their hand forms).
@@ -157,16 +187,19 @@ struct Row {
     /// The same, one state at a time (`pass_one`).
     generated_one: f64,
     hand_one: f64,
+    /// The generated kernel on states in lanes, per state.
+    lanes: f64,
     /// The largest relative difference between the two sides over the batch.
     worst: f64,
     kernel_ops: Ops,
     hand_ops: Ops,
 }
 
-fn compare<G, H>(c: &mut Criterion, case: Case<G, H>, states: &[S]) -> Row
+fn compare<G, H, L>(c: &mut Criterion, case: Case<G, H, L>, states: &[S]) -> Row
 where
     G: Side,
     H: Side,
+    L: LaneSide,
 {
     let name = format!("{}_{}", case.equation, case.mode);
     let kernel = k::KERNELS
@@ -199,6 +232,21 @@ where
         "{name}: the generated kernel and the hand-written Newton-Euler form differ by {worst:e} \
          (relative) on the random states, more than {TOLERANCE:e}"
     );
+    // On lanes, bit for bit the kernel on each state.
+    let packed: Vec<State<WideF64x4>> = states
+        .chunks_exact(4)
+        .map(|c| State::lanes([&c[0], &c[1], &c[2], &c[3]]))
+        .collect();
+    let mut lane_out = vec![W::zeros(); packed.len()];
+    pass_lanes(case.lanes, &packed, &mut lane_out);
+    for (i, s) in states.iter().enumerate() {
+        let lane = lane_out[i / 4].map(|x| x.0.to_array()[i % 4]);
+        assert!(
+            lane == case.generated.eval(s),
+            "{name}: lane {} of the kernel on lanes is not the kernel on state {i}",
+            i % 4
+        );
+    }
     let (counted, hand_ops) = count::count(|| (case.counted)(&states[0].map(Counted)));
     assert!(
         counted.map(|x| x.0) == case.hand.eval(&states[0]),
@@ -215,7 +263,7 @@ where
     });
     g.finish();
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
-    let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
+    let (mut gen_one, mut hand_one, mut lanes) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         gen.push(elapsed(|| {
             pass(case.generated, black_box(states), &mut out)
@@ -225,8 +273,12 @@ where
             pass_one(case.generated, black_box(states), &mut out)
         }));
         hand_one.push(elapsed(|| pass_one(case.hand, black_box(states), &mut out)));
+        lanes.push(elapsed(|| {
+            pass_lanes(case.lanes, black_box(&packed), &mut lane_out)
+        }));
     }
     black_box(&out);
+    black_box(&lane_out);
     let o = kernel.ops;
     Row {
         name,
@@ -234,6 +286,7 @@ where
         hand: median_ns(hand),
         generated_one: median_ns(gen_one),
         hand_one: median_ns(hand_one),
+        lanes: median_ns(lanes),
         worst,
         kernel_ops: Ops {
             mul: o.mul,
@@ -328,7 +381,11 @@ fn dynamics(c: &mut Criterion) {
         "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10}",
+        "lanes: the kernel on states already in WideF64x4 lanes, ns per state, and its per-state \
+         throughput against the kernel one state at a time"
+    );
+    println!(
+        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7}",
         "kernel",
         "generated",
         "hand",
@@ -338,11 +395,13 @@ fn dynamics(c: &mut Criterion) {
         "ratio",
         "kernel ops",
         "hand ops",
-        "worst"
+        "worst",
+        "lanes",
+        "ratio"
     );
     for r in &rows {
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e}",
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x",
             r.name,
             r.generated,
             r.hand,
@@ -352,7 +411,9 @@ fn dynamics(c: &mut Criterion) {
             r.generated_one / r.hand_one,
             r.kernel_ops.to_string(),
             r.hand_ops.to_string(),
-            r.worst
+            r.worst,
+            r.lanes,
+            r.generated_one / r.lanes
         );
     }
 }
