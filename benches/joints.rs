@@ -9,9 +9,9 @@
 //! through `black_box`; then the batched passes), so that a change in the machine's load affects
 //! every side alike. One at a time is what a controller does, one state per tick, and the
 //! comparison that counts: in a plain loop the compiler may evaluate four states at once in the
-//! vector registers, a batch of its own. It also prints the op counts of the three generated kernels
-//! (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF) and of
-//! the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
+//! vector registers, a batch of its own. It also prints the op counts of the three generated
+//! kernels (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF)
+//! and of the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
 //! kernels' batched forms on `WideF64x4`, through the batch API on `&[JointState<f64>]` and on
 //! states already in lanes, each per state against the single-state kernel (checked first to
 //! equal it bit for bit).

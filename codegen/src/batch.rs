@@ -226,9 +226,9 @@ fn helpers() -> TokenStream {
 }
 
 /// A jointed model's state struct in lanes, for [`support`]'s `extra`: `pack_joint_state`,
-/// which puts the fields of
-/// `L::LANES` states of `JointState<L::Element>` into one `JointState<L>`, each field packed as
-/// its shape asks (`fields`: each field's name and shape).
+/// which puts the fields of `L::LANES` states of `JointState<L::Element>` into one
+/// `JointState<L>`, each field packed as its shape asks (`fields`: each field's name and shape),
+/// and `unpack_lanes`, a vector or matrix over `L` back into one per state.
 pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
     let packed = fields.iter().map(|(f, shape)| {
         let value = match shape {
@@ -279,8 +279,9 @@ pub fn joint_batch(kernel: &Ident, rows: usize, cols: usize) -> TokenStream {
         ", bit for bit",
         ", ",
         "Each lane does the scalar kernel's operations in the same order, its sines and \
-         cosines too (`__dtilde_lanes::sin_cos`, one function of the scalar). The states past the last multiple of \
-         `L::LANES` take one more call on lanes (its spare lanes repeat the first of them).",
+         cosines too (one polynomial, the same for f64 and for lanes). The states past the \
+         last multiple of `L::LANES` take one more call on lanes (its spare lanes repeat the \
+         first of them).",
         quote!(JointState<#element>),
         quote!(::nalgebra::SMatrix<#element, #rows, #cols>),
         quote! {

@@ -120,7 +120,6 @@ pub(crate) fn statements(
     if fusion.fused > 0 {
         lets.push(fused::helper());
     }
-
     for (i, op) in p.ops.iter().enumerate() {
         if !live[i] || fusion.absorbed[i] {
             continue;
