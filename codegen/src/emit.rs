@@ -120,11 +120,24 @@ pub(crate) fn statements(
     if fusion.fused > 0 {
         lets.push(fused::helper());
     }
+    let pairs = sine_cosine_pairs(p, &live);
     for (i, op) in p.ops.iter().enumerate() {
-        if !live[i] || fusion.absorbed[i] {
+        if !live[i] || fusion.absorbed[i] || names.contains_key(&SId(i as u32)) {
             continue;
         }
         let o = |id: &SId| read(*id, &names);
+        if let Some(&(angle, sin, cos)) = pairs.get(&SId(i as u32)) {
+            // Both of one angle from one call, at the first of them: a debug build would
+            // otherwise evaluate the polynomial twice (an optimised one merges the calls).
+            let a = o(&angle);
+            let lanes = crate::batch::lanes_module();
+            let (s, c) = (names.len(), names.len() + 1);
+            names.insert(sin, s);
+            names.insert(cos, c);
+            let (s, c) = (format_ident!("t{}", s), format_ident!("t{}", c));
+            lets.push(quote!(let (#s, #c): (T, T) = #lanes::sin_cos(#a);));
+            continue;
+        }
         let Some(e) = fusion.expression(p, i, o).or_else(|| arithmetic(op, o)) else {
             continue;
         };
@@ -134,6 +147,27 @@ pub(crate) fn statements(
         lets.push(quote!(let #t: T = #e;));
     }
     (lets, names)
+}
+
+/// The live sines and cosines whose angle has both, each of them mapped to (angle, sine,
+/// cosine).
+fn sine_cosine_pairs(p: &SDag, live: &[bool]) -> FxHashMap<SId, (SId, SId, SId)> {
+    let mut by_angle: FxHashMap<SId, (Option<SId>, Option<SId>)> = FxHashMap::default();
+    for (i, op) in p.ops.iter().enumerate() {
+        match op {
+            SOp::Sin(a) if live[i] => by_angle.entry(*a).or_default().0 = Some(SId(i as u32)),
+            SOp::Cos(a) if live[i] => by_angle.entry(*a).or_default().1 = Some(SId(i as u32)),
+            _ => {}
+        }
+    }
+    let mut pairs = FxHashMap::default();
+    for (angle, (sin, cos)) in by_angle {
+        if let (Some(sin), Some(cos)) = (sin, cos) {
+            pairs.insert(sin, (angle, sin, cos));
+            pairs.insert(cos, (angle, sin, cos));
+        }
+    }
+    pairs
 }
 
 /// The body: one `let` per live operation, then the outputs: vectors, or with `tensor` a

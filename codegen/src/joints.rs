@@ -695,4 +695,42 @@ mod tests {
             }
         }
     }
+
+    /// Every angle's sine and cosine come from one call of the kernels' `sin_cos`, in every
+    /// kernel: arm7 on a planar base has eight angles (the yaw and seven joints), and `tau`
+    /// reads both functions of each.
+    #[test]
+    fn each_angle_takes_one_call_for_its_sine_and_cosine() {
+        let urdf = include_str!("../../tests/fixtures/urdf/arm7.urdf");
+        let model = Model::parse(&model_text(urdf, Base::Planar).unwrap()).unwrap();
+        for (quantity, mode) in [
+            ("tau", "general"),
+            ("bias", "fixed"),
+            ("mass_matrix", "general"),
+        ] {
+            let (tokens, _) = super::joint_kernel(&model, quantity, mode).unwrap();
+            let text = tokens.to_string();
+            let kernel = &text[text.find("JointState < T >) ->").expect("the kernel")..];
+            let calls: Vec<&str> = kernel
+                .match_indices("__dtilde_lanes :: sin_cos (")
+                .map(|(at, _)| kernel[at..].split(')').next().unwrap_or_default())
+                .collect();
+            let mut angles = calls.clone();
+            angles.sort_unstable();
+            angles.dedup();
+            assert_eq!(
+                angles.len(),
+                calls.len(),
+                "{quantity}: an angle called twice: {calls:?}"
+            );
+            assert!(
+                !kernel.contains("sin_cos (state . q_base_yaw) . 0"),
+                "{quantity}"
+            );
+            assert!(
+                calls.len() <= 8 && !calls.is_empty(),
+                "{quantity}: {calls:?}"
+            );
+        }
+    }
 }

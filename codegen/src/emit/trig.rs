@@ -25,8 +25,8 @@
 //! a continuous joint in f32 that turns further must be wrapped by its caller).
 //!
 //! "Lanes of floats" is taken as every SIMD type (`LANES > 1`): simba's are lanes of f32 or f64.
-//! The sine and the cosine of an angle are two calls of `sin_cos`, which the compiler merges in
-//! an optimised build.
+//! An angle whose sine and cosine a kernel both reads takes one call (`emit::statements`), so
+//! that a debug build, which merges nothing, evaluates the polynomial once.
 
 use proc_macro2::TokenStream;
 use quote::quote;
