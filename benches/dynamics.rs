@@ -7,8 +7,9 @@
 //! Criterion measures each; the summary table at the end is computed here from the medians of
 //! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
 //! a change in the load of the machine affects both sides alike (as `kernels.rs` does). The same
-//! rounds time the kernel on the states already in `WideF64x4` lanes (checked first to be the
-//! kernel on each state bit for bit), per state against the kernel one state at a time.
+//! rounds time the kernel on the states already in `WideF64x4` lanes and the batch API,
+//! `{kernel}_batch::<WideF64x4>` on the kernel's own state structs (each checked first to be
+//! the kernel on each state bit for bit), per state against the kernel one state at a time.
 
 #[path = "support/count.rs"]
 mod count;
@@ -57,6 +58,9 @@ struct Case<G, H, L> {
     hand: H,
     /// The generated kernel on four states in `WideF64x4` lanes.
     lanes: L,
+    /// The batch API: the states in the kernel's own struct (built once, not timed), and
+    /// `{kernel}_batch::<WideF64x4>` on them.
+    batch: fn(&[S], &'static k::Kernel) -> Box<dyn Fn(&mut [V])>,
     counted: fn(&State<Counted>) -> Vector3<Counted>,
 }
 
@@ -68,7 +72,8 @@ trait LaneSide: Copy {
 /// A kernel's case: the kernel called with the state's fields in its order, the hand-written
 /// form of the same name, each a [`Side`].
 macro_rules! case {
-    ($eq:literal, $mode:literal, $name:ident; $($field:ident $([$i:literal])?)*) => {
+    ($eq:literal, $mode:literal, $name:ident, $state:ident, $batch:ident;
+     $($field:ident $([$i:literal])?)*) => {
         Case {
             equation: $eq,
             mode: $mode,
@@ -104,6 +109,25 @@ macro_rules! case {
                     }
                 }
                 Lanes
+            },
+            batch: |states: &[S], kernel: &'static k::Kernel| {
+                let structs: Vec<k::$state<f64>> = states
+                    .iter()
+                    .map(|s| {
+                        let vectors: Vec<V> =
+                            kernel.vector_inputs.iter().map(|n| s.vector(n)).collect();
+                        let scalars: Vec<f64> =
+                            kernel.scalar_inputs.iter().map(|n| s.scalar(n)).collect();
+                        let tensors: Vec<Matrix3<f64>> =
+                            kernel.tensor_inputs.iter().map(|n| s.tensor(n)).collect();
+                        k::$state::from_inputs(&vectors, &scalars, &tensors)
+                            .expect("the kernel's inputs")
+                    })
+                    .collect();
+                Box::new(move |out: &mut [V]| {
+                    k::$batch::<WideF64x4>(black_box(&structs), out)
+                        .expect("as many outputs as states")
+                })
             },
             counted: hand_dynamics::$name::<Counted>,
         }
@@ -189,6 +213,8 @@ struct Row {
     hand_one: f64,
     /// The generated kernel on states in lanes, per state.
     lanes: f64,
+    /// The batch API on the states, per state.
+    batch: f64,
     /// The largest relative difference between the two sides over the batch.
     worst: f64,
     kernel_ops: Ops,
@@ -247,6 +273,16 @@ where
             i % 4
         );
     }
+    // Through the batch API, bit for bit the kernel on each state too.
+    let batched = (case.batch)(states, kernel);
+    let mut batch_out = vec![V::zeros(); states.len()];
+    batched(&mut batch_out);
+    for (i, s) in states.iter().enumerate() {
+        assert!(
+            batch_out[i] == case.generated.eval(s),
+            "{name}: the batch API's output {i} is not the kernel on state {i}"
+        );
+    }
     let (counted, hand_ops) = count::count(|| (case.counted)(&states[0].map(Counted)));
     assert!(
         counted.map(|x| x.0) == case.hand.eval(&states[0]),
@@ -263,7 +299,8 @@ where
     });
     g.finish();
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
-    let (mut gen_one, mut hand_one, mut lanes) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
+    let (mut lanes, mut batch) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         gen.push(elapsed(|| {
             pass(case.generated, black_box(states), &mut out)
@@ -276,7 +313,9 @@ where
         lanes.push(elapsed(|| {
             pass_lanes(case.lanes, black_box(&packed), &mut lane_out)
         }));
+        batch.push(elapsed(|| batched(&mut batch_out)));
     }
+    black_box(&batch_out);
     black_box(&out);
     black_box(&lane_out);
     let o = kernel.ops;
@@ -287,6 +326,7 @@ where
         generated_one: median_ns(gen_one),
         hand_one: median_ns(hand_one),
         lanes: median_ns(lanes),
+        batch: median_ns(batch),
         worst,
         kernel_ops: Ops {
             mul: o.mul,
@@ -304,28 +344,28 @@ fn versus_hand(c: &mut Criterion) -> Vec<Row> {
     vec![
         compare(
             c,
-            case!("eq16", "general", eq16_general;
+            case!("eq16", "general", eq16_general, Eq16GeneralState, eq16_general_batch;
                 omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
                 joint[2] centre[0] centre[1] centre[2] centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
             st,
         ),
         compare(
             c,
-            case!("eq16", "fixed", eq16_fixed;
+            case!("eq16", "fixed", eq16_fixed, Eq16FixedState, eq16_fixed_batch;
                 omega d0_omega p_co1 joint[0] joint[1] joint[2] centre[0] centre[1] centre[2]
                 centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
             st,
         ),
         compare(
             c,
-            case!("eq16", "limited", eq16_limited;
+            case!("eq16", "limited", eq16_limited, Eq16LimitedState, eq16_limited_batch;
                 d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] centre[0]
                 centre[1] centre[2] centre[3] da_vc m_c m[0] m[1] m[2] m[3]),
             st,
         ),
         compare(
             c,
-            case!("eq24", "general", eq24_general;
+            case!("eq24", "general", eq24_general, Eq24GeneralState, eq24_general_batch;
                 omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
                 joint[2] h_c d0_h_c centre[0] centre[1] centre[2] centre[3] i_c d0_i_c i[0] i[1]
                 i[2] i[3] m_c m[0] m[1] m[2] m[3]),
@@ -333,14 +373,14 @@ fn versus_hand(c: &mut Criterion) -> Vec<Row> {
         ),
         compare(
             c,
-            case!("eq24", "fixed", eq24_fixed;
+            case!("eq24", "fixed", eq24_fixed, Eq24FixedState, eq24_fixed_batch;
                 omega d0_omega p_co1 joint[0] joint[1] joint[2] h_c d0_h_c centre[0] centre[1]
                 centre[2] centre[3] i_c d0_i_c i[0] i[1] i[2] i[3] m_c m[0] m[1] m[2] m[3]),
             st,
         ),
         compare(
             c,
-            case!("eq24", "limited", eq24_limited;
+            case!("eq24", "limited", eq24_limited, Eq24LimitedState, eq24_limited_batch;
                 omega d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] h_c d0_h_c
                 centre[0] centre[1] centre[2] centre[3] i_c d0_i_c i[0] i[1] i[2] i[3] m_c m[0]
                 m[1] m[2] m[3]),
@@ -348,7 +388,7 @@ fn versus_hand(c: &mut Criterion) -> Vec<Row> {
         ),
         compare(
             c,
-            case!("eq32", "general", eq32_general;
+            case!("eq32", "general", eq32_general, Eq32GeneralState, eq32_general_batch;
                 omega d0_omega w[0] dw[0] w[1] dw[1] w[2] dw[2] w[3] dw[3] p_co1 joint[0] joint[1]
                 joint[2] centre[0] centre[1] centre[2] centre[3] da_vc i[0] i[1] i[2] i[3] m[0]
                 m[1] m[2] m[3]),
@@ -356,14 +396,14 @@ fn versus_hand(c: &mut Criterion) -> Vec<Row> {
         ),
         compare(
             c,
-            case!("eq32", "fixed", eq32_fixed;
+            case!("eq32", "fixed", eq32_fixed, Eq32FixedState, eq32_fixed_batch;
                 omega d0_omega p_co1 joint[0] joint[1] joint[2] centre[0] centre[1] centre[2]
                 centre[3] da_vc i[0] i[1] i[2] i[3] m[0] m[1] m[2] m[3]),
             st,
         ),
         compare(
             c,
-            case!("eq32", "limited", eq32_limited;
+            case!("eq32", "limited", eq32_limited, Eq32LimitedState, eq32_limited_batch;
                 d0_omega dw[0] dw[1] dw[2] dw[3] p_co1 joint[0] joint[1] joint[2] centre[0]
                 centre[1] centre[2] centre[3] da_vc i[0] i[1] i[2] i[3] m[0] m[1] m[2] m[3]),
             st,
@@ -381,11 +421,12 @@ fn dynamics(c: &mut Criterion) {
         "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
     );
     println!(
-        "lanes: the kernel on states already in WideF64x4 lanes, ns per state, and its per-state \
-         throughput against the kernel one state at a time"
+        "batch: {{kernel}}_batch::<WideF64x4> on &[{{Kernel}}State<f64>], lanes: the kernel on \
+         states already in WideF64x4 lanes; each in ns per state, and its per-state throughput \
+         against the kernel one state at a time"
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7}",
+        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7} {:>7} {:>7}",
         "kernel",
         "generated",
         "hand",
@@ -396,12 +437,14 @@ fn dynamics(c: &mut Criterion) {
         "kernel ops",
         "hand ops",
         "worst",
+        "batch",
+        "ratio",
         "lanes",
         "ratio"
     );
     for r in &rows {
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x",
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x",
             r.name,
             r.generated,
             r.hand,
@@ -412,6 +455,8 @@ fn dynamics(c: &mut Criterion) {
             r.kernel_ops.to_string(),
             r.hand_ops.to_string(),
             r.worst,
+            r.batch,
+            r.generated_one / r.batch,
             r.lanes,
             r.generated_one / r.lanes
         );
