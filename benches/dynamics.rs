@@ -60,9 +60,12 @@ struct Case<G, H, L> {
     lanes: L,
     /// The batch API: the states in the kernel's own struct (built once, not timed), and
     /// `{kernel}_batch::<WideF64x4>` on them.
-    batch: fn(&[S], &'static k::Kernel) -> Box<dyn Fn(&mut [V])>,
+    batch: fn(&[S], &'static k::Kernel) -> Batched,
     counted: fn(&State<Counted>) -> Vector3<Counted>,
 }
+
+/// The batch API over states already in the kernel's own struct, into `out`.
+type Batched = Box<dyn Fn(&mut [V])>;
 
 /// The generated kernel on states in lanes, inlined into its pass as the sides are.
 trait LaneSide: Copy {

@@ -3,7 +3,7 @@
 //! operations in the same order, so nothing but exact equality is right.
 
 use dtilde_generated::{self as k, eval, LengthMismatch, WideF32x8, WideF64x4, KERNELS};
-use nalgebra::Vector3;
+use nalgebra::{SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -44,6 +44,24 @@ macro_rules! check {
         let mut out = vec![Vector3::repeat(f64::NAN); STATES];
         k::$batch::<WideF64x4>(&states, &mut out).unwrap();
         assert_eq!(out, scalar, "{} {}: WideF64x4", $eq, $mode);
+        // States kept in lanes: each lane of the kernel on them is the kernel on its state, and
+        // each lane reads back as the state put there.
+        for (c, want) in states.chunks_exact(4).zip(scalar.chunks_exact(4)) {
+            let lanes = k::$state::<WideF64x4>::from_lanes(c).unwrap();
+            let out = lanes.eval();
+            for (i, (s, w)) in c.iter().zip(want).enumerate() {
+                assert_eq!(lanes.lane(i), Some(*s), "{} {}: lane {i}", $eq, $mode);
+                assert_eq!(
+                    SimdValue::extract(&out, i),
+                    *w,
+                    "{} {}: lane {i}",
+                    $eq,
+                    $mode
+                );
+            }
+            assert_eq!(lanes.lane(4), None);
+            assert_eq!(k::$state::<WideF64x4>::from_lanes(&c[..3]), None);
+        }
         let mut out = vec![Vector3::repeat(f64::NAN); STATES];
         k::$batch::<f64>(&states, &mut out).unwrap();
         assert_eq!(out, scalar, "{} {}: one lane", $eq, $mode);

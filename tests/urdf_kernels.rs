@@ -625,6 +625,19 @@ macro_rules! batched_of {
                         );
                     }
                     assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
+
+                    // States kept in lanes: lane i of the kernel on them is the kernel on
+                    // state i, and reads back as that state.
+                    for (c, w) in js.chunks_exact(4).zip(want.chunks_exact(4)) {
+                        let lanes = $m::JointState::<WideF64x4>::from_lanes(c).unwrap();
+                        let value = $m::$kernel(&lanes);
+                        for i in 0..4 {
+                            assert_eq!(lanes.lane(i), Some(c[i]));
+                            assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
+                        }
+                        assert_eq!(lanes.lane(4), None);
+                        assert_eq!($m::JointState::<WideF64x4>::from_lanes(&c[1..]), None);
+                    }
                 }};
             }
             check_kernel!(tau_general, tau_general_batch);

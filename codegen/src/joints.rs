@@ -558,6 +558,46 @@ fn joint_kernels_of(
     } else {
         quote!()
     };
+    let lane_fields = inputs.iter().map(|(name, shape)| {
+        let f = format_ident!("{}", field_name(name));
+        match shape {
+            Shape::Scalar => quote!(#f: self.#f.extract(i),),
+            Shape::Vector | Shape::Matrix => quote!(#f: self.#f.map(|x| x.extract(i)),),
+        }
+    });
+    let lanes_module = crate::batch::lanes_module();
+    let in_lanes = quote! {
+        impl<L> JointState<L>
+        where
+            L: ::nalgebra::SimdValue + ::nalgebra::Scalar + Copy,
+            <L as ::nalgebra::SimdValue>::Element: ::nalgebra::Scalar + Copy,
+        {
+            /// `L::LANES` states in the lanes of `L`, state `i` in lane `i` of every field: the
+            /// state on which a kernel evaluates them all in one call, as its `_batch` does chunk
+            /// by chunk. A caller that evaluates the same states many times keeps them so; lane
+            /// `i` of a kernel's value is the kernel on `states[i]`, bit for bit (nalgebra's
+            /// `SimdValue::extract` reads it). `None` unless `states` holds `L::LANES` states.
+            #[inline]
+            pub fn from_lanes(
+                states: &[JointState<<L as ::nalgebra::SimdValue>::Element>],
+            ) -> Option<Self> {
+                if states.len() != L::LANES {
+                    return None;
+                }
+                Some(#lanes_module::pack_joint_state::<L>(states))
+            }
+
+            /// The state in lane `i`: what [`Self::from_lanes`] put there; `None` past
+            /// `L::LANES`.
+            #[inline]
+            pub fn lane(&self, i: usize) -> Option<JointState<<L as ::nalgebra::SimdValue>::Element>> {
+                if i >= L::LANES {
+                    return None;
+                }
+                Some(JointState { #(#lane_fields)* })
+            }
+        }
+    };
     let labels = labels.iter();
     Ok(quote! {
         /// The number of generalised coordinates: the base's, then one per moving joint.
@@ -570,6 +610,7 @@ fn joint_kernels_of(
             #(#fields)*
         }
         #from
+        #in_lanes
         #support
         #(#functions)*
     })

@@ -147,6 +147,35 @@ pub fn state(k: &Kernel<'_>) -> TokenStream {
     );
     let eval_doc = format!(" [`{}`] on this state.", k.name);
     let output = k.output_type();
+    let lanes = crate::batch::lanes_module();
+    let packed = k.inputs.iter().map(|i| {
+        let f = Ident::new(&i.rust, Span::call_site());
+        match i.kind {
+            InputKind::Vector(_) => quote!(#f: #lanes::pack_vector::<L, _>(states, |s| &s.#f)),
+            InputKind::Scalar(_) => quote!(#f: #lanes::pack::<L, _>(states, |s| s.#f)),
+            InputKind::Tensor(_) => quote!(#f: #lanes::pack_matrix::<L, _>(states, |s| &s.#f)),
+        }
+    });
+    let lane = k.inputs.iter().map(|i| {
+        let f = Ident::new(&i.rust, Span::call_site());
+        match i.kind {
+            InputKind::Scalar(_) => quote!(#f: self.#f.extract(i)),
+            InputKind::Vector(_) | InputKind::Tensor(_) => {
+                quote!(#f: self.#f.map(|x| x.extract(i)))
+            }
+        }
+    });
+    let lanes_doc = format!(
+        " `L::LANES` states in the lanes of `L`, state `i` in lane `i` of every field: the \
+         state on which [`{kernel}`] evaluates them all in one call, as [`{kernel}_batch`] does \
+         chunk by chunk. A caller that evaluates the same states many times keeps them so; \
+         lane `i` of the output is the kernel on `states[i]`, bit for bit (nalgebra's \
+         `SimdValue::extract` reads it). `None` unless `states` holds `L::LANES` states.\n\n\
+         ```ignore\n\
+         let lanes = {name}::<WideF64x4>::from_lanes(&states[..4]).unwrap();\n\
+         let out = lanes.eval(); // out.extract(2) is the kernel on states[2]\n\
+         ```"
+    );
     quote! {
         #[doc = #doc]
         #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,6 +202,33 @@ pub fn state(k: &Kernel<'_>) -> TokenStream {
             #[inline]
             pub fn eval(&self) -> #output {
                 #kernel(#(#args),*)
+            }
+        }
+
+        impl<L> #name<L>
+        where
+            L: ::nalgebra::SimdRealField + Copy,
+            <L as ::nalgebra::SimdValue>::Element: ::nalgebra::SimdRealField + Copy,
+        {
+            #[doc = #lanes_doc]
+            #[inline]
+            pub fn from_lanes(
+                states: &[#name<<L as ::nalgebra::SimdValue>::Element>],
+            ) -> Option<Self> {
+                if states.len() != L::LANES {
+                    return None;
+                }
+                Some(#name { #(#packed),* })
+            }
+
+            /// The state in lane `i`: what [`Self::from_lanes`] put there; `None` past
+            /// `L::LANES`.
+            #[inline]
+            pub fn lane(&self, i: usize) -> Option<#name<<L as ::nalgebra::SimdValue>::Element>> {
+                if i >= L::LANES {
+                    return None;
+                }
+                Some(#name { #(#lane),* })
             }
         }
     }
