@@ -783,7 +783,6 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
         |got: f64, want: f64, eps: f64| (got - want).abs() / (want.abs().max(2f64.powi(-10)) * eps);
     let (eps64, eps32) = (f64::EPSILON, f32::EPSILON as f64);
     for range in [1000.0, 8192.0, 1e6, 1e8] {
-        let with_f32 = range <= 8192.0;
         let (mut worst64, mut worst32) = (0.0f64, 0.0f64);
         for _ in 0..25_000 {
             let x: [f64; 8] = std::array::from_fn(|_| rng.random_range(-range..range));
@@ -808,14 +807,11 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
                     lanes32.1.extract(i).to_bits(),
                 );
                 assert_eq!(lane, (s.to_bits(), c.to_bits()), "lane {i} of {}", x32[i]);
-                if with_f32 {
-                    let t = x32[i] as f64;
-                    worst32 = worst32.max(err(s as f64, t.sin(), eps32)).max(err(
-                        c as f64,
-                        t.cos(),
-                        eps32,
-                    ));
-                }
+                let t = x32[i] as f64;
+                worst32 =
+                    worst32
+                        .max(err(s as f64, t.sin(), eps32))
+                        .max(err(c as f64, t.cos(), eps32));
             }
         }
         println!("|x| < {range}: worst f64 {worst64:.3} eps |v|, f32 {worst32:.3} eps |v|");
@@ -841,8 +837,8 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
     // The sign of zero: sin(-0) = -0, as the library's.
     assert!(sin_cos(-0.0f64).0.is_sign_negative() && sin_cos(-0.0f32).0.is_sign_negative());
     assert!(sin_cos(0.0f64).0.is_sign_positive() && sin_cos(0.0f32).0.is_sign_positive());
-    // Not a number, infinite, or past the range where the reduction is exact (2^28 rad in f64,
-    // 8192 in f32): NaN, on every lane too.
+    // Not a number, infinite, or past the range where the reduction is exact (2^28 rad; f32
+    // past 8192 rad is reduced in f64): NaN, on every lane too.
     for x in [
         f64::NAN,
         f64::INFINITY,
@@ -857,10 +853,40 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
         let (s, c) = sin_cos(WideF64x4::from([0.5, x, 0.5, 0.5]));
         assert!(s.extract(1).is_nan() && c.extract(1).is_nan() && s.extract(0) == 0.5f64.sin());
     }
-    for x in [f32::NAN, f32::INFINITY, 8193.0, -9000.0, 1e7, 1e30] {
+    for x in [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        2.7e8,
+        -3e8,
+        1e30,
+    ] {
         let (s, c) = sin_cos(x);
         assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
+        let (s, c) = sin_cos(WideF32x8::from([0.5, 0.5, x, 0.5, 9000.5, 0.5, 0.5, 0.5]));
+        assert!(
+            s.extract(2).is_nan() && c.extract(2).is_nan() && s.extract(0) == sin_cos(0.5f32).0
+        );
+        assert_eq!(s.extract(4), sin_cos(9000.5f32).0);
     }
-    let (s, c) = sin_cos(8191.5f32);
-    assert!(s.is_finite() && c.is_finite(), "8191.5: {s} {c}");
+    // Either side of 8192 rad, where f32 goes over to the reduction in f64, and on a wheel of a
+    // robot that has driven far (2^24 rad, every f32 an integer there): within 2 eps |v|.
+    for x in [
+        8191.5f32,
+        8192.0,
+        8192.001,
+        -8193.0,
+        1.0e5,
+        16_777_216.0,
+        -2.6e8,
+    ] {
+        let (s, c) = sin_cos(x);
+        let t = x as f64;
+        assert!(
+            err(s as f64, t.sin(), eps32) <= 2.0 && err(c as f64, t.cos(), eps32) <= 2.0,
+            "{x}: {s} {c}, the library's {} {}",
+            t.sin(),
+            t.cos()
+        );
+    }
 }

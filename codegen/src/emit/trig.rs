@@ -17,12 +17,17 @@
 //! and f32 themselves take the polynomial: any other scalar, such as a dual number (whose
 //! rounding here would carry a derivative), takes its own `simd_sin_cos`.
 //!
-//! Accuracy: within 2 ε |v| of the library's value v up to ±1e8 rad in f64 and ±8192 in f32
-//! (1.0 to 1.41 and 1.03 to 1.04 measured: `tests/urdf_kernels.rs`,
-//! `the_kernels_sines_and_cosines_*`). The reduction is exact while k times each part of π/2 is,
-//! for |x| up to 2²⁸ rad (f64) and 2¹³ = 8192 rad (f32, about 1300 turns); past that, and for NaN
-//! and ±∞, the sine and cosine are NaN, not a wrong value (the library's are right at any angle:
-//! a continuous joint in f32 that turns further must be wrapped by its caller).
+//! The reduction is exact while k times each part of π/2 is, for |x| up to 2²⁸ rad (f64) and
+//! 2¹³ = 8192 rad (f32, about 1300 turns: a wheel of 10 cm radius after 820 m). An f32 angle past
+//! 8192 rad, on a lane or alone, is taken through the f64 reduction and polynomials and its value
+//! rounded to f32 once (a branch that a kernel's f32 angles take only when one lane is past it;
+//! the f64 kernels never test it). Past 2²⁸ rad in either precision, and for NaN and ±∞, the sine
+//! and cosine are NaN, not a wrong value (the library's are right at any angle: a continuous
+//! joint that turns further must be wrapped by its caller).
+//!
+//! Accuracy: within 2 ε |v| of the library's value v up to ±1e8 rad, in f64 and in f32 (1.0 to
+//! 1.41 ε measured in f64; 1.03 to 1.04 ε in f32 to ±8192 and 0.67 to 0.91 past it, where the
+//! f64 value is rounded: `tests/urdf_kernels.rs`, `the_kernels_sines_and_cosines_*`).
 //!
 //! "Lanes of floats" is taken as every SIMD type (`LANES > 1`): simba's are lanes of f32 or f64.
 //! An angle whose sine and cosine a kernel both reads takes one call (`emit::statements`), so
@@ -38,9 +43,36 @@ pub(crate) fn helper() -> TokenStream {
     quote! {
         /// The sine and cosine of `x`, by the same operations for f64 and for every lane.
         #[inline(always)]
-        // The constants as the reference implementation writes them.
-        #[allow(dead_code, clippy::excessive_precision)]
+        #[allow(dead_code)]
         pub fn sin_cos<T: ::nalgebra::SimdRealField + Copy>(x: T) -> (T, T) {
+            use ::nalgebra::{SimdBool, SimdPartialOrd, SimdValue};
+            let (mut sine, mut cosine) = reduced(x);
+            let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4;
+            if single {
+                // Past 8192 rad the single-precision reduction is not exact: such a lane goes
+                // through f64, whose reduction is exact to 2^28 rad, and its value is rounded
+                // to f32 once. The same for f32 and for each lane of WideF32x8.
+                let xa = ::nalgebra::SimdComplexField::simd_abs(x);
+                if xa.simd_gt(::nalgebra::convert::<f64, T>(8192.0)).any() {
+                    for i in 0..<T as SimdValue>::LANES {
+                        let lane: f64 = ::nalgebra::convert_unchecked(T::splat(x.extract(i)));
+                        if ::nalgebra::SimdComplexField::simd_abs(lane) > 8192.0 {
+                            let (s, c) = reduced(lane);
+                            sine.replace(i, ::nalgebra::convert::<f64, T>(s).extract(0));
+                            cosine.replace(i, ::nalgebra::convert::<f64, T>(c).extract(0));
+                        }
+                    }
+                }
+            }
+            (sine, cosine)
+        }
+
+        /// The sine and cosine of `x` by the reduction and polynomials of `x`'s own precision:
+        /// NaN past 2^28 rad in f64 and 8192 in f32.
+        #[inline(always)]
+        // The constants as the reference implementation writes them.
+        #[allow(clippy::excessive_precision)]
+        fn reduced<T: ::nalgebra::SimdRealField + Copy>(x: T) -> (T, T) {
             #[inline(always)]
             fn c<T: ::nalgebra::SimdRealField + Copy>(v: f64) -> T {
                 ::nalgebra::convert::<f64, T>(v)
