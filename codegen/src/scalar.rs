@@ -53,6 +53,7 @@ impl SOp {
 }
 
 mod heights;
+mod quotients;
 pub(crate) mod rigid;
 mod signs;
 
@@ -518,7 +519,8 @@ impl SDag {
             return (self, roots);
         }
         let (s, roots) = self.with_signs_folded(roots);
-        s.reassociated(&roots)
+        let (s, roots) = s.reassociated(&roots);
+        (s.with_quotients(&roots), roots)
     }
 
     /// The operations reachable from `roots`, in program order.
