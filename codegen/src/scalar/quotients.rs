@@ -121,7 +121,7 @@ mod tests {
     fn a_reciprocal_read_more_widely_stays() {
         // Four products: 1 + 4 operations against 4 quotients, whose divisions would cost more
         // time than the one they save.
-        let (p, q, roots) = products_of_a_reciprocal(4, false);
+        let (p, q, _) = products_of_a_reciprocal(4, false);
         assert_eq!(q.ops, p.ops);
         // A reciprocal that is an output itself.
         let (p, q, _) = products_of_a_reciprocal(2, true);
