@@ -62,6 +62,13 @@ macro_rules! check {
             assert_eq!(lanes.lane(4), None);
             assert_eq!(k::$state::<WideF64x4>::from_lanes(&c[..3]), None);
         }
+        assert_eq!(k::$state::<WideF64x4>::from_lanes(&states[..5]), None);
+        // One lane: the state itself.
+        let one = k::$state::<f64>::from_lanes(&states[..1]).unwrap();
+        assert_eq!(
+            (one, one.lane(0), one.lane(1)),
+            (states[0], Some(states[0]), None)
+        );
         let mut out = vec![Vector3::repeat(f64::NAN); STATES];
         k::$batch::<f64>(&states, &mut out).unwrap();
         assert_eq!(out, scalar, "{} {}: one lane", $eq, $mode);
@@ -81,6 +88,12 @@ macro_rules! check {
         let mut out32 = vec![Vector3::repeat(f32::NAN); STATES];
         k::$batch::<WideF32x8>(&states32, &mut out32).unwrap();
         assert_eq!(out32, scalar32, "{} {}: WideF32x8", $eq, $mode);
+        let lanes32 = k::$state::<WideF32x8>::from_lanes(&states32[8..16]).unwrap();
+        let value32 = lanes32.eval();
+        for i in 0..8 {
+            assert_eq!(lanes32.lane(i), Some(states32[8 + i]));
+            assert_eq!(SimdValue::extract(&value32, i), scalar32[8 + i]);
+        }
 
         assert!(k::$state::<f64>::from_inputs(&inputs[0][1..], &[], &[]).is_none());
         let mut short = vec![Vector3::zeros(); STATES - 1];

@@ -768,10 +768,10 @@ fn spherical_joint_batched_is_the_scalar_kernel_lane_by_lane() {
 /// written over the kernel's scalar) against the library's f64 `sin` and `cos` (for f32 too, of
 /// the f32 angle): the largest error in units of ε |v|, v the library's value (ε of the type, and
 /// |v| taken as at least 2⁻¹⁰, since near a zero of the sine what a reduction leaves is an
-/// absolute error), over angles up to ±1000 rad, ±8192, ±1e6 and ±1e8 (f64 only past 8192,
-/// where f32's reduction stops being exact, `emit/trig.rs`). Each lane of `WideF64x4` and
-/// `WideF32x8`, four and eight different angles at once, is the scalar's bit for bit; the sine
-/// of −0 is −0; NaN, ±∞ and angles past the exact range (2²⁸ rad, 8192 in f32) give NaN.
+/// absolute error), over angles up to ±1000 rad, ±8192, ±1e6 and ±1e8 (f32 past 8192, where its
+/// own reduction stops being exact, through the f64 one, `emit/trig.rs`). Each lane of
+/// `WideF64x4` and `WideF32x8`, four and eight different angles at once, is the scalar's bit for
+/// bit; the sine of −0 is −0; NaN, ±∞ and angles past the exact range (2²⁸ rad) give NaN.
 #[test]
 fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
     use arm7::__dtilde_lanes::sin_cos;
@@ -867,7 +867,7 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
         assert!(
             s.extract(2).is_nan() && c.extract(2).is_nan() && s.extract(0) == sin_cos(0.5f32).0
         );
-        assert_eq!(s.extract(4), sin_cos(9000.5f32).0);
+        assert_eq!((s.extract(4), c.extract(4)), sin_cos(9000.5f32));
     }
     // Either side of 8192 rad, where f32 goes over to the reduction in f64, and on a wheel of a
     // robot that has driven far (2^24 rad, every f32 an integer there): within 2 eps |v|.

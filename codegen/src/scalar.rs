@@ -519,8 +519,7 @@ impl SDag {
             return (self, roots);
         }
         let (s, roots) = self.with_signs_folded(roots);
-        let (s, roots) = s.reassociated(&roots);
-        (s.with_quotients(&roots), roots)
+        s.with_quotients(&roots).reassociated(&roots)
     }
 
     /// The operations reachable from `roots`, in program order.

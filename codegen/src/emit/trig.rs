@@ -47,7 +47,11 @@ pub(crate) fn helper() -> TokenStream {
         pub fn sin_cos<T: ::nalgebra::SimdRealField + Copy>(x: T) -> (T, T) {
             use ::nalgebra::{SimdBool, SimdPartialOrd, SimdValue};
             let (mut sine, mut cosine) = reduced(x);
-            let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4;
+            // Lanes of f32 or f32 itself; a scalar of four bytes that is not a float (a fixed
+            // point number) has taken its own `simd_sin_cos` in `reduced`.
+            let id = ::core::any::TypeId::of::<T>;
+            let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4
+                && (<T as SimdValue>::LANES > 1 || id() == ::core::any::TypeId::of::<f32>());
             if single {
                 // Past 8192 rad the single-precision reduction is not exact: such a lane goes
                 // through f64, whose reduction is exact to 2^28 rad, and its value is rounded

@@ -6,7 +6,10 @@
 //! A quotient waits for its numerator and then for the division (13 cycles), where μ is formed
 //! beside the numerator from the masses alone and the product takes 4: the quotients lengthen
 //! the longest path of a kernel whose numerator is on it. They are kept to at most three, one
-//! vector's components, which a vectorising compiler divides in one instruction.
+//! vector's components, which a vectorising compiler divides in one instruction, and to
+//! products that no addition would fuse (a fused product's quotient is a division and an
+//! addition, one instruction more). The pass runs before the sums are rebuilt by when their
+//! operands are ready (`heights.rs`), whose model gives a division its latency.
 
 use super::{SDag, SId, SOp};
 use num_traits::One;
@@ -53,6 +56,16 @@ impl SDag {
             let Some(numerators) = numerators else {
                 continue;
             };
+            // A product that one addition alone reads is fused into it where the target has
+            // FMA (`emit/fused.rs`); its quotient would be a division and an addition.
+            let fused = products.iter().any(|&p| {
+                uses[p] == 1
+                    && readers[p].len() == 1
+                    && matches!(self.ops[readers[p][0]], SOp::Add(..) | SOp::Sub(..))
+            });
+            if fused {
+                continue;
+            }
             for (&p, x) in products.iter().zip(numerators) {
                 // The product's interned entry would now name the quotient.
                 let product = self.ops[p].clone();
@@ -80,11 +93,12 @@ mod tests {
         let mu = p.op(SOp::Div(one, sum));
         let mut roots: Vec<SId> = (0..readers)
             .map(|i| {
+                // Each operand order (`op` keeps the order it is given).
                 let x = p.op(SOp::Scalar(ScalarId(2 + i)));
                 if i % 2 == 0 {
-                    p.mul(x, mu)
+                    p.op(SOp::Mul(x, mu))
                 } else {
-                    p.mul(mu, x)
+                    p.op(SOp::Mul(mu, x))
                 }
             })
             .collect();
@@ -126,5 +140,56 @@ mod tests {
         // A reciprocal that is an output itself.
         let (p, q, _) = products_of_a_reciprocal(2, true);
         assert_eq!(q.ops, p.ops);
+    }
+
+    /// The reciprocal μ = 1 / (a + b) of `p`, with a and b scalar inputs 0 and 1.
+    fn reciprocal(p: &mut SDag) -> SId {
+        let [a, b] = [0, 1].map(|i| p.op(SOp::Scalar(ScalarId(i))));
+        let sum = p.add(a, b);
+        let one = p.op(SOp::Const(Q::from(1)));
+        p.op(SOp::Div(one, sum))
+    }
+
+    #[test]
+    fn a_square_of_a_reciprocal_or_a_product_an_addition_fuses_stays() {
+        // μ μ: no numerator.
+        let mut p = SDag::new(true, true);
+        let mu = reciprocal(&mut p);
+        let square = p.op(SOp::Mul(mu, mu));
+        assert_eq!(p.clone().with_quotients(&[square]).ops, p.ops);
+        // x μ + y: the product would be a fused multiply-add; x / (a + b) + y is a division
+        // and an addition.
+        let mut p = SDag::new(true, true);
+        let mu = reciprocal(&mut p);
+        let [x, y] = [2, 3].map(|i| p.op(SOp::Scalar(ScalarId(i))));
+        let product = p.op(SOp::Mul(x, mu));
+        let sum = p.add(product, y);
+        assert_eq!(p.clone().with_quotients(&[sum]).ops, p.ops);
+        // Read by the output too, the product is not fused: it becomes a quotient.
+        let q = p.clone().with_quotients(&[sum, product]);
+        assert!(matches!(q.ops[product.0 as usize], SOp::Div(..)));
+    }
+
+    #[test]
+    fn a_product_of_two_reciprocals_takes_one_quotient() {
+        // μ ν, with μ = 1 / (a + b) and ν = 1 / (c + d): μ, the first, is read once, by the
+        // product, which becomes ν / (a + b); ν, read by that quotient now, stays.
+        let mut p = SDag::new(true, true);
+        let mu = reciprocal(&mut p);
+        let [c, d] = [2, 3].map(|i| p.op(SOp::Scalar(ScalarId(i))));
+        let sum = p.add(c, d);
+        let one = p.op(SOp::Const(Q::from(1)));
+        let nu = p.op(SOp::Div(one, sum));
+        let product = p.op(SOp::Mul(mu, nu));
+        let q = p.clone().with_quotients(&[product]);
+        assert_eq!(p.count(&[product]).mul, 3);
+        assert_eq!(q.count(&[product]).mul, 2, "{:?}", q.ops);
+        for x in [[0.3, 1.7, 2.5, -4.0], [-0.9, 4.4, 1.1, 3.0]] {
+            let (u, v) = (
+                p.values_at(&[product], &x)[0],
+                q.values_at(&[product], &x)[0],
+            );
+            assert!((u - v).abs() <= 4.0 * f64::EPSILON * u.abs(), "{u} {v}");
+        }
     }
 }
