@@ -601,7 +601,7 @@ fn dual_number_derivatives_equal_finite_differences() {
                 dtilde_generated::eval::<Dual64>(eq, "general", &dual_v, &dual_m, &dual_t).unwrap();
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
-            dual::assert_real_part_is_the_value(got.map(|c| c.re), shifted(0.0));
+            dual::assert_real_part_is_the_value(got.map(|c| c.re), shifted(0.0), eq == "eq24");
             assert!(
                 (derivative - fd).norm() <= 1e-5 * fd.norm().max(1.0),
                 "{eq}: dual {derivative:?} vs finite difference {fd:?}"

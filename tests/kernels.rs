@@ -208,7 +208,7 @@ fn dual_number_derivatives_equal_finite_differences() {
             let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
             let derivative = got.map(|c| c.eps);
             let f = eval::<f64>(k.equation, k.mode, &x, &[], &[]).unwrap();
-            dual::assert_real_part_is_the_value(got.map(|c| c.re), f);
+            dual::assert_real_part_is_the_value(got.map(|c| c.re), f, false);
             assert!(
                 rel_err(&derivative, &fd) <= 1e-6,
                 "{} {}: dual {derivative:?} vs finite difference {fd:?}",
