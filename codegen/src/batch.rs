@@ -25,13 +25,10 @@ pub fn batch(k: &Kernel<'_>) -> TokenStream {
     let kernel = Ident::new(&k.name, Span::call_site());
     let state = state_name(&k.name);
     let lanes = lanes_module();
+    let chunk = Ident::new("chunk", Span::call_site());
     let packed = k.inputs.iter().map(|i| {
         let f = Ident::new(&i.rust, Span::call_site());
-        match i.kind {
-            InputKind::Vector(_) => quote!(#lanes::pack_vector::<L, _>(chunk, |s| &s.#f)),
-            InputKind::Scalar(_) => quote!(#lanes::pack::<L, _>(chunk, |s| s.#f)),
-            InputKind::Tensor(_) => quote!(#lanes::pack_matrix::<L, _>(chunk, |s| &s.#f)),
-        }
+        packed_field(&f, shape(i.kind), &chunk, quote!(#lanes::))
     });
     let tail = k.inputs.iter().map(|i| {
         let f = Ident::new(&i.rust, Span::call_site());
@@ -111,6 +108,38 @@ fn batched(
 /// that a caller's items beside `kernels!` (a `fn pack` of its own, say) do not clash with them.
 pub(crate) fn lanes_module() -> Ident {
     Ident::new("__dtilde_lanes", Span::call_site())
+}
+
+/// The shape of a kernel's input, as a jointed state's fields have theirs.
+pub(crate) fn shape(kind: InputKind) -> Shape {
+    match kind {
+        InputKind::Scalar(_) => Shape::Scalar,
+        InputKind::Vector(_) => Shape::Vector,
+        InputKind::Tensor(_) => Shape::Matrix,
+    }
+}
+
+/// Field `f` of the states of `chunk` packed into lanes as its shape asks, by the helpers of
+/// [`lanes_module`] (`helpers`: their path, empty inside the module).
+pub(crate) fn packed_field(
+    f: &Ident,
+    shape: Shape,
+    chunk: &Ident,
+    helpers: TokenStream,
+) -> TokenStream {
+    match shape {
+        Shape::Scalar => quote!(#helpers pack::<L, _>(#chunk, |s| s.#f)),
+        Shape::Vector => quote!(#helpers pack_vector::<L, _>(#chunk, |s| &s.#f)),
+        Shape::Matrix => quote!(#helpers pack_matrix::<L, _>(#chunk, |s| &s.#f)),
+    }
+}
+
+/// Lane `i` of field `f` of a state over lanes (`self`).
+pub(crate) fn lane_field(f: &Ident, shape: Shape) -> TokenStream {
+    match shape {
+        Shape::Scalar => quote!(self.#f.extract(i)),
+        Shape::Vector | Shape::Matrix => quote!(self.#f.map(|x| x.extract(i))),
+    }
 }
 
 /// What every model's batched kernels share: the error for slices of different lengths (public,
@@ -230,12 +259,9 @@ fn helpers() -> TokenStream {
 /// `JointState<L>`, each field packed as its shape asks (`fields`: each field's name and shape),
 /// and `unpack_lanes`, a vector or matrix over `L` back into one per state.
 pub fn joint_state_lanes(fields: &[(Ident, Shape)]) -> TokenStream {
+    let chunk = Ident::new("chunk", Span::call_site());
     let packed = fields.iter().map(|(f, shape)| {
-        let value = match shape {
-            Shape::Scalar => quote!(pack::<L, _>(chunk, |s| s.#f)),
-            Shape::Vector => quote!(pack_vector::<L, _>(chunk, |s| &s.#f)),
-            Shape::Matrix => quote!(pack_matrix::<L, _>(chunk, |s| &s.#f)),
-        };
+        let value = packed_field(f, *shape, &chunk, quote!());
         quote!(#f: #value,)
     });
     quote! {

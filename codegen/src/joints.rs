@@ -560,10 +560,8 @@ fn joint_kernels_of(
     };
     let lane_fields = inputs.iter().map(|(name, shape)| {
         let f = format_ident!("{}", field_name(name));
-        match shape {
-            Shape::Scalar => quote!(#f: self.#f.extract(i),),
-            Shape::Vector | Shape::Matrix => quote!(#f: self.#f.map(|x| x.extract(i)),),
-        }
+        let value = crate::batch::lane_field(&f, *shape);
+        quote!(#f: #value,)
     });
     let lanes_module = crate::batch::lanes_module();
     let in_lanes = quote! {

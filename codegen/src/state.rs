@@ -148,22 +148,17 @@ pub fn state(k: &Kernel<'_>) -> TokenStream {
     let eval_doc = format!(" [`{}`] on this state.", k.name);
     let output = k.output_type();
     let lanes = crate::batch::lanes_module();
+    let states = Ident::new("states", Span::call_site());
     let packed = k.inputs.iter().map(|i| {
         let f = Ident::new(&i.rust, Span::call_site());
-        match i.kind {
-            InputKind::Vector(_) => quote!(#f: #lanes::pack_vector::<L, _>(states, |s| &s.#f)),
-            InputKind::Scalar(_) => quote!(#f: #lanes::pack::<L, _>(states, |s| s.#f)),
-            InputKind::Tensor(_) => quote!(#f: #lanes::pack_matrix::<L, _>(states, |s| &s.#f)),
-        }
+        let value =
+            crate::batch::packed_field(&f, crate::batch::shape(i.kind), &states, quote!(#lanes::));
+        quote!(#f: #value)
     });
     let lane = k.inputs.iter().map(|i| {
         let f = Ident::new(&i.rust, Span::call_site());
-        match i.kind {
-            InputKind::Scalar(_) => quote!(#f: self.#f.extract(i)),
-            InputKind::Vector(_) | InputKind::Tensor(_) => {
-                quote!(#f: self.#f.map(|x| x.extract(i)))
-            }
-        }
+        let value = crate::batch::lane_field(&f, crate::batch::shape(i.kind));
+        quote!(#f: #value)
     });
     let lanes_doc = format!(
         " `L::LANES` states in the lanes of `L`, state `i` in lane `i` of every field: the \

@@ -46,13 +46,18 @@ pub(crate) fn helper() -> TokenStream {
         #[allow(dead_code)]
         pub fn sin_cos<T: ::nalgebra::SimdRealField + Copy>(x: T) -> (T, T) {
             use ::nalgebra::{SimdBool, SimdPartialOrd, SimdValue};
-            let (mut sine, mut cosine) = reduced(x);
-            // Lanes of f32 or f32 itself; a scalar of four bytes that is not a float (a fixed
-            // point number) has taken its own `simd_sin_cos` in `reduced`.
+            // Lanes of IEEE floats, or f64 or f32 itself: the polynomial. Any other scalar
+            // (dual numbers, whose rounding would carry a derivative; a fixed-point number)
+            // takes its own.
             let id = ::core::any::TypeId::of::<T>;
-            let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4
-                && (<T as SimdValue>::LANES > 1 || id() == ::core::any::TypeId::of::<f32>());
-            if single {
+            let floats = <T as SimdValue>::LANES > 1
+                || id() == ::core::any::TypeId::of::<f64>()
+                || id() == ::core::any::TypeId::of::<f32>();
+            if !floats {
+                return ::nalgebra::SimdComplexField::simd_sin_cos(x);
+            }
+            let (mut sine, mut cosine) = reduced(x);
+            if ::core::mem::size_of::<<T as SimdValue>::Element>() == 4 {
                 // Past 8192 rad the single-precision reduction is not exact: such a lane goes
                 // through f64, whose reduction is exact to 2^28 rad, and its value is rounded
                 // to f32 once. The same for f32 and for each lane of WideF32x8.
@@ -71,8 +76,8 @@ pub(crate) fn helper() -> TokenStream {
             (sine, cosine)
         }
 
-        /// The sine and cosine of `x` by the reduction and polynomials of `x`'s own precision:
-        /// NaN past 2^28 rad in f64 and 8192 in f32.
+        /// The sine and cosine of `x`, lanes of floats or a float, by the reduction and
+        /// polynomials of its own precision: NaN past 2^28 rad in f64 and 8192 in f32.
         #[inline(always)]
         // The constants as the reference implementation writes them.
         #[allow(clippy::excessive_precision)]
@@ -84,15 +89,6 @@ pub(crate) fn helper() -> TokenStream {
             // The kernels' own `mul_add`: fused where the target has FMA, as theirs are.
             #mul_add
             use ::nalgebra::{SimdPartialOrd, SimdValue};
-            // Lanes of IEEE floats, or f64 or f32 itself: the polynomial. Any other scalar
-            // (dual numbers, whose rounding below would carry a derivative) takes its own.
-            let id = ::core::any::TypeId::of::<T>;
-            let floats = <T as SimdValue>::LANES > 1
-                || id() == ::core::any::TypeId::of::<f64>()
-                || id() == ::core::any::TypeId::of::<f32>();
-            if !floats {
-                return ::nalgebra::SimdComplexField::simd_sin_cos(x);
-            }
             let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4;
             // Rounding to the nearest integer, ties to even, for 0 <= v < 2^51 (2^22 in f32).
             let magic: T = c(if single { 12582912.0 } else { 6755399441055744.0 });
