@@ -148,19 +148,25 @@ pub(crate) fn helper() -> TokenStream {
             // k mod 4: k - 4 floor(k / 4), the floor of a quarter of a whole number being the
             // nearest integer to k / 4 - 3/8 (never a tie).
             let q = mul_add(-round(mul_add(k, c(0.25), c(-0.375))), c(4.0), k);
-            let odd = q.simd_eq(c(1.0)) | q.simd_eq(c(3.0));
-            let sine = co.select(odd, s);
-            let cosine = s.select(odd, co);
-            // x's sign bit, so that the sine of -0 is -0.
-            let negative = c::<T>(1.0).simd_copysign(x).simd_lt(c(0.0));
-            let negative_sine = q.simd_ge(c(2.0)) ^ negative;
-            let negative_cosine = q.simd_eq(c(1.0)) | q.simd_eq(c(2.0));
+            // The quadrant's choice and signs by arithmetic, not by `select` on conditions: a
+            // scalar's select on a flag is a branch where the target has no masked moves (x86
+            // before AVX-512), and a branch on the quadrant of a random angle is mispredicted
+            // half the time. w = q mod 2 (0 or 1, so that w a + (1 - w) b is a or b exactly);
+            // a sign is +-1 taken from a product's sign bit, and multiplying by it is exact.
+            let w = mul_add(round(mul_add(q, c(0.5), c(-0.25))), c(-2.0), q);
+            let v = c::<T>(1.0) - w;
+            let sine = mul_add(w, co, v * s);
+            let cosine = mul_add(w, s, v * co);
+            // The sine is negative for q = 2, 3, against x's sign (so that the sine of -0 is
+            // -0); the cosine for q = 1, 2, where (q - 1/2)(q - 5/2) < 0.
+            let sine = sine * c::<T>(1.0).simd_copysign(x * (c::<T>(1.5) - q));
+            let cosine = cosine * c::<T>(1.0).simd_copysign((q - c(0.5)) * (q - c(2.5)));
             // Past the range where the reduction is exact, no value rather than a wrong one.
             let beyond = xa.simd_gt(c(if single { 8192.0 } else { 268435456.0 }));
             let nan: T = c(f64::NAN);
             (
-                nan.select(beyond, (-sine).select(negative_sine, sine)),
-                nan.select(beyond, (-cosine).select(negative_cosine, cosine)),
+                nan.select(beyond, sine),
+                nan.select(beyond, cosine),
             )
         }
     }
