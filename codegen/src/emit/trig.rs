@@ -90,7 +90,7 @@ pub(crate) fn helper() -> TokenStream {
             #mul_add
             use ::nalgebra::{SimdPartialOrd, SimdValue};
             let single = ::core::mem::size_of::<<T as SimdValue>::Element>() == 4;
-            // Rounding to the nearest integer, ties to even, for 0 <= v < 2^51 (2^22 in f32).
+            // Rounding to the nearest integer, ties to even, for |v| < 2^51 (2^22 in f32).
             let magic: T = c(if single { 12582912.0 } else { 6755399441055744.0 });
             let round = |v: T| (v + magic) - magic;
             let xa = ::nalgebra::SimdComplexField::simd_abs(x);
@@ -151,14 +151,16 @@ pub(crate) fn helper() -> TokenStream {
             // The quadrant's choice and signs by arithmetic, not by `select` on conditions: a
             // scalar's select on a flag is a branch where the target has no masked moves (x86
             // before AVX-512), and a branch on the quadrant of a random angle is mispredicted
-            // half the time. w = q mod 2 (0 or 1, so that w a + (1 - w) b is a or b exactly);
-            // a sign is +-1 taken from a product's sign bit, and multiplying by it is exact.
+            // half the time. w = q mod 2 is +0 or 1 (q / 2 - 1/4 rounds to +0 for q = 0), so
+            // that w a + (1 - w) b is a or b exactly: the products are, and a sum with +0 is,
+            // since neither polynomial is -0 (s is +0 or not zero, co is near 1). A sign is +-1
+            // taken from a product's sign bit, and multiplying by it is exact.
             let w = mul_add(round(mul_add(q, c(0.5), c(-0.25))), c(-2.0), q);
             let v = c::<T>(1.0) - w;
             let sine = mul_add(w, co, v * s);
             let cosine = mul_add(w, s, v * co);
-            // The sine is negative for q = 2, 3, against x's sign (so that the sine of -0 is
-            // -0); the cosine for q = 1, 2, where (q - 1/2)(q - 5/2) < 0.
+            // The sine is negative for q = 2, 3, flipped again where x's sign bit is set (so
+            // that the sine of -0 is -0); the cosine for q = 1, 2, where (q - 1/2)(q - 5/2) < 0.
             let sine = sine * c::<T>(1.0).simd_copysign(x * (c::<T>(1.5) - q));
             let cosine = cosine * c::<T>(1.0).simd_copysign((q - c(0.5)) * (q - c(2.5)));
             // Past the range where the reduction is exact, no value rather than a wrong one.
