@@ -150,8 +150,8 @@ pub(crate) fn helper() -> TokenStream {
             let q = mul_add(-round(mul_add(k, c(0.25), c(-0.375))), c(4.0), k);
             // The quadrant's choice and signs by arithmetic, not by `select` on conditions: a
             // scalar's select on a flag is a branch where the target has no masked moves (x86
-            // before AVX-512), and a branch on the quadrant of a random angle is mispredicted
-            // half the time. w = q mod 2 is +0 or 1 (q / 2 - 1/4 rounds to +0 for q = 0), so
+            // before AVX-512), and a branch on the quadrant of a random angle would be
+            // mispredicted about half the time. w = q mod 2 is +0 or 1 (q / 2 - 1/4 rounds to +0 for q = 0), so
             // that w a + (1 - w) b is a or b exactly: the products are, and a sum with +0 is,
             // since neither polynomial is -0 (s is +0 or not zero, co is near 1). A sign is +-1
             // taken from a product's sign bit, and multiplying by it is exact.
