@@ -18,7 +18,9 @@
 //!   small, kept to degree one), where the model has a moving joint.
 //!
 //! Names become identifiers by SPEC section 9: every character that is not an ASCII letter, digit
-//! or underscore becomes `_`, and two names that then collide are an error naming both.
+//! or underscore becomes `_`, and two names that then collide are an error naming both; so is an
+//! identifier that is empty or starts with a digit, a joint named as a planar base's joint, and
+//! on a planar or floating base a joint `base_force` or `base_moment` (its `tau_J` is the base's).
 //!
 //! The numbers the URDF gives are written as it gives them (Rust's shortest round-trip form of
 //! the `f64` it reads). The numbers computed here, a normalised axis and an inertia tensor turned
@@ -111,6 +113,10 @@ impl std::error::Error for UrdfError {}
 
 /// The joints of a planar base, whose names a joint of the URDF must not take.
 const PLANAR_JOINTS: [&str; 3] = ["base_x", "base_y", "base_yaw"];
+
+/// The names a joint `J` of the URDF must not take on a planar or floating base: its entry of
+/// `tau`, `tau_J`, would be the base's `tau_base_force` or `tau_base_moment`.
+const BASE_ENTRIES: [&str; 2] = ["base_force", "base_moment"];
 
 /// The model text of a URDF robot on the given base (see the module's documentation).
 pub fn model_text(urdf: &str, base: Base) -> Result<String, UrdfError> {
@@ -546,6 +552,18 @@ fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
              coordinates of its own)"
         )));
     }
+    if id.is_empty() {
+        return Err(UrdfError::new(format!(
+            "a joint has an empty name: the joint from link `{}` to `{}`",
+            shown(&joint.parent.link),
+            shown(&joint.child.link)
+        )));
+    }
+    if id.starts_with(|c: char| c.is_ascii_digit()) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}`: its identifier `{id}` starts with a digit, so it cannot name a joint"
+        )));
+    }
     let unsupported = match joint.joint_type {
         JointType::Floating => Some("floating"),
         JointType::Planar => Some("planar"),
@@ -561,6 +579,12 @@ fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
     if base == Base::Planar && PLANAR_JOINTS.contains(&id) {
         return Err(UrdfError::new(format!(
             "joint `{name}` collides with the planar base's joint `{id}`"
+        )));
+    }
+    if base != Base::Fixed && BASE_ENTRIES.contains(&id) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}` collides with the {base} base: its entry of tau, `tau_{id}`, is the \
+             base's"
         )));
     }
     let numbers = joint.origin.xyz.0.into_iter().chain(joint.origin.rpy.0);
@@ -1080,6 +1104,36 @@ mod tests {
             joint("j", "revolute", "r", "1st")
         ));
         assert_names(&error(&text), &["`1st`", "digit"]);
+    }
+
+    /// A joint's name is written bare after its kind (`revolute NAME { ... }`), and its entry of
+    /// tau is the equation `tau_NAME`: a name that cannot be either is an error, not a model that
+    /// does not parse.
+    #[test]
+    fn rejects_joint_names_a_model_cannot_hold() {
+        for (name, words) in [
+            ("2nd", &["`2nd`", "digit"][..]),
+            ("", &["empty name", "from link `a` to `b`"][..]),
+            ("base_force", &["`base_force`", "`tau_base_force`"][..]),
+            ("base-moment", &["`base-moment`", "`tau_base_moment`"][..]),
+        ] {
+            let text = urdf(&format!(
+                "{}{}{}",
+                link("a"),
+                link("b"),
+                joint(name, "revolute", "a", "b")
+            ));
+            assert_names(&error(&text), words);
+            if name.starts_with("base") {
+                assert_names(
+                    &model_text(&text, Base::Floating).unwrap_err().to_string(),
+                    words,
+                );
+                let fixed =
+                    model_text(&text, Base::Fixed).expect("no base entries on a fixed base");
+                assert!(crate::Model::parse(&fixed).is_ok(), "{fixed}");
+            }
+        }
     }
 
     #[test]
