@@ -27,6 +27,9 @@
 //! into the link frame by its inertial origin's rpy (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are
 //! rounded to 15 significant digits, and entries below 1e-12 of their largest are written as
 //! zero, so that the noise of floating point does not show as `0.09999999999999999` or `6e-17`.
+//! A number of the URDF that the model language cannot read exactly (it needs at most 38 digits
+//! after the point and 38 before it: `1e-40`, `1e308` or `1.2345678901234567e-23` cannot) is an
+//! error naming the link or joint and the number, not a model that does not parse.
 //!
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
@@ -540,7 +543,41 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
             number(i.mass.value)
         )));
     }
-    Ok(())
+    if i.mass.value == 0.0 {
+        // Massless: none of its inertial is written.
+        return Ok(());
+    }
+    let t = &i.inertia;
+    let written = [
+        ("mass", i.mass.value),
+        ("inertia ixx", t.ixx),
+        ("inertia ixy", t.ixy),
+    ]
+    .into_iter()
+    .chain([("inertia ixz", t.ixz), ("inertia iyy", t.iyy)])
+    .chain([("inertia iyz", t.iyz), ("inertia izz", t.izz)])
+    .chain(i.origin.xyz.0.map(|x| ("inertial origin xyz", x)));
+    held(&format!("link `{name}`"), written)
+}
+
+/// An error unless the model language reads each of the named numbers exactly: it reads a
+/// decimal as a rational of 128-bit integers (docs/joints-language.md), so that a number needs
+/// at most 38 digits after the point and 38 before it.
+fn held<'a>(
+    whose: &str,
+    numbers: impl IntoIterator<Item = (&'a str, f64)>,
+) -> Result<(), UrdfError> {
+    let unheld = numbers
+        .into_iter()
+        .find(|&(_, x)| crate::parse::decimal(&number(x.abs())).is_none());
+    match unheld {
+        None => Ok(()),
+        Some((what, x)) => Err(UrdfError::new(format!(
+            "{whose}: its {what} {} cannot be written exactly in a model, which reads a number \
+             with at most 38 digits after the point and 38 before it: round it in the URDF",
+            number(x)
+        ))),
+    }
 }
 
 /// A joint is one the language has, and its numbers are finite; a moving joint's axis is not zero.
@@ -593,6 +630,9 @@ fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
             "joint `{name}`: its origin has a number that is not finite"
         )));
     }
+    let origin = joint.origin.xyz.0.map(|x| ("origin xyz", x));
+    let rpy = joint.origin.rpy.0.map(|x| ("origin rpy", x));
+    held(&format!("joint `{name}`"), origin.into_iter().chain(rpy))?;
     if kind(&joint.joint_type).1 {
         let a = joint.axis.xyz.0;
         if a.iter().any(|x| !x.is_finite()) {
@@ -1177,6 +1217,65 @@ mod tests {
              iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>",
         );
         assert_names(&error(&text), &["`a`", "negative"]);
+    }
+
+    /// A number the model language cannot read exactly is an error naming it, not a model that
+    /// does not parse.
+    #[test]
+    fn rejects_numbers_a_model_cannot_hold() {
+        let inertial = |mass: &str, ixy: &str, xyz: &str| {
+            format!(
+                "<link name=\"b\"><inertial><origin xyz=\"{xyz}\"/><mass value=\"{mass}\"/>\
+                 <inertia ixx=\"1\" ixy=\"{ixy}\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+                 </inertial></link>"
+            )
+        };
+        let robot = |b: String, origin: &str| {
+            urdf(&format!(
+                "{}{b}<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/>\
+                 <child link=\"b\"/><origin {origin}/><axis xyz=\"0 0 1\"/></joint>",
+                link("a")
+            ))
+        };
+        let cases = [
+            (
+                inertial("1e-320", "0", "0 0 0"),
+                "xyz=\"0 0 0\"",
+                "link `b`: its mass 1e-320",
+            ),
+            (
+                inertial("1", "-1.2345678901234567e-23", "0 0 0"),
+                "xyz=\"0 0 0\"",
+                "inertia ixy -1.2345678901234567e-23",
+            ),
+            (
+                inertial("1", "0", "0 1e39 0"),
+                "xyz=\"0 0 0\"",
+                "inertial origin xyz 1e39",
+            ),
+            (
+                inertial("1", "0", "0 0 0"),
+                "xyz=\"0 0 1e308\"",
+                "joint `j`: its origin xyz 1e308",
+            ),
+            (
+                inertial("1", "0", "0 0 0"),
+                "rpy=\"1e-40 0 0\"",
+                "joint `j`: its origin rpy 1e-40",
+            ),
+        ];
+        for (b, origin, words) in cases {
+            assert_names(&error(&robot(b, origin)), &[words, "round it"]);
+        }
+        // At the bounds, and a massless link's inertial, which is not written.
+        let text = robot(
+            inertial("1e-38", "1.2345678901234567e-22", "0 1e38 0"),
+            "xyz=\"0 0 0\"",
+        );
+        let model = model_text(&text, Base::Planar).unwrap();
+        assert!(crate::Model::parse(&model).is_ok(), "{model}");
+        let text = robot(inertial("0", "1e-320", "0 0 0"), "xyz=\"0 0 0\"");
+        assert!(model_text(&text, Base::Planar).is_ok());
     }
 
     #[test]
