@@ -318,6 +318,10 @@ pub fn parse_inputs_with(
             "the input must be one JSON object of name: value".into(),
         ));
     };
+    // serde_json keeps the last of two values of a name; an input given twice is an error.
+    if let Ok(Names(Some(name))) = serde_json::from_str(text) {
+        return Err(CliError(format!("input `{name}` is given twice")));
+    }
     let number = |name: &str, v: &serde_json::Value| -> Result<f64, CliError> {
         let x = v
             .as_f64()
@@ -359,6 +363,35 @@ pub fn parse_inputs_with(
         out.insert(name.clone(), value);
     }
     Ok(out)
+}
+
+/// The first name that a JSON object gives twice, if any.
+struct Names(Option<String>);
+
+impl<'de> serde::Deserialize<'de> for Names {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Names;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Names, A::Error> {
+                let mut seen = std::collections::BTreeSet::new();
+                let mut twice = None;
+                while let Some((name, serde::de::IgnoredAny)) = map.next_entry::<String, _>()? {
+                    if !seen.insert(name.clone()) && twice.is_none() {
+                        twice = Some(name);
+                    }
+                }
+                Ok(Names(twice))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
 }
 
 /// A tensor input: 3 rows of 3 numbers, symmetric to within 1e-9 of its largest entry.

@@ -807,6 +807,7 @@ fn bad_input_is_rejected_with_one_line_that_names_it() {
         BadInput::new("a number", &eval, "42", &["JSON object"]),
         BadInput::new("a missing input", &eval, &without("d1_w1"), &["missing", "`d1_w1`"]),
         BadInput::new("an unknown input", &eval, &with("p_XY", json!([0, 0, 0])), &["unknown input", "`p_XY`"]),
+        BadInput::new("a name given twice", &eval, &valid.replacen('{', "{\"Omega\": [5, 5, 5], ", 1), &["`Omega`", "twice"]),
         BadInput::new("a vector of 2", &eval, &with("Omega", json!([1, 2])), &["`Omega`", "3 components"]),
         BadInput::new("a vector of 4", &eval, &with("p_CO1", json!([1, 2, 3, 4])), &["`p_CO1`", "3 components"]),
         BadInput::new("a string for a number", &eval, &with("w1", json!([1, "2", 3])), &["`w1`", "number"]),
