@@ -96,6 +96,36 @@ fn report_writes_index_html() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `--out` naming a file, or a path under one: an error that says so, before the page is
+/// computed, and the file is left as it was.
+#[test]
+fn report_out_that_is_not_a_directory_is_an_error() {
+    let file = std::env::temp_dir().join(format!("dtilde-report-file-{}", std::process::id()));
+    std::fs::write(&file, "mine").unwrap();
+    let started = std::time::Instant::now();
+    let e = report(None, &file).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!("{}: it is not a directory", file.display())),
+        "{e}"
+    );
+    let e = report(None, &file.join("sub")).unwrap_err().to_string();
+    assert!(
+        e.contains(&format!(
+            "cannot create directory {}",
+            file.join("sub").display()
+        )),
+        "{e}"
+    );
+    // Computing the page takes seconds; failing on the path does not.
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        started.elapsed()
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+    std::fs::remove_file(&file).unwrap();
+}
+
 /// Each inline `<svg>…</svg>` of `html` replaced by a summary of its structure: its size, the
 /// number of points of each polyline (each curve), the number of other elements, and every text
 /// (titles, tick labels, axis names, keys). The pixel coordinates themselves would be thousands

@@ -58,10 +58,18 @@ pub fn report(model: Option<&Path>, out: &Path) -> Result<String, CliError> {
         None => Model::paper_printed(),
         Some(_) => super::load_model(model)?,
     };
+    // The directory first: a path that cannot be one fails before the page is computed.
+    if out.exists() && !out.is_dir() {
+        return Err(CliError(format!(
+            "cannot write the report to {}: it is not a directory",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError(format!("cannot create directory {}: {e}", out.display())))?;
     let html = page(&model)?;
     let path = out.join("index.html");
-    std::fs::create_dir_all(out)
-        .and_then(|_| std::fs::write(&path, html))
+    std::fs::write(&path, html)
         .map_err(|e| CliError(format!("cannot write {}: {e}", path.display())))?;
     Ok(format!("wrote {}\n", path.display()))
 }
