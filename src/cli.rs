@@ -599,8 +599,19 @@ pub fn emit(
     counts: bool,
 ) -> Result<String, CliError> {
     if model.is_joint_space(equation) {
-        let (tokens, c) =
-            dtilde_codegen::joints::joint_kernel(model, equation, mode).map_err(CliError::new)?;
+        if naive && !counts {
+            return Err(CliError(format!(
+                "`--naive` emits the vector equations' naive source only; for `{equation}` it \
+                 takes `--counts` (the naive form's operation count)"
+            )));
+        }
+        let options = if naive {
+            dtilde_codegen::Options::NAIVE
+        } else {
+            dtilde_codegen::Options::OPTIMISED
+        };
+        let (tokens, c) = dtilde_codegen::joints::joint_kernel(model, equation, mode, options)
+            .map_err(CliError::new)?;
         if counts {
             return Ok(format!(
                 "{}\n",

@@ -6,7 +6,8 @@
 //! a malformed file, a URDF the writer rejects, a missing file and an unknown `--base` each end
 //! with exit status 2, nothing on standard output and one line on standard error that names the
 //! problem, and no panic; so do a link whose mass is negative or whose inertia is not finite,
-//! and `dtilde --model FILE eval tau` on a model with an error of the joints language.
+//! and `dtilde --model FILE eval tau` on a model with an error of the joints language; and
+//! `emit tau --naive --counts` counts the naive form, while `emit tau --naive` is an error.
 
 use dtilde_symbolic::urdf::{model_text, Base};
 use std::path::PathBuf;
@@ -196,4 +197,27 @@ fn jointed_model_with_an_error_exits_2_naming_it() {
         let run = dtilde(&["--model", file.path(), "eval", "tau"]);
         assert_bad_input(&run, &[&format!("{}:{message}", file.path())]);
     }
+}
+
+/// `emit --naive` on a joint-space quantity: with `--counts`, the naive form's count (which is
+/// larger than the kernel's), not the kernel's own under another name; without it an error,
+/// since only the optimised kernel is emitted.
+#[test]
+fn emit_naive_counts_of_a_joint_space_quantity_are_the_naive_forms() {
+    let urdf = std::fs::read_to_string(fixture("paper_robot.urdf")).unwrap();
+    let model = TempFile::new("naive.dtl", &model_text(&urdf, Base::Fixed).unwrap());
+    let count = |naive: bool| {
+        let mut args = vec!["--model", model.path(), "emit", "tau", "--counts"];
+        args.extend(naive.then_some("--naive"));
+        let run = dtilde(&args);
+        assert_eq!(run.code, Some(0), "{run:?}");
+        let c: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+        c["mul"].as_u64().unwrap() + c["add"].as_u64().unwrap()
+    };
+    let (optimised, naive) = (count(false), count(true));
+    assert!(naive > optimised, "naive {naive}, optimised {optimised}");
+    assert_bad_input(
+        &dtilde(&["--model", model.path(), "emit", "tau", "--naive"]),
+        &["`--naive`", "`tau`", "--counts"],
+    );
 }

@@ -447,11 +447,13 @@ pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
 }
 
 /// The state struct and the one kernel of `quantity` under `mode` (`dtilde emit tau`), and its
-/// operation count.
+/// operation count under `options` (the kernel itself is always the optimised one; with
+/// [`Options::NAIVE`], the count is that of the naive term-by-term form).
 pub fn joint_kernel(
     model: &Model,
     quantity: &str,
     mode: &str,
+    options: Options,
 ) -> Result<(TokenStream, OpCount), KernelError> {
     model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
     let name = if quantity == "mass_matrix" {
@@ -463,7 +465,7 @@ pub fn joint_kernel(
     let count = JointKernel::of_forms(model, forms, true)
         .into_iter()
         .find(|k| k.name == name)
-        .map(|k| k.count(Options::OPTIMISED))
+        .map(|k| k.count(options))
         .ok_or_else(|| KernelError(format!("no joint-space quantity `{quantity}`")))?;
     Ok((joint_kernels_of(model, |k| k.name == name)?, count))
 }
@@ -747,7 +749,8 @@ mod tests {
             ("bias", "fixed"),
             ("mass_matrix", "general"),
         ] {
-            let (tokens, _) = super::joint_kernel(&model, quantity, mode).unwrap();
+            let (tokens, _) =
+                super::joint_kernel(&model, quantity, mode, Options::OPTIMISED).unwrap();
             let text = tokens.to_string();
             let kernel = &text[text.find("JointState < T >) ->").expect("the kernel")..];
             let calls: Vec<&str> = kernel
