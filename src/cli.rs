@@ -318,6 +318,10 @@ pub fn parse_inputs_with(
             "the input must be one JSON object of name: value".into(),
         ));
     };
+    // serde_json keeps the last of two values of a name; an input given twice is an error.
+    if let Ok(Names(Some(name))) = serde_json::from_str(text) {
+        return Err(CliError(format!("input `{name}` is given twice")));
+    }
     let number = |name: &str, v: &serde_json::Value| -> Result<f64, CliError> {
         let x = v
             .as_f64()
@@ -359,6 +363,35 @@ pub fn parse_inputs_with(
         out.insert(name.clone(), value);
     }
     Ok(out)
+}
+
+/// The first name that a JSON object gives twice, if any.
+struct Names(Option<String>);
+
+impl<'de> serde::Deserialize<'de> for Names {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Names;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Names, A::Error> {
+                let mut seen = std::collections::BTreeSet::new();
+                let mut twice = None;
+                while let Some((name, serde::de::IgnoredAny)) = map.next_entry::<String, _>()? {
+                    if !seen.insert(name.clone()) && twice.is_none() {
+                        twice = Some(name);
+                    }
+                }
+                Ok(Names(twice))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
 }
 
 /// A tensor input: 3 rows of 3 numbers, symmetric to within 1e-9 of its largest entry.
@@ -566,8 +599,19 @@ pub fn emit(
     counts: bool,
 ) -> Result<String, CliError> {
     if model.is_joint_space(equation) {
-        let (tokens, c) =
-            dtilde_codegen::joints::joint_kernel(model, equation, mode).map_err(CliError::new)?;
+        if naive && !counts {
+            return Err(CliError(format!(
+                "`--naive` emits the vector equations' naive source only; for `{equation}` it \
+                 takes `--counts` (the naive form's operation count)"
+            )));
+        }
+        let options = if naive {
+            dtilde_codegen::Options::NAIVE
+        } else {
+            dtilde_codegen::Options::OPTIMISED
+        };
+        let (tokens, c) = dtilde_codegen::joints::joint_kernel(model, equation, mode, options)
+            .map_err(CliError::new)?;
         if counts {
             return Ok(format!(
                 "{}\n",

@@ -18,13 +18,18 @@
 //!   small, kept to degree one), where the model has a moving joint.
 //!
 //! Names become identifiers by SPEC section 9: every character that is not an ASCII letter, digit
-//! or underscore becomes `_`, and two names that then collide are an error naming both.
+//! or underscore becomes `_`, and two names that then collide are an error naming both; so is an
+//! identifier that is empty or starts with a digit, a joint named as a planar base's joint, and
+//! on a planar or floating base a joint `base_force` or `base_moment` (its `tau_J` is the base's).
 //!
 //! The numbers the URDF gives are written as it gives them (Rust's shortest round-trip form of
 //! the `f64` it reads). The numbers computed here, a normalised axis and an inertia tensor turned
 //! into the link frame by its inertial origin's rpy (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are
 //! rounded to 15 significant digits, and entries below 1e-12 of their largest are written as
 //! zero, so that the noise of floating point does not show as `0.09999999999999999` or `6e-17`.
+//! A number of the URDF that the model language cannot read exactly (it needs at most 38 digits
+//! after the point and 38 before it: `1e-40`, `1e308` or `1.2345678901234567e-23` cannot) is an
+//! error naming the link or joint and the number, not a model that does not parse.
 //!
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
@@ -111,6 +116,10 @@ impl std::error::Error for UrdfError {}
 
 /// The joints of a planar base, whose names a joint of the URDF must not take.
 const PLANAR_JOINTS: [&str; 3] = ["base_x", "base_y", "base_yaw"];
+
+/// The names a joint `J` of the URDF must not take on a planar or floating base: its entry of
+/// `tau`, `tau_J`, would be the base's `tau_base_force` or `tau_base_moment`.
+const BASE_ENTRIES: [&str; 2] = ["base_force", "base_moment"];
 
 /// The model text of a URDF robot on the given base (see the module's documentation).
 pub fn model_text(urdf: &str, base: Base) -> Result<String, UrdfError> {
@@ -534,7 +543,41 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
             number(i.mass.value)
         )));
     }
-    Ok(())
+    if i.mass.value == 0.0 {
+        // Massless: none of its inertial is written.
+        return Ok(());
+    }
+    let t = &i.inertia;
+    let written = [
+        ("mass", i.mass.value),
+        ("inertia ixx", t.ixx),
+        ("inertia ixy", t.ixy),
+    ]
+    .into_iter()
+    .chain([("inertia ixz", t.ixz), ("inertia iyy", t.iyy)])
+    .chain([("inertia iyz", t.iyz), ("inertia izz", t.izz)])
+    .chain(i.origin.xyz.0.map(|x| ("inertial origin xyz", x)));
+    held(&format!("link `{name}`"), written)
+}
+
+/// An error unless the model language reads each of the named numbers exactly: it reads a
+/// decimal as a rational of 128-bit integers (docs/joints-language.md), so that a number needs
+/// at most 38 digits after the point and 38 before it.
+fn held<'a>(
+    whose: &str,
+    numbers: impl IntoIterator<Item = (&'a str, f64)>,
+) -> Result<(), UrdfError> {
+    let unheld = numbers
+        .into_iter()
+        .find(|&(_, x)| crate::parse::decimal(&number(x.abs())).is_none());
+    match unheld {
+        None => Ok(()),
+        Some((what, x)) => Err(UrdfError::new(format!(
+            "{whose}: its {what} {} cannot be written exactly in a model, which reads a number \
+             with at most 38 digits after the point and 38 before it: round it in the URDF",
+            number(x)
+        ))),
+    }
 }
 
 /// A joint is one the language has, and its numbers are finite; a moving joint's axis is not zero.
@@ -544,6 +587,18 @@ fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
         return Err(UrdfError::new(format!(
             "joint `{name}` is a mimic joint, which a jointed model cannot hold (each joint has \
              coordinates of its own)"
+        )));
+    }
+    if id.is_empty() {
+        return Err(UrdfError::new(format!(
+            "a joint has an empty name: the joint from link `{}` to `{}`",
+            shown(&joint.parent.link),
+            shown(&joint.child.link)
+        )));
+    }
+    if id.starts_with(|c: char| c.is_ascii_digit()) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}`: its identifier `{id}` starts with a digit, so it cannot name a joint"
         )));
     }
     let unsupported = match joint.joint_type {
@@ -563,12 +618,21 @@ fn check_joint(joint: &Joint, id: &str, base: Base) -> Result<(), UrdfError> {
             "joint `{name}` collides with the planar base's joint `{id}`"
         )));
     }
+    if base != Base::Fixed && BASE_ENTRIES.contains(&id) {
+        return Err(UrdfError::new(format!(
+            "joint `{name}` collides with the {base} base: its entry of tau, `tau_{id}`, is the \
+             base's"
+        )));
+    }
     let numbers = joint.origin.xyz.0.into_iter().chain(joint.origin.rpy.0);
     if numbers.into_iter().any(|x| !x.is_finite()) {
         return Err(UrdfError::new(format!(
             "joint `{name}`: its origin has a number that is not finite"
         )));
     }
+    let origin = joint.origin.xyz.0.map(|x| ("origin xyz", x));
+    let rpy = joint.origin.rpy.0.map(|x| ("origin rpy", x));
+    held(&format!("joint `{name}`"), origin.into_iter().chain(rpy))?;
     if kind(&joint.joint_type).1 {
         let a = joint.axis.xyz.0;
         if a.iter().any(|x| !x.is_finite()) {
@@ -1082,6 +1146,36 @@ mod tests {
         assert_names(&error(&text), &["`1st`", "digit"]);
     }
 
+    /// A joint's name is written bare after its kind (`revolute NAME { ... }`), and its entry of
+    /// tau is the equation `tau_NAME`: a name that cannot be either is an error, not a model that
+    /// does not parse.
+    #[test]
+    fn rejects_joint_names_a_model_cannot_hold() {
+        for (name, words) in [
+            ("2nd", &["`2nd`", "digit"][..]),
+            ("", &["empty name", "from link `a` to `b`"][..]),
+            ("base_force", &["`base_force`", "`tau_base_force`"][..]),
+            ("base-moment", &["`base-moment`", "`tau_base_moment`"][..]),
+        ] {
+            let text = urdf(&format!(
+                "{}{}{}",
+                link("a"),
+                link("b"),
+                joint(name, "revolute", "a", "b")
+            ));
+            assert_names(&error(&text), words);
+            if name.starts_with("base") {
+                assert_names(
+                    &model_text(&text, Base::Floating).unwrap_err().to_string(),
+                    words,
+                );
+                let fixed =
+                    model_text(&text, Base::Fixed).expect("no base entries on a fixed base");
+                assert!(crate::Model::parse(&fixed).is_ok(), "{fixed}");
+            }
+        }
+    }
+
     #[test]
     fn rejects_missing_links() {
         let text = urdf(&format!(
@@ -1123,6 +1217,65 @@ mod tests {
              iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>",
         );
         assert_names(&error(&text), &["`a`", "negative"]);
+    }
+
+    /// A number the model language cannot read exactly is an error naming it, not a model that
+    /// does not parse.
+    #[test]
+    fn rejects_numbers_a_model_cannot_hold() {
+        let inertial = |mass: &str, ixy: &str, xyz: &str| {
+            format!(
+                "<link name=\"b\"><inertial><origin xyz=\"{xyz}\"/><mass value=\"{mass}\"/>\
+                 <inertia ixx=\"1\" ixy=\"{ixy}\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\
+                 </inertial></link>"
+            )
+        };
+        let robot = |b: String, origin: &str| {
+            urdf(&format!(
+                "{}{b}<joint name=\"j\" type=\"revolute\"><parent link=\"a\"/>\
+                 <child link=\"b\"/><origin {origin}/><axis xyz=\"0 0 1\"/></joint>",
+                link("a")
+            ))
+        };
+        let cases = [
+            (
+                inertial("1e-320", "0", "0 0 0"),
+                "xyz=\"0 0 0\"",
+                "link `b`: its mass 1e-320",
+            ),
+            (
+                inertial("1", "-1.2345678901234567e-23", "0 0 0"),
+                "xyz=\"0 0 0\"",
+                "inertia ixy -1.2345678901234567e-23",
+            ),
+            (
+                inertial("1", "0", "0 1e39 0"),
+                "xyz=\"0 0 0\"",
+                "inertial origin xyz 1e39",
+            ),
+            (
+                inertial("1", "0", "0 0 0"),
+                "xyz=\"0 0 1e308\"",
+                "joint `j`: its origin xyz 1e308",
+            ),
+            (
+                inertial("1", "0", "0 0 0"),
+                "rpy=\"1e-40 0 0\"",
+                "joint `j`: its origin rpy 1e-40",
+            ),
+        ];
+        for (b, origin, words) in cases {
+            assert_names(&error(&robot(b, origin)), &[words, "round it"]);
+        }
+        // At the bounds, and a massless link's inertial, which is not written.
+        let text = robot(
+            inertial("1e-38", "1.2345678901234567e-22", "0 1e38 0"),
+            "xyz=\"0 0 0\"",
+        );
+        let model = model_text(&text, Base::Planar).unwrap();
+        assert!(crate::Model::parse(&model).is_ok(), "{model}");
+        let text = robot(inertial("0", "1e-320", "0 0 0"), "xyz=\"0 0 0\"");
+        assert!(model_text(&text, Base::Planar).is_ok());
     }
 
     #[test]
