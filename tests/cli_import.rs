@@ -221,3 +221,30 @@ fn emit_naive_counts_of_a_joint_space_quantity_are_the_naive_forms() {
         &["`--naive`", "`tau`", "--counts"],
     );
 }
+
+/// `explain` of a joint-space quantity names the vector equations it projects, which can be
+/// explained, instead of calling it unknown; each of those equations is explained.
+#[test]
+fn explain_of_a_joint_space_quantity_names_its_equations() {
+    let urdf = std::fs::read_to_string(fixture("paper_robot.urdf")).unwrap();
+    let model = TempFile::new("explain.dtl", &model_text(&urdf, Base::Planar).unwrap());
+    for quantity in ["tau", "bias", "mass_matrix"] {
+        let run = dtilde(&["--model", model.path(), "explain", quantity]);
+        assert_bad_input(
+            &run,
+            &[&format!("`{quantity}`"), "joint-space", "tau_base_force"],
+        );
+        assert!(!run.stderr.contains("unknown"), "{run:?}");
+        let named = run
+            .stderr
+            .trim_end()
+            .rsplit(": ")
+            .next()
+            .unwrap()
+            .to_owned();
+        for equation in named.split(", ") {
+            let explained = dtilde(&["--model", model.path(), "explain", equation]);
+            assert_eq!(explained.code, Some(0), "{equation}: {explained:?}");
+        }
+    }
+}

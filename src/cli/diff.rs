@@ -122,7 +122,7 @@ fn block(r: &Renderer, old: Option<&VPoly>, new: Option<&VPoly>) -> String {
         _ => {}
     }
     if equiv::equivalent(a, b) {
-        return format!("unchanged, {} terms\n", b.len());
+        return format!("unchanged, {}\n", terms(b.len()));
     }
     let terms: BTreeSet<&Term> = a.terms.keys().chain(b.terms.keys()).collect();
     let (mut appear, mut vanish, mut change) = (Vec::new(), Vec::new(), Vec::new());
@@ -136,22 +136,32 @@ fn block(r: &Renderer, old: Option<&VPoly>, new: Option<&VPoly>) -> String {
             _ => {}
         }
     }
-    let mut out = format!(
-        "{} {} appear, {} vanish, {} change coefficient\n",
-        appear.len(),
-        if appear.len() == 1 { "term" } else { "terms" },
-        vanish.len(),
-        change.len()
-    );
+    let mut out = summary(appear.len(), vanish.len(), change.len());
     for line in appear.iter().chain(&vanish).chain(&change) {
         out.push_str(line);
     }
     out
 }
 
+/// The summary line of a block: `2 terms appear, 1 vanishes, 0 change coefficient`.
+fn summary(appear: usize, vanish: usize, change: usize) -> String {
+    let verb = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    format!(
+        "{}, {}, {}\n",
+        verb(appear, "term appears", "terms appear"),
+        verb(vanish, "vanishes", "vanish"),
+        verb(change, "changes coefficient", "change coefficient")
+    )
+}
+
+/// `1 term`, `2 terms`.
+fn terms(n: usize) -> String {
+    format!("{n} term{}", if n == 1 { "" } else { "s" })
+}
+
 /// A form one model has and the other lacks: all its terms appear (`+`) or vanish (`-`).
 fn lines(what: &str, sign: char, p: &VPoly, r: &Renderer) -> String {
-    let mut out = format!("{what}, {} terms\n", p.len());
+    let mut out = format!("{what}, {}\n", terms(p.len()));
     for (t, q) in &p.terms {
         out.push_str(&format!("  {sign} {}\n", r.term(t, q)));
     }
@@ -333,4 +343,21 @@ fn add_vector(model: &mut Model, old: &Model, v: &VectorSym) -> VectorId {
     });
     model.symbols.vectors.push(VectorSym { home, ..v.clone() });
     VectorId(model.symbols.vectors.len() as u32 - 1)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_summary_agrees_with_its_numbers() {
+        assert_eq!(
+            super::summary(2, 0, 3),
+            "2 terms appear, 0 vanish, 3 change coefficient\n"
+        );
+        assert_eq!(
+            super::summary(1, 1, 1),
+            "1 term appears, 1 vanishes, 1 changes coefficient\n"
+        );
+        assert_eq!(super::terms(1), "1 term");
+        assert_eq!(super::terms(0), "0 terms");
+    }
 }

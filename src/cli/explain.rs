@@ -12,6 +12,9 @@ pub fn explain(
     mode: &str,
     format: Format,
 ) -> Result<String, CliError> {
+    if model.is_joint_space(equation) {
+        return Err(joint_space(model, equation));
+    }
     let explanation = derive_steps(model, equation, mode).map_err(CliError::new)?;
     let r = Renderer::new(model, format);
     let mut out = super::heading(model, &explanation.equation, &explanation.mode)?;
@@ -26,4 +29,24 @@ pub fn explain(
         }
     }
     Ok(out)
+}
+
+/// `tau`, `bias` and `mass_matrix` are projections of the vector equations `tau_J` on the joints'
+/// axes, not derivations of their own: the error names the equations to explain instead.
+fn joint_space(model: &Model, quantity: &str) -> CliError {
+    let mut equations: Vec<&str> = model
+        .joints()
+        .map(|j| {
+            j.entries
+                .iter()
+                .filter_map(|e| e.equation.as_deref())
+                .collect()
+        })
+        .unwrap_or_default();
+    equations.dedup();
+    CliError(format!(
+        "`{quantity}` is a joint-space quantity, projected from the vector equations of the \
+         joints (one per entry of tau) on their axes; explain one of those: {}",
+        equations.join(", ")
+    ))
 }
