@@ -25,6 +25,9 @@ pub struct Cli {
     /// A model file to use instead of the paper's model.
     #[arg(long, global = true, value_name = "FILE")]
     pub model: Option<PathBuf>,
+    /// The limits a derivation stops at.
+    #[command(flatten)]
+    pub limits: LimitArgs,
     /// The command.
     #[command(subcommand)]
     pub command: Command,
@@ -130,6 +133,32 @@ pub enum Command {
     },
 }
 
+/// The limits at which a derivation stops with an error naming the limit, for a model that
+/// needs more than the defaults (a long chain of links, say).
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct LimitArgs {
+    /// The most terms an intermediate form may have [default: 1000000].
+    #[arg(long, global = true, value_name = "N")]
+    pub term_limit: Option<usize>,
+    /// The most units of work (pairs of terms multiplied, words rewritten) one derivation may
+    /// do [default: 20000000].
+    #[arg(long, global = true, value_name = "N")]
+    pub work_limit: Option<u64>,
+}
+
+impl LimitArgs {
+    /// `model` with the limits given on the command line, the others as they were.
+    pub fn apply(&self, mut model: Model) -> Model {
+        if let Some(n) = self.term_limit {
+            model.limits.term_limit = n;
+        }
+        if let Some(n) = self.work_limit {
+            model.limits.work_limit = n;
+        }
+        model
+    }
+}
+
 /// An error of a command: one line that names the problem.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -155,9 +184,9 @@ pub fn load_model(path: Option<&std::path::Path>) -> Result<Model, CliError> {
 
 /// Runs one command and returns what it prints.
 pub fn run(cli: &Cli) -> Result<String, CliError> {
-    let model = load_model(cli.model.as_deref())?;
+    let model = cli.limits.apply(load_model(cli.model.as_deref())?);
     match &cli.command {
-        Command::Report { out } => report(cli.model.as_deref(), out),
+        Command::Report { out } => report(cli.model.as_deref(), out, cli.limits),
         Command::Explain {
             equation,
             mode,
@@ -218,15 +247,18 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             naive,
             counts,
         } => emit(&model, equation, mode, *naive, *counts),
-        Command::Audit { format, printed } => {
-            audit::run(cli.model.as_deref(), printed.as_deref(), *format)
-        }
+        Command::Audit { format, printed } => audit::run(
+            cli.model.as_deref(),
+            printed.as_deref(),
+            *format,
+            cli.limits,
+        ),
         Command::Diff {
             old,
             new,
             equation,
             mode,
-        } => diff::run(old, new, equation.as_deref(), mode.as_deref()),
+        } => diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
         Command::Import { urdf, base } => import(urdf, base),
     }
 }

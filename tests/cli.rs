@@ -1017,3 +1017,50 @@ fn a_model_of_our_own_rejects_bad_input() {
     ];
     assert_rejected(&Subject::from_text(ARM), &cases);
 }
+
+/// A derivation past a limit given on the command line stops with an error that names the
+/// limit and the option that raises it; with the option raised, the same command succeeds and
+/// prints what it prints without it. The limits hold for every command that derives.
+#[test]
+fn derivation_limits_are_options_of_the_command_line() {
+    let paper = Subject::paper();
+    let show = paper.run(&["show", "eq21"], "");
+    assert_eq!(show.code, Some(0), "{show:?}");
+    let cases: [(&[&str], &[&str]); 4] = [
+        (
+            &["show", "eq21", "--term-limit", "20"],
+            &["term limit", "20", "--term-limit"],
+        ),
+        (
+            &["--work-limit", "100", "show", "eq21"],
+            &["work limit", "100", "--work-limit"],
+        ),
+        (
+            &["audit", "--term-limit", "20"],
+            &["term limit", "--term-limit"],
+        ),
+        (
+            &["explain", "eq21", "--work-limit", "100"],
+            &["work limit", "--work-limit"],
+        ),
+    ];
+    for (args, words) in cases {
+        let run = paper.run(args, "");
+        if let Some(problem) = rejection_problem(&run, words) {
+            panic!("{args:?}: {problem}");
+        }
+    }
+    let raised = paper.run(
+        &[
+            "show",
+            "eq21",
+            "--term-limit",
+            "100000",
+            "--work-limit",
+            "100000000",
+        ],
+        "",
+    );
+    assert_eq!(raised.code, Some(0), "{raised:?}");
+    assert_eq!(raised.stdout, show.stdout);
+}

@@ -3,7 +3,7 @@
 //! HTML (each plot's SVG summarised), and the plotted values are checked.
 
 use dtilde::cli::plots::{self, COMPONENTS};
-use dtilde::cli::{eval_interpreted, inputs, report, report_page, Evaluated};
+use dtilde::cli::{eval_interpreted, inputs, report, report_page, Evaluated, LimitArgs};
 use dtilde::symbolic::Model;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -86,7 +86,7 @@ fn the_page_is_well_formed_xhtml_with_mathml() {
 #[test]
 fn report_writes_index_html() {
     let dir = std::env::temp_dir().join(format!("dtilde-report-{}", std::process::id()));
-    let said = report(None, &dir).unwrap();
+    let said = report(None, &dir, LimitArgs::default()).unwrap();
     let path = dir.join("index.html");
     assert_eq!(said, format!("wrote {}\n", path.display()));
     assert_eq!(
@@ -103,12 +103,16 @@ fn report_out_that_is_not_a_directory_is_an_error() {
     let file = std::env::temp_dir().join(format!("dtilde-report-file-{}", std::process::id()));
     std::fs::write(&file, "mine").unwrap();
     let started = std::time::Instant::now();
-    let e = report(None, &file).unwrap_err().to_string();
+    let e = report(None, &file, LimitArgs::default())
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(&format!("{}: it is not a directory", file.display())),
         "{e}"
     );
-    let e = report(None, &file.join("sub")).unwrap_err().to_string();
+    let e = report(None, &file.join("sub"), LimitArgs::default())
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains(&format!(
             "cannot create directory {}",

@@ -23,8 +23,9 @@ pub fn run(
     model: Option<&Path>,
     printed: Option<&Path>,
     format: AuditFormat,
+    limits: super::LimitArgs,
 ) -> Result<String, CliError> {
-    let model = load(model, printed)?;
+    let model = limits.apply(load(model, printed)?);
     match format {
         AuditFormat::Text => text(&model),
         AuditFormat::Json => json(&model),

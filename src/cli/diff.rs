@@ -23,8 +23,9 @@ pub fn run(
     new: &Path,
     equation: Option<&str>,
     mode: Option<&str>,
+    limits: super::LimitArgs,
 ) -> Result<String, CliError> {
-    let (old_model, new_model) = (read(old)?, read(new)?);
+    let (old_model, new_model) = (limits.apply(read(old)?), limits.apply(read(new)?));
     let mut out = format!("--- {}\n+++ {}\n", old.display(), new.display());
     out.push_str(&diff(&old_model, &new_model, equation, mode)?);
     Ok(out)

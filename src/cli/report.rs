@@ -52,12 +52,16 @@ figcaption { font-size: 0.92em; max-width: 60em; margin-top: 0.4em; }
 ";
 
 /// `dtilde report --out DIR`: writes the page of the model (the paper's, with its printed forms,
-/// without `model`) to DIR/index.html and says where.
-pub fn report(model: Option<&Path>, out: &Path) -> Result<String, CliError> {
-    let model = match model {
+/// without `model`) to DIR/index.html and says where, its derivations within `limits`.
+pub fn report(
+    model: Option<&Path>,
+    out: &Path,
+    limits: super::LimitArgs,
+) -> Result<String, CliError> {
+    let model = limits.apply(match model {
         None => Model::paper_printed(),
         Some(_) => super::load_model(model)?,
-    };
+    });
     // The directory first: a path that cannot be one fails before the page is computed.
     if out.exists() && !out.is_dir() {
         return Err(CliError(format!(

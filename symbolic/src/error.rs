@@ -52,7 +52,7 @@ impl std::error::Error for ModelError {}
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum DeriveError {
     /// The expanded form would have more terms than the term limit allows.
-    #[error("term limit exceeded: an intermediate form reached {reached} terms, the limit is {limit} (raise it with `with_term_limit`)")]
+    #[error("term limit exceeded: an intermediate form reached {reached} terms, the limit is {limit} (raise it with `Model::with_term_limit`, or `--term-limit` on the command line)")]
     TermLimit {
         /// The limit in force.
         limit: usize,
@@ -68,7 +68,7 @@ pub enum DeriveError {
         order: u32,
     },
     /// The derivation's products took more work than the work limit allows.
-    #[error("work limit exceeded: the derivation took more than {limit} units of work, pairs of terms multiplied and words rewritten (raise it with `with_work_limit`)")]
+    #[error("work limit exceeded: the derivation took more than {limit} units of work, pairs of terms multiplied and words rewritten (raise it with `Model::with_work_limit`, or `--work-limit` on the command line)")]
     WorkLimit {
         /// The limit in force.
         limit: u64,
