@@ -387,6 +387,62 @@ fn a_derivative_at_the_order_limit_is_accepted() {
     );
 }
 
+/// `let`s built on each other make a tree deeper than one expression can be, which every pass
+/// over it walks recursively: a chain of them stops at a named depth, where the expression that
+/// goes past it is written, and does not overflow the stack. Tensor-valued `let`s, lowered again
+/// where they are applied, stop at a named nesting too, and a tensor `let` used twice in the next
+/// one, forty times over, is lowered once per use, not 2^40 times. The limits leave room in a
+/// main thread's stack of 8 MiB (the CLI's, and rustc's for the macro), not in a test thread's
+/// 2 MiB, so the checks run on a thread of that size.
+#[test]
+fn lets_built_on_each_other_stop_at_a_named_depth() {
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(deep_lets_stop_at_their_limits)
+        .expect("spawns")
+        .join()
+        .expect("the checks pass");
+}
+
+fn deep_lets_stop_at_their_limits() {
+    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\ntensor I fixed in B;\n";
+    let crosses: String = (1..2000)
+        .map(|i| format!("let c{i} = w ^ c{};\n", i - 1))
+        .collect();
+    let text = format!("{header}let c0 = p;\n{crosses}derive e = d[A](c1999);");
+    // c_i is i + 1 deep: c1200, on line 5 + 1200, is the first past the limit of 1200.
+    let tensors: String = (1..300)
+        .map(|i| format!("let T{i} = T{} + I;\n", i - 1))
+        .collect();
+    let tensor_text = format!("{header}let T0 = I;\n{tensors}derive e = T299 * p;");
+    // T299 down to T44 are 256 inside one another; T44's value names T43.
+    assert_rejections(&[
+        (
+            &text,
+            "expression nested too deeply with the `let`s it uses written out (limit 1200 levels)",
+            1205,
+            13,
+        ),
+        (
+            &tensor_text,
+            "tensor `let`s nested too deeply (limit 256, one inside another) at `T43`",
+            49,
+            11,
+        ),
+    ]);
+    let doubled: String = (1..40)
+        .map(|i| format!("let T{i} = T{0} + T{0};\n", i - 1))
+        .collect();
+    let model = parse(&format!(
+        "{header}let T0 = I;\n{doubled}derive e = T39 * p;"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        ascii_terms(&model, "e"),
+        BTreeSet::from(["549755813888 (I * p)".to_owned()])
+    );
+}
+
 /// An input atom such as `dAdA_p` names a derivative as surely as `d[A; 2](p)` does, so the order
 /// limit holds for it: an atom above the limit is rejected where it is written, and a derivative
 /// of an atom never runs past the limit (the order of a letter has 8 bits: raised past 255 it

@@ -71,6 +71,21 @@ pub enum Node {
     },
 }
 
+impl Node {
+    /// The node's operands, in order.
+    pub fn children(&self) -> impl Iterator<Item = ExprId> + '_ {
+        let (list, pair): (&[ExprId], [Option<ExprId>; 2]) = match self {
+            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => (&[], [None; 2]),
+            Node::Sum(items) => (items, [None; 2]),
+            Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => (&[], [Some(*a), Some(*b)]),
+            Node::Apply { arg, .. } => (&[], [Some(*arg), None]),
+            Node::MassSum { summand, .. } => (&[], [Some(*summand), None]),
+            Node::Deriv { expr, .. } => (&[], [Some(*expr), None]),
+        };
+        list.iter().copied().chain(pair.into_iter().flatten())
+    }
+}
+
 /// The expansion of an expression: a canonical polynomial of its kind.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Expanded {
@@ -88,6 +103,8 @@ pub struct KindError(pub &'static str);
 #[derive(Debug, Clone, Default)]
 pub struct Arena {
     nodes: Vec<(Node, Kind)>,
+    /// The depth of each node's tree: 1 for an atom, one more than its deepest child otherwise.
+    depths: Vec<u32>,
     memo: HashMap<Node, ExprId>,
     /// Nodes the expander expands in place of others, equal to them by an exact rule.
     equivalents: HashMap<ExprId, ExprId>,
@@ -105,6 +122,12 @@ impl Arena {
     /// The kind of an expression.
     pub fn kind(&self, id: ExprId) -> Kind {
         self.nodes[id.0 as usize].1
+    }
+
+    /// The depth of an expression's tree, its named composites expanded: 1 for an atom, one more
+    /// than its deepest child otherwise. Every pass over the arena recurses this deep.
+    pub fn depth(&self, id: ExprId) -> u32 {
+        self.depths[id.0 as usize]
     }
 
     /// The number of distinct nodes.
@@ -165,6 +188,8 @@ impl Arena {
             return id;
         }
         let id = ExprId(self.nodes.len() as u32);
+        let depth = node.children().map(|c| self.depth(c)).max().unwrap_or(0) + 1;
+        self.depths.push(depth);
         self.nodes.push((node.clone(), kind));
         self.memo.insert(node, id);
         id

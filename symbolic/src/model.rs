@@ -16,6 +16,11 @@ use std::collections::HashMap;
 
 mod tensor_valued;
 
+/// How deep an expression's tree may be with the composites it names written out: above what one
+/// expression within the parser's limits reaches, and within what the recursive passes over the
+/// arena (expansion, explanation, rendering, code generation) have stack for.
+const MAX_TREE_DEPTH: u32 = 1200;
+
 /// What an expression or a quantity is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shape {
@@ -440,6 +445,11 @@ struct Lowering {
     bindings: HashMap<String, Binding>,
     /// The values of the tensor-valued `let`s.
     tensor_lets: Vec<syntax::Expr>,
+    /// Each tensor-valued `let` lowered, by its index, the vector it is applied to and the
+    /// derivative order around it.
+    tensor_memo: HashMap<(usize, ExprId, u32), ExprId>,
+    /// How many tensor-valued `let`s are being lowered inside one another.
+    tensor_let_depth: usize,
 }
 
 impl Lowering {
@@ -1182,8 +1192,28 @@ impl Lowering {
         )
     }
 
-    /// Lowers an expression; `order` is the derivative order already applied around it.
+    /// Lowers an expression; `order` is the derivative order already applied around it. Its tree,
+    /// with the composites it names expanded, may be at most [`MAX_TREE_DEPTH`] deep: the parser
+    /// bounds one expression, and this bounds what `let`s build from each other.
     fn expr(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
+        let id = self.expr_node(e, order)?;
+        self.bounded(id, e.span)
+    }
+
+    /// `id`, unless its tree is deeper than [`MAX_TREE_DEPTH`]: then an error at `span`.
+    fn bounded(&self, id: ExprId, span: Span) -> Result<ExprId, ModelError> {
+        if self.arena.depth(id) > MAX_TREE_DEPTH {
+            return Err(ModelError::new(
+                span,
+                format!(
+                    "expression nested too deeply with the `let`s it uses written out (limit {MAX_TREE_DEPTH} levels): write it with fewer `let`s built on each other"
+                ),
+            ));
+        }
+        Ok(id)
+    }
+
+    fn expr_node(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
         let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
         Ok(match &e.kind {
             ExprKind::Name(n) => self.name(n, order)?,

@@ -20,7 +20,11 @@ use crate::arena::{ExprId, Kind};
 use crate::error::ModelError;
 use crate::poly::Q;
 use crate::symbols::{FrameId, TensorLetter, VectorId, VectorSym};
-use crate::syntax::{self, ExprKind, Motion};
+use crate::syntax::{self, ExprKind, Motion, Name};
+
+/// How many tensor-valued `let`s may be lowered inside one another: each is lowered again where it
+/// is applied, recursively.
+const MAX_TENSOR_LETS: usize = 256;
 
 impl Lowering {
     /// What an expression is, without lowering it: a tensor-valued expression is one that has a
@@ -107,6 +111,16 @@ impl Lowering {
         arg: ExprId,
         order: u32,
     ) -> Result<ExprId, ModelError> {
+        let id = self.tensor_expr_node(e, arg, order)?;
+        self.bounded(id, e.span)
+    }
+
+    fn tensor_expr_node(
+        &mut self,
+        e: &syntax::Expr,
+        arg: ExprId,
+        order: u32,
+    ) -> Result<ExprId, ModelError> {
         let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
         Ok(match &e.kind {
             ExprKind::Name(n) => match self.bindings.get(&n.text) {
@@ -114,10 +128,7 @@ impl Lowering {
                     let t = TensorLetter::new(crate::symbols::TensorId(*id), 0);
                     self.apply_atom(n, t, arg, order)?
                 }
-                Some(Binding::TensorLet(i)) => {
-                    let value = self.tensor_lets[*i].clone();
-                    self.tensor_expr(&value, arg, order)?
-                }
+                Some(&Binding::TensorLet(i)) => self.tensor_let(n, i, arg, order)?,
                 _ => match self.symbols.tensor_letter_by_name(&n.text) {
                     Some(Ok(t)) => self.apply_atom(n, t, arg, order)?,
                     Some(Err(t)) => {
@@ -187,6 +198,37 @@ impl Lowering {
             }
             _ => return Err(self.not_a_tensor(e)),
         })
+    }
+
+    /// The tensor-valued `let` with index `i`, named by `n`, applied to `arg`: lowered once for
+    /// each argument and order, since `let`s built on each other are used many times over, and
+    /// at most [`MAX_TENSOR_LETS`] of them inside one another.
+    fn tensor_let(
+        &mut self,
+        n: &Name,
+        i: usize,
+        arg: ExprId,
+        order: u32,
+    ) -> Result<ExprId, ModelError> {
+        if let Some(&id) = self.tensor_memo.get(&(i, arg, order)) {
+            return Ok(id);
+        }
+        if self.tensor_let_depth == MAX_TENSOR_LETS {
+            return Err(ModelError::new(
+                n.span,
+                format!(
+                    "tensor `let`s nested too deeply (limit {MAX_TENSOR_LETS}, one inside another) at `{}`: write it with fewer `let`s built on each other",
+                    n.text
+                ),
+            ));
+        }
+        let value = self.tensor_lets[i].clone();
+        self.tensor_let_depth += 1;
+        let id = self.tensor_expr(&value, arg, order);
+        self.tensor_let_depth -= 1;
+        let id = id?;
+        self.tensor_memo.insert((i, arg, order), id);
+        Ok(id)
     }
 
     /// (d̃F)ⁿ X applied to `arg`: d̃F((d̃F)ⁿ⁻¹ X v) − (d̃F)ⁿ⁻¹ X (d̃F v).
