@@ -6,7 +6,8 @@
 //!   (`ModelError::line_column`, 1-based) is the place in the text that caused it: frames
 //!   (unknown, duplicate, two roots, cycles, none), names (duplicates across vectors, angular
 //!   velocities, scalars and composites; unknown names; derivative atoms of fixed vectors or in a
-//!   foreign frame), modes and equations (duplicates, unknown or non-vector symbols in rules),
+//!   foreign frame; a name that is also the input name of another symbol's local derivative),
+//!   modes and equations (duplicates, unknown or non-vector symbols in rules),
 //!   kinds (vector + scalar, vector * vector, `^` or `dot` with a scalar, deriving a scalar) and
 //!   the derivative order limit of 8, nested derivatives included; printed forms (empty labels
 //!   or reasons, duplicates, scalars, unknown equations or modes). A few parse errors go the
@@ -17,6 +18,8 @@
 //! - Valid models are accepted: frames whose parents are declared later, a printed form before
 //!   its equation and mode, and a derivative at exactly the order limit.
 //! - The order limit holds for derivative atoms (`dAdA…_p`) as for `d[A; n](…)`.
+//! - `let`s built on each other stop at a named depth of the expression tree, tensor-valued ones
+//!   at a named nesting, and a tensor `let` used many times over is lowered once per use.
 //! - Every rejection of the joints language (SPEC section 9) is an `Err` naming the construct at
 //!   its token: a frame that `turns` in a jointed model, a base off the root, a joint on the root,
 //!   two bases or none, a missing or unwanted axis, a clause given twice or unknown, an origin or
@@ -136,6 +139,12 @@ fn names_are_checked() {
         (with_p_fixed_in_b!("derive e = dB_p;"), "`p` is fixed in frame B: it has no local derivative", 4, 12),
         // Derivative atoms are named after the home frame only.
         (with_p_fixed_in_b!("derive e = dA_p;"), "unknown name `dA_p`", 4, 12),
+        // A name that is also the input name of another symbol's local derivative, declared
+        // before or after that symbol: `eval` and the kernels would take it for both.
+        ("frame A;\nframe B in A turns w;\nvector p moves in B;\nvector dB_p fixed in B;", "the vector `dB_p` has the name of the local derivative of `p`, an input of the model", 4, 8),
+        ("frame A;\nframe B in A turns w;\nscalar dBdB_p;\nvector p moves in B;", "the scalar `dBdB_p` has the name of the second local derivative of `p`", 3, 8),
+        ("frame A;\nframe B in A turns w;\nlet dB_w = 2 * w;", "the composite `dB_w` has the name of the local derivative of `w`", 3, 5),
+        ("frame A;\nframe B in A turns w;\ntensor I moves in B;\nvector dB_I fixed in B;", "the vector `dB_I` has the name of the local derivative of `I`", 4, 8),
     ]);
 }
 

@@ -442,6 +442,8 @@ struct Lowering {
     /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
     /// share one namespace; frames, modes and equations each have their own.
     names: HashMap<String, Span>,
+    /// The same names in the order they were declared, with what each is.
+    declared: Vec<(Name, &'static str)>,
     bindings: HashMap<String, Binding>,
     /// The values of the tensor-valued `let`s.
     tensor_lets: Vec<syntax::Expr>,
@@ -453,7 +455,7 @@ struct Lowering {
 }
 
 impl Lowering {
-    fn declare(&mut self, name: &Name, what: &str) -> Result<(), ModelError> {
+    fn declare(&mut self, name: &Name, what: &'static str) -> Result<(), ModelError> {
         if self.names.contains_key(&name.text) {
             return Err(ModelError::new(
                 name.span,
@@ -464,6 +466,31 @@ impl Lowering {
             ));
         }
         self.names.insert(name.text.clone(), name.span);
+        self.declared.push((name.clone(), what));
+        Ok(())
+    }
+
+    /// Rejects a name that is also the input name of a local derivative of another symbol
+    /// (`dB_p` where `p` moves in `B`): in expressions, modes and the inputs of `eval` and the
+    /// kernels it would stand for two things.
+    fn check_derivative_names(&self) -> Result<(), ModelError> {
+        for (name, what) in &self.declared {
+            if let Some((symbol, order)) = self.symbols.derivative_of(&name.text) {
+                let nth = match order {
+                    1 => String::new(),
+                    2 => "second ".into(),
+                    3 => "third ".into(),
+                    n => format!("{n}th "),
+                };
+                return Err(ModelError::new(
+                    name.span,
+                    format!(
+                        "the {what} `{}` has the name of the {nth}local derivative of `{symbol}`, an input of the model: rename it",
+                        name.text
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -608,6 +635,7 @@ impl Lowering {
         if !self.modes.iter().any(|m| m.name == "general") {
             self.modes.insert(0, Mode::general());
         }
+        self.check_derivative_names()?;
         self.check_printed_refs()?;
         if let Some(p) = self.symbols.probe {
             // The probe is shown as `u`, unless the model has a name `u` of its own.

@@ -274,6 +274,25 @@ impl Symbols {
         Some(if self.tensor_exists(l) { Ok(l) } else { Err(t) })
     }
 
+    /// The symbol (a vector or a tensor) of which `name` is the input name of a local derivative
+    /// that exists (`dB_p` for `p` moving in `B`), with that derivative's order.
+    pub fn derivative_of(&self, name: &str) -> Option<(&str, u8)> {
+        let vector = self.split_derivative(name, |sym| {
+            let v = self.vector_by_name(sym)?;
+            let moves = self.vector(v).motion == Motion::Moves;
+            moves.then(|| (self.frame(self.vector(v).home).name.clone(), v))
+        });
+        if let Some((order, v)) = vector {
+            return Some((self.vector(v).name.as_str(), order));
+        }
+        let (order, t) = self.split_derivative(name, |sym| {
+            let t = self.tensor_by_name(sym)?;
+            let moves = self.tensor(t).motion == Motion::Moves;
+            moves.then(|| (self.frame(self.tensor(t).home).name.clone(), t))
+        })?;
+        Some((self.tensor(t).name.as_str(), order))
+    }
+
     /// Splits `dHdH_name` into its order and the symbol `lookup` finds for `name` (with its home
     /// frame's name).
     fn split_derivative<T: Copy>(
