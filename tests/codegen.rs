@@ -1,7 +1,8 @@
 //! The emitted kernels: the source and operation counts of every kernel of the paper, kinematic
 //! (eq7, eq21, eq31) and dynamic (eq16, eq24, eq32), in every mode (snapshots), and the counts of
 //! the kinematic ones against the hand-derived compact forms of `codegen/models/hand.dtl`, each
-//! proved equal to its derived form (the dynamics kernels have none: their row shows `-`).
+//! proved equal to its derived form (the dynamics kernels have none: their row shows `-`). A mode
+//! without a doc comment is described in the kernels' rustdoc by its rules.
 
 use dtilde::cli::emit;
 use dtilde::symbolic::{equiv, Model, PAPER_MODEL};
@@ -134,4 +135,24 @@ fn jointed_operation_counts() {
         ));
     }
     insta::assert_snapshot!("arm7_op_counts", table);
+}
+
+/// A mode without a doc comment is described in its kernels' rustdoc by its rules, not as the
+/// mode without assumptions.
+#[test]
+fn an_undocumented_mode_is_described_by_its_rules() {
+    let model = Model::parse(
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\nvector q moves in B;\n\
+         mode still { zero w; fixed q; small p degree 2; }\nmode none { }\n\
+         derive e = dd[A](p + q);",
+    )
+    .unwrap();
+    let doc = |mode| Kernel::new(&model, "e", mode).unwrap().doc();
+    assert!(
+        doc("still").contains("Mode `still`: `zero w, dB_q; small p degree 2`"),
+        "{}",
+        doc("still")
+    );
+    assert!(doc("none").contains("Mode `none`: no assumption"));
+    assert!(doc("general").contains("Mode `general`: no assumption"));
 }

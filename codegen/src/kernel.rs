@@ -196,6 +196,38 @@ fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError>
     Ok(out)
 }
 
+/// What a mode without a doc comment assumes, from its rules as the model language writes them
+/// (`zero w1, d1_p_O1M; small Omega, w1 degree 2`), or `no assumption`.
+fn assumptions(model: &Model, mode: &dtilde_symbolic::Mode) -> String {
+    let symbols = &model.symbols;
+    let scalar = |s: &ScalarId| symbols.scalars[s.0 as usize].name.clone();
+    let mut rules = Vec::new();
+    // A vector is zero from the order of its first vanishing derivative: that atom is zero.
+    let zero: Vec<String> = mode
+        .zero_from
+        .iter()
+        .map(|(&v, &from)| symbols.letter_name(symbols.letter(v, from)))
+        .chain(mode.zero_scalars.iter().map(scalar))
+        .collect();
+    if !zero.is_empty() {
+        rules.push(format!("zero {}", zero.join(", ")));
+    }
+    for t in &mode.truncations {
+        let small: Vec<String> = t
+            .letters
+            .iter()
+            .map(|&l| symbols.letter_name(l))
+            .chain(t.scalars.iter().map(scalar))
+            .collect();
+        rules.push(format!("small {} degree {}", small.join(", "), t.degree));
+    }
+    if rules.is_empty() {
+        "no assumption".into()
+    } else {
+        format!("`{}`", rules.join("; "))
+    }
+}
+
 impl<'m> Kernel<'m> {
     /// The kernel of `equation` under `mode`.
     pub fn new(model: &'m Model, equation: &str, mode: &str) -> Result<Self, KernelError> {
@@ -360,7 +392,12 @@ impl<'m> Kernel<'m> {
             .model
             .mode(&self.mode)
             .ok()
-            .and_then(|m| m.doc.first().cloned())
+            .map(|m| {
+                m.doc
+                    .first()
+                    .cloned()
+                    .unwrap_or_else(|| assumptions(self.model, m))
+            })
             .unwrap_or_else(|| "no assumption".into());
         let uni = Renderer::new(self.model, dtilde_symbolic::Format::Unicode);
         let tex = Renderer::new(self.model, dtilde_symbolic::Format::Latex);
