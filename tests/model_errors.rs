@@ -6,7 +6,8 @@
 //!   (`ModelError::line_column`, 1-based) is the place in the text that caused it: frames
 //!   (unknown, duplicate, two roots, cycles, none), names (duplicates across vectors, angular
 //!   velocities, scalars and composites; unknown names; derivative atoms of fixed vectors or in a
-//!   foreign frame), modes and equations (duplicates, unknown or non-vector symbols in rules),
+//!   foreign frame; a name that is also the input name of another symbol's local derivative),
+//!   modes and equations (duplicates, unknown or non-vector symbols in rules),
 //!   kinds (vector + scalar, vector * vector, `^` or `dot` with a scalar, deriving a scalar) and
 //!   the derivative order limit of 8, nested derivatives included; printed forms (empty labels
 //!   or reasons, duplicates, scalars, unknown equations or modes). A few parse errors go the
@@ -17,6 +18,8 @@
 //! - Valid models are accepted: frames whose parents are declared later, a printed form before
 //!   its equation and mode, and a derivative at exactly the order limit.
 //! - The order limit holds for derivative atoms (`dAdA…_p`) as for `d[A; n](…)`.
+//! - `let`s built on each other stop at a named depth of the expression tree, tensor-valued ones
+//!   at a named nesting, and a tensor `let` used many times over is lowered once per use.
 //! - Every rejection of the joints language (SPEC section 9) is an `Err` naming the construct at
 //!   its token: a frame that `turns` in a jointed model, a base off the root, a joint on the root,
 //!   two bases or none, a missing or unwanted axis, a clause given twice or unknown, an origin or
@@ -136,6 +139,12 @@ fn names_are_checked() {
         (with_p_fixed_in_b!("derive e = dB_p;"), "`p` is fixed in frame B: it has no local derivative", 4, 12),
         // Derivative atoms are named after the home frame only.
         (with_p_fixed_in_b!("derive e = dA_p;"), "unknown name `dA_p`", 4, 12),
+        // A name that is also the input name of another symbol's local derivative, declared
+        // before or after that symbol: `eval` and the kernels would take it for both.
+        ("frame A;\nframe B in A turns w;\nvector p moves in B;\nvector dB_p fixed in B;", "the vector `dB_p` has the name of the local derivative of `p`, an input of the model", 4, 8),
+        ("frame A;\nframe B in A turns w;\nscalar dBdB_p;\nvector p moves in B;", "the scalar `dBdB_p` has the name of the second local derivative of `p`", 3, 8),
+        ("frame A;\nframe B in A turns w;\nlet dB_w = 2 * w;", "the composite `dB_w` has the name of the local derivative of `w`", 3, 5),
+        ("frame A;\nframe B in A turns w;\ntensor I moves in B;\nvector dB_I fixed in B;", "the vector `dB_I` has the name of the local derivative of `I`", 4, 8),
     ]);
 }
 
@@ -384,6 +393,62 @@ fn a_derivative_at_the_order_limit_is_accepted() {
     assert_eq!(
         ascii_terms(&model, "e"),
         BTreeSet::from(["dAdAdAdAdAdAdAdA_p".to_owned()])
+    );
+}
+
+/// `let`s built on each other make a tree deeper than one expression can be, which every pass
+/// over it walks recursively: a chain of them stops at a named depth, where the expression that
+/// goes past it is written, and does not overflow the stack. Tensor-valued `let`s, lowered again
+/// where they are applied, stop at a named nesting too, and a tensor `let` used twice in the next
+/// one, forty times over, is lowered once per use, not 2^40 times. The limits leave room in a
+/// main thread's stack of 8 MiB (the CLI's, and rustc's for the macro), not in a test thread's
+/// 2 MiB, so the checks run on a thread of that size.
+#[test]
+fn lets_built_on_each_other_stop_at_a_named_depth() {
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(deep_lets_stop_at_their_limits)
+        .expect("spawns")
+        .join()
+        .expect("the checks pass");
+}
+
+fn deep_lets_stop_at_their_limits() {
+    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\ntensor I fixed in B;\n";
+    let crosses: String = (1..2000)
+        .map(|i| format!("let c{i} = w ^ c{};\n", i - 1))
+        .collect();
+    let text = format!("{header}let c0 = p;\n{crosses}derive e = d[A](c1999);");
+    // c_i is i + 1 deep: c1200, on line 5 + 1200, is the first past the limit of 1200.
+    let tensors: String = (1..300)
+        .map(|i| format!("let T{i} = T{} + I;\n", i - 1))
+        .collect();
+    let tensor_text = format!("{header}let T0 = I;\n{tensors}derive e = T299 * p;");
+    // T299 down to T44 are 256 inside one another; T44's value names T43.
+    assert_rejections(&[
+        (
+            &text,
+            "expression nested too deeply with the `let`s it uses written out (limit 1200 levels)",
+            1205,
+            13,
+        ),
+        (
+            &tensor_text,
+            "tensor `let`s nested too deeply (limit 256, one inside another) at `T43`",
+            49,
+            11,
+        ),
+    ]);
+    let doubled: String = (1..40)
+        .map(|i| format!("let T{i} = T{0} + T{0};\n", i - 1))
+        .collect();
+    let model = parse(&format!(
+        "{header}let T0 = I;\n{doubled}derive e = T39 * p;"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        ascii_terms(&model, "e"),
+        BTreeSet::from(["549755813888 (I * p)".to_owned()])
     );
 }
 

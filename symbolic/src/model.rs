@@ -16,6 +16,11 @@ use std::collections::HashMap;
 
 mod tensor_valued;
 
+/// How deep an expression's tree may be with the composites it names written out: above what one
+/// expression within the parser's limits reaches, and within what the recursive passes over the
+/// arena (expansion, explanation, rendering, code generation) have stack for.
+const MAX_TREE_DEPTH: u32 = 1200;
+
 /// What an expression or a quantity is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Shape {
@@ -437,13 +442,20 @@ struct Lowering {
     /// Every symbol name declared so far: vectors, angular velocities, scalars and composites
     /// share one namespace; frames, modes and equations each have their own.
     names: HashMap<String, Span>,
+    /// The same names in the order they were declared, with what each is.
+    declared: Vec<(Name, &'static str)>,
     bindings: HashMap<String, Binding>,
     /// The values of the tensor-valued `let`s.
     tensor_lets: Vec<syntax::Expr>,
+    /// Each tensor-valued `let` lowered, by its index, the vector it is applied to and the
+    /// derivative order around it.
+    tensor_memo: HashMap<(usize, ExprId, u32), ExprId>,
+    /// How many tensor-valued `let`s are being lowered inside one another.
+    tensor_let_depth: usize,
 }
 
 impl Lowering {
-    fn declare(&mut self, name: &Name, what: &str) -> Result<(), ModelError> {
+    fn declare(&mut self, name: &Name, what: &'static str) -> Result<(), ModelError> {
         if self.names.contains_key(&name.text) {
             return Err(ModelError::new(
                 name.span,
@@ -454,6 +466,31 @@ impl Lowering {
             ));
         }
         self.names.insert(name.text.clone(), name.span);
+        self.declared.push((name.clone(), what));
+        Ok(())
+    }
+
+    /// Rejects a name that is also the input name of a local derivative of another symbol
+    /// (`dB_p` where `p` moves in `B`): in expressions, modes and the inputs of `eval` and the
+    /// kernels it would stand for two things.
+    fn check_derivative_names(&self) -> Result<(), ModelError> {
+        for (name, what) in &self.declared {
+            if let Some((symbol, order)) = self.symbols.derivative_of(&name.text) {
+                let nth = match order {
+                    1 => String::new(),
+                    2 => "second ".into(),
+                    3 => "third ".into(),
+                    n => format!("{n}th "),
+                };
+                return Err(ModelError::new(
+                    name.span,
+                    format!(
+                        "the {what} `{}` has the name of the {nth}local derivative of `{symbol}`, an input of the model: rename it",
+                        name.text
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -598,6 +635,7 @@ impl Lowering {
         if !self.modes.iter().any(|m| m.name == "general") {
             self.modes.insert(0, Mode::general());
         }
+        self.check_derivative_names()?;
         self.check_printed_refs()?;
         if let Some(p) = self.symbols.probe {
             // The probe is shown as `u`, unless the model has a name `u` of its own.
@@ -1182,8 +1220,28 @@ impl Lowering {
         )
     }
 
-    /// Lowers an expression; `order` is the derivative order already applied around it.
+    /// Lowers an expression; `order` is the derivative order already applied around it. Its tree,
+    /// with the composites it names expanded, may be at most [`MAX_TREE_DEPTH`] deep: the parser
+    /// bounds one expression, and this bounds what `let`s build from each other.
     fn expr(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
+        let id = self.expr_node(e, order)?;
+        self.bounded(id, e.span)
+    }
+
+    /// `id`, unless its tree is deeper than [`MAX_TREE_DEPTH`]: then an error at `span`.
+    fn bounded(&self, id: ExprId, span: Span) -> Result<ExprId, ModelError> {
+        if self.arena.depth(id) > MAX_TREE_DEPTH {
+            return Err(ModelError::new(
+                span,
+                format!(
+                    "expression nested too deeply with the `let`s it uses written out (limit {MAX_TREE_DEPTH} levels): write it with fewer `let`s built on each other"
+                ),
+            ));
+        }
+        Ok(id)
+    }
+
+    fn expr_node(&mut self, e: &syntax::Expr, order: u32) -> Result<ExprId, ModelError> {
         let kind_err = |k: crate::arena::KindError| ModelError::new(e.span, k.0);
         Ok(match &e.kind {
             ExprKind::Name(n) => self.name(n, order)?,
