@@ -191,7 +191,8 @@ fn interpret_tensor(model: &Model, form: &VPoly, s: &DynScenario) -> Matrix3<f64
 /// inertia_O and d0_inertia_O against the clouds' tensors about O (Σ m (|r|² E − r rᵀ) over the
 /// points, and its local derivative in frame 0 from the points' trajectories), interpreter and
 /// kernel, in every mode: `limited` keeps everything, since the tensor is of degree 0 in the
-/// angular velocities and its local derivative of degree 1.
+/// angular velocities and its local derivative of degree 1. The kernels' tensors are symmetric
+/// exactly.
 #[test]
 fn inertia_tensors_equal_the_sums_over_the_points() {
     let model = Model::paper();
@@ -212,10 +213,11 @@ fn inertia_tensors_equal_the_sums_over_the_points() {
                     .tensor()
                     .expect("a tensor-valued kernel");
                 kernel = kernel.max(rel_err_tensor(&k, &truth));
-                asymmetry = asymmetry.max((k - k.transpose()).norm() / k.norm().max(1.0));
+                // Symmetric exactly: the kernel computes each entry above the diagonal once.
+                asymmetry = asymmetry.max((k - k.transpose()).amax());
             }
             assert!(
-                interpreted <= TOLERANCE && kernel <= TOLERANCE && asymmetry <= TOLERANCE,
+                interpreted <= TOLERANCE && kernel <= TOLERANCE && asymmetry == 0.0,
                 "{eq} {mode}: worst relative error {interpreted:e} (interpreter), {kernel:e} \
                  (kernel), asymmetry {asymmetry:e}"
             );

@@ -635,11 +635,30 @@ fn lowered(
         })
         .collect();
     s.probe = None;
-    let outs = roots
+    let mut outs: Vec<[SId; 3]> = roots
         .iter()
         .flat_map(|r| columns.iter().map(|c| c[r.0 as usize]))
         .collect();
+    if s.intern {
+        mirrored(&mut outs);
+    }
     finished_vectors(s, outs)
+}
+
+/// Each tensor's entries below the diagonal as the entries above it: entry (i, j) for i > j is
+/// entry (j, i), so that the one value serves both and the tensor is symmetric exactly, as every
+/// tensor-valued quantity of the model language is (its tensors are symmetric, and so are
+/// `inertia(…)`, sums, scalar multiples and local derivatives of symmetric tensors), where the
+/// two entries lowered apart may differ in their last bits. `outs` holds each tensor's columns
+/// in turn; the entries no output reads any more are left for [`SDag::finished`] to drop. Part
+/// of the component-level CSE, which takes equal values for one.
+fn mirrored(outs: &mut [[SId; 3]]) {
+    for columns in outs.chunks_mut(3) {
+        // Entry (i, j) is column j's component i.
+        for (i, j) in [(1, 0), (2, 0), (2, 1)] {
+            columns[j][i] = columns[i][j];
+        }
+    }
 }
 
 /// [`SDag::finished`] of a program whose outputs are vectors.
