@@ -265,6 +265,7 @@ fn bodies_and_sums_are_checked() {
         (with_bodies!("body P in B { mass m; at k; }"), "the centre of body `P` must be a vector", 9, 26),
         (with_bodies!("body P in B { mass m; }\nbody P in B { mass k; }"), "duplicate body `P`", 10, 6),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (Q) { m_j * q };"), "unknown body `Q`", 10, 22),
+        (with_bodies!("derive e = sum j in (Q) { m_j * q };"), "unknown body `Q` (the model declares no body", 9, 22),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (P, P) { m_j * q };"), "body `P` is listed twice", 10, 25),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum p in (P) { m_p * q };"), "the element's `p` is already a name of the model", 10, 16),
         (with_bodies!("body P in B { mass m; at p; }\nderive e = sum j in (P) { m_j };"), "the summand of `sum` must be a vector", 10, 12),

@@ -790,13 +790,17 @@ impl Lowering {
         let mut out: Vec<usize> = Vec::new();
         for n in names {
             let Some(i) = self.bodies.iter().position(|b| b.name == n.text) else {
+                let declared = if self.bodies.is_empty() {
+                    "the model declares no body: `body NAME in FRAME { mass m; ... }`".to_owned()
+                } else {
+                    format!(
+                        "declared bodies: {}",
+                        join(self.bodies.iter().map(|b| b.name.as_str()))
+                    )
+                };
                 return Err(ModelError::new(
                     n.span,
-                    format!(
-                        "unknown body `{}` (declared bodies: {})",
-                        n.text,
-                        join(self.bodies.iter().map(|b| b.name.as_str()))
-                    ),
+                    format!("unknown body `{}` ({declared})", n.text),
                 ));
             };
             if out.contains(&i) {
