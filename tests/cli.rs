@@ -1026,7 +1026,7 @@ fn derivation_limits_are_options_of_the_command_line() {
     let paper = Subject::paper();
     let show = paper.run(&["show", "eq21"], "");
     assert_eq!(show.code, Some(0), "{show:?}");
-    let cases: [(&[&str], &[&str]); 4] = [
+    let cases: [(&[&str], &[&str]); 5] = [
         (
             &["show", "eq21", "--term-limit", "20"],
             &["term limit", "20", "--term-limit"],
@@ -1042,6 +1042,10 @@ fn derivation_limits_are_options_of_the_command_line() {
         (
             &["explain", "eq21", "--work-limit", "100"],
             &["work limit", "--work-limit"],
+        ),
+        (
+            &["emit", "eq21", "--counts", "--term-limit", "20"],
+            &["term limit", "--term-limit"],
         ),
     ];
     for (args, words) in cases {

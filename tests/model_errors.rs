@@ -682,3 +682,46 @@ fn jointed_names_gravity_and_numbers_are_checked() {
         (jointed!("scalar m = 0b1;"), "`0b1` is not a decimal number", 6, 12),
     ]);
 }
+
+/// A tensor `let` used inside a sum over bodies is lowered for each body, its names meaning that
+/// body's element, as the tensor written out in the sum is: not the first body's lowering, nor
+/// one made outside the sum, reused. So the element's name does not leak out of the sum through
+/// the `let`, and what a sum does not allow is found though the `let` was lowered outside one.
+#[test]
+fn tensor_lets_inside_sums_are_lowered_for_each_body() {
+    let header = "frame A;\nframe B in A turns w;\nscalar m, k;\ntensor I fixed in B;\n\
+                  vector p, q fixed in B;\nvector v moves in A;\n\
+                  body P in B { mass m; at p; }\nbody R in B { mass k; at q; }\n";
+    let model = parse(&format!(
+        "{header}let T = dot(j, v) * I;\n\
+         derive a = sum j in (P, R) {{ m_j * (T * v) }};\n\
+         derive b = sum j in (P, R) {{ m_j * ((dot(j, v) * I) * v) }};"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (ascii_terms(&model, "a"), ascii_terms(&model, "b"));
+    assert_eq!(a, b);
+    assert!(
+        a.iter().any(|t| t.contains("p")) && a.iter().any(|t| t.contains("q")),
+        "both bodies: {a:?}"
+    );
+    assert_rejections(&[
+        (
+            &format!(
+                "{header}let T = dot(j, v) * I;\n\
+                 derive a = sum j in (P, R) {{ m_j * (T * v) }};\nderive c = T * v;"
+            ),
+            "unknown name `j`",
+            9,
+            13,
+        ),
+        (
+            &format!(
+                "{header}let J = inertia(P);\nderive a = J * v;\n\
+                 derive b = sum j in (P) {{ m_j * (J * v) }};"
+            ),
+            "`inertia` inside a `sum` over bodies is not supported",
+            9,
+            9,
+        ),
+    ]);
+}

@@ -52,7 +52,7 @@ impl std::error::Error for ModelError {}
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum DeriveError {
     /// The expanded form would have more terms than the term limit allows.
-    #[error("term limit exceeded: an intermediate form reached {reached} terms, the limit is {limit} (raise it with `Model::with_term_limit`, or `--term-limit` on the command line)")]
+    #[error("term limit exceeded: an intermediate form reached {reached} terms, the limit is {limit} (a program raises it with `Model::with_term_limit`, the command line with `--term-limit`)")]
     TermLimit {
         /// The limit in force.
         limit: usize,
@@ -68,7 +68,7 @@ pub enum DeriveError {
         order: u32,
     },
     /// The derivation's products took more work than the work limit allows.
-    #[error("work limit exceeded: the derivation took more than {limit} units of work, pairs of terms multiplied and words rewritten (raise it with `Model::with_work_limit`, or `--work-limit` on the command line)")]
+    #[error("work limit exceeded: the derivation took more than {limit} units of work, pairs of terms multiplied and words rewritten (a program raises it with `Model::with_work_limit`, the command line with `--work-limit`)")]
     WorkLimit {
         /// The limit in force.
         limit: u64,

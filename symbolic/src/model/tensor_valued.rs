@@ -200,9 +200,12 @@ impl Lowering {
         })
     }
 
-    /// The tensor-valued `let` with index `i`, named by `n`, applied to `arg`: lowered once for
-    /// each argument and order, since `let`s built on each other are used many times over, and
-    /// at most [`MAX_TENSOR_LETS`] of them inside one another.
+    /// The tensor-valued `let` with index `i`, named by `n`, applied to `arg`: outside a sum over
+    /// bodies lowered once for each argument and order, since `let`s built on each other are used
+    /// many times over, and at most [`MAX_TENSOR_LETS`] of them inside one another. Inside a sum
+    /// it is lowered at each use: there its names may mean the element of the body at hand (the
+    /// `j` and `m_j` of `sum j in (…)`), and what a sum does not allow (`inertia`, another sum)
+    /// must be found, so a lowering from outside the sum, or for another body, is not reused.
     fn tensor_let(
         &mut self,
         n: &Name,
@@ -210,7 +213,8 @@ impl Lowering {
         arg: ExprId,
         order: u32,
     ) -> Result<ExprId, ModelError> {
-        if let Some(&id) = self.tensor_memo.get(&(i, arg, order)) {
+        let memo = !self.in_sum;
+        if let Some(&id) = self.tensor_memo.get(&(i, arg, order)).filter(|_| memo) {
             return Ok(id);
         }
         if self.tensor_let_depth == MAX_TENSOR_LETS {
@@ -227,7 +231,9 @@ impl Lowering {
         let id = self.tensor_expr(&value, arg, order);
         self.tensor_let_depth -= 1;
         let id = id?;
-        self.tensor_memo.insert((i, arg, order), id);
+        if memo {
+            self.tensor_memo.insert((i, arg, order), id);
+        }
         Ok(id)
     }
 
