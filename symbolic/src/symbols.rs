@@ -263,9 +263,15 @@ impl Symbols {
     /// The tensor atom an input name such as `d0_I_C` names, if it is one; `Err` with the
     /// tensor's id for a derivative of a fixed tensor.
     pub fn tensor_letter_by_name(&self, name: &str) -> Option<Result<TensorLetter, TensorId>> {
-        if let Some(t) = self.tensor_by_name(name) {
-            return Some(Ok(TensorLetter::new(t, 0)));
+        match self.tensor_by_name(name) {
+            Some(t) => Some(Ok(TensorLetter::new(t, 0))),
+            None => self.tensor_derivative_by_name(name),
         }
+    }
+
+    /// The tensor atom of order 1 or more that `name` reads as (`d0_I_C`), whether or not a tensor
+    /// has that name itself; `Err` with the tensor's id for a derivative of a fixed tensor.
+    fn tensor_derivative_by_name(&self, name: &str) -> Option<Result<TensorLetter, TensorId>> {
         let (order, t) = self.split_derivative(name, |sym| {
             self.tensor_by_name(sym)
                 .map(|t| (self.frame(self.tensor(t).home).name.clone(), t))
@@ -277,20 +283,11 @@ impl Symbols {
     /// The symbol (a vector or a tensor) of which `name` is the input name of a local derivative
     /// that exists (`dB_p` for `p` moving in `B`), with that derivative's order.
     pub fn derivative_of(&self, name: &str) -> Option<(&str, u8)> {
-        let vector = self.split_derivative(name, |sym| {
-            let v = self.vector_by_name(sym)?;
-            let moves = self.vector(v).motion == Motion::Moves;
-            moves.then(|| (self.frame(self.vector(v).home).name.clone(), v))
-        });
-        if let Some((order, v)) = vector {
-            return Some((self.vector(v).name.as_str(), order));
+        if let Some(Ok(l)) = self.derivative_by_name(name) {
+            return Some((self.vector(l.vector()).name.as_str(), l.order()));
         }
-        let (order, t) = self.split_derivative(name, |sym| {
-            let t = self.tensor_by_name(sym)?;
-            let moves = self.tensor(t).motion == Motion::Moves;
-            moves.then(|| (self.frame(self.tensor(t).home).name.clone(), t))
-        })?;
-        Some((self.tensor(t).name.as_str(), order))
+        let t = self.tensor_derivative_by_name(name)?.ok()?;
+        Some((self.tensor(t.tensor()).name.as_str(), t.order()))
     }
 
     /// Splits `dHdH_name` into its order and the symbol `lookup` finds for `name` (with its home
@@ -415,9 +412,15 @@ impl Symbols {
     /// The letter an input name such as `d1d1_p_O1M` names, if it is one. A name of a derivative
     /// of a fixed vector is reported as `Err` with the vector's id, so the caller can say why.
     pub fn letter_by_name(&self, name: &str) -> Option<Result<Letter, VectorId>> {
-        if let Some(v) = self.vector_by_name(name) {
-            return Some(Ok(self.letter(v, 0)));
+        match self.vector_by_name(name) {
+            Some(v) => Some(Ok(self.letter(v, 0))),
+            None => self.derivative_by_name(name),
         }
+    }
+
+    /// The letter of order 1 or more that `name` reads as (`d1d1_p_O1M`), whether or not a
+    /// vector has that name itself; `Err` with the vector's id for a derivative of a fixed vector.
+    fn derivative_by_name(&self, name: &str) -> Option<Result<Letter, VectorId>> {
         let (order, v) = self.split_derivative(name, |sym| {
             self.vector_by_name(sym)
                 .map(|v| (self.frame(self.vector(v).home).name.clone(), v))
