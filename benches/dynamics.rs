@@ -7,9 +7,11 @@
 //! Criterion measures each; the summary table at the end is computed here from the medians of
 //! `ROUNDS` alternating passes of the batch per kernel (generated, hand, generated, ...), so that
 //! a change in the load of the machine affects both sides alike (as `kernels.rs` does). The same
-//! rounds time the kernel on the states already in `WideF64x4` lanes and the batch API,
-//! `{kernel}_batch::<WideF64x4>` on the kernel's own state structs (each checked first to be
-//! the kernel on each state bit for bit), per state against the kernel one state at a time.
+//! rounds time the batch API, `{kernel}_batch::<WideF64x4>` on the kernel's own state structs,
+//! and the kernel on those states already in lanes (`{Kernel}State::<L>::from_lanes`, as a
+//! caller that keeps its states in lanes holds them), four f64 a lane in `WideF64x4` and eight
+//! in `AutoF64x8` (each checked first to be the kernel on each state bit for bit), per state
+//! against the kernel one state at a time.
 
 #[path = "support/count.rs"]
 mod count;
@@ -19,9 +21,9 @@ mod hand_dynamics;
 use count::{Counted, Ops};
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_generated as k;
-use dtilde_generated::WideF64x4;
+use dtilde_generated::{AutoF64x8, WideF64x4};
 use hand_dynamics::State;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
@@ -29,6 +31,7 @@ use std::time::{Duration, Instant};
 
 type V = Vector3<f64>;
 type W = Vector3<WideF64x4>;
+type W8 = Vector3<AutoF64x8>;
 type S = State<f64>;
 
 /// States per batch: a state of every input is about 1 KB, so that the batch stays in L2.
@@ -51,25 +54,27 @@ trait Side: Copy {
 
 /// One kernel of `dtilde-generated` (called positionally with the state's fields) and its
 /// hand-written form, on f64 and on the counting scalar.
-struct Case<G, H, L> {
+struct Case<G, H> {
     equation: &'static str,
     mode: &'static str,
     generated: G,
     hand: H,
-    /// The generated kernel on four states in `WideF64x4` lanes.
-    lanes: L,
-    /// The batch API: the states in the kernel's own struct (built once, not timed), and
-    /// `{kernel}_batch::<WideF64x4>` on them.
+    /// The states in the kernel's own struct and in lanes of it (built once, not timed), and
+    /// the passes over them.
     batch: fn(&[S], &'static k::Kernel) -> Batched,
     counted: fn(&State<Counted>) -> Vector3<Counted>,
 }
 
-/// The batch API over states already in the kernel's own struct, into `out`.
-type Batched = Box<dyn Fn(&mut [V])>;
+/// A pass over states built beforehand, into `out`.
+type Pass<O> = Box<dyn Fn(&mut [O])>;
 
-/// The generated kernel on states in lanes, inlined into its pass as the sides are.
-trait LaneSide: Copy {
-    fn eval(self, s: &State<WideF64x4>) -> W;
+/// The passes over states already in the kernel's own struct.
+struct Batched {
+    /// `{kernel}_batch::<WideF64x4>` on the structs.
+    batch: Pass<V>,
+    /// The kernel (`eval`) on the structs in `WideF64x4` lanes, and in `AutoF64x8` lanes.
+    lanes: Pass<W>,
+    lanes8: Pass<W8>,
 }
 
 /// A kernel's case: the kernel called with the state's fields in its order, the hand-written
@@ -102,17 +107,6 @@ macro_rules! case {
                 }
                 Hand
             },
-            lanes: {
-                #[derive(Clone, Copy)]
-                struct Lanes;
-                impl LaneSide for Lanes {
-                    #[inline(always)]
-                    fn eval(self, s: &State<WideF64x4>) -> W {
-                        k::$name($(s.$field$([$i])?),*)
-                    }
-                }
-                Lanes
-            },
             batch: |states: &[S], kernel: &'static k::Kernel| {
                 let structs: Vec<k::$state<f64>> = states
                     .iter()
@@ -127,10 +121,30 @@ macro_rules! case {
                             .expect("the kernel's inputs")
                     })
                     .collect();
-                Box::new(move |out: &mut [V]| {
-                    k::$batch::<WideF64x4>(black_box(&structs), out)
-                        .expect("as many outputs as states")
-                })
+                let lanes: Vec<k::$state<WideF64x4>> = structs
+                    .chunks_exact(4)
+                    .map(|c| k::$state::from_lanes(c).expect("four states"))
+                    .collect();
+                let lanes8: Vec<k::$state<AutoF64x8>> = structs
+                    .chunks_exact(8)
+                    .map(|c| k::$state::from_lanes(c).expect("eight states"))
+                    .collect();
+                Batched {
+                    batch: Box::new(move |out: &mut [V]| {
+                        k::$batch::<WideF64x4>(black_box(&structs), out)
+                            .expect("as many outputs as states")
+                    }),
+                    lanes: Box::new(move |out: &mut [W]| {
+                        for (s, o) in black_box(&lanes).iter().zip(out.iter_mut()) {
+                            *o = s.eval();
+                        }
+                    }),
+                    lanes8: Box::new(move |out: &mut [W8]| {
+                        for (s, o) in black_box(&lanes8).iter().zip(out.iter_mut()) {
+                            *o = s.eval();
+                        }
+                    }),
+                }
             },
             counted: hand_dynamics::$name::<Counted>,
         }
@@ -176,14 +190,6 @@ fn pass(f: impl Side, states: &[S], out: &mut [V]) {
     }
 }
 
-/// One pass of `f` over states already in lanes, four a state.
-#[inline(never)]
-fn pass_lanes(f: impl LaneSide, states: &[State<WideF64x4>], out: &mut [W]) {
-    for (s, o) in states.iter().zip(out.iter_mut()) {
-        *o = f.eval(s);
-    }
-}
-
 /// One pass of `f` over the batch, one state at a time: each state goes through `black_box`, so
 /// that the compiler cannot evaluate several states at once in the lanes of a vector register
 /// (which it does in `pass`'s loop for some kernels, or their hand forms).
@@ -214,8 +220,9 @@ struct Row {
     /// The same, one state at a time (`pass_one`).
     generated_one: f64,
     hand_one: f64,
-    /// The generated kernel on states in lanes, per state.
+    /// The generated kernel on states in `WideF64x4` lanes, and in `AutoF64x8` lanes, per state.
     lanes: f64,
+    lanes8: f64,
     /// The batch API on the states, per state.
     batch: f64,
     /// The largest relative difference between the two sides over the batch.
@@ -224,11 +231,10 @@ struct Row {
     hand_ops: Ops,
 }
 
-fn compare<G, H, L>(c: &mut Criterion, case: Case<G, H, L>, states: &[S]) -> Row
+fn compare<G, H>(c: &mut Criterion, case: Case<G, H>, states: &[S]) -> Row
 where
     G: Side,
     H: Side,
-    L: LaneSide,
 {
     let name = format!("{}_{}", case.equation, case.mode);
     let kernel = k::KERNELS
@@ -261,29 +267,29 @@ where
         "{name}: the generated kernel and the hand-written Newton-Euler form differ by {worst:e} \
          (relative) on the random states, more than {TOLERANCE:e}"
     );
-    // On lanes, bit for bit the kernel on each state.
-    let packed: Vec<State<WideF64x4>> = states
-        .chunks_exact(4)
-        .map(|c| State::lanes([&c[0], &c[1], &c[2], &c[3]]))
-        .collect();
-    let mut lane_out = vec![W::zeros(); packed.len()];
-    pass_lanes(case.lanes, &packed, &mut lane_out);
+    // Through the batch API and on lanes, bit for bit the kernel on each state.
+    let passes = (case.batch)(states, kernel);
+    let mut batch_out = vec![V::zeros(); states.len()];
+    let mut lane_out = vec![W::zeros(); states.len() / 4];
+    let mut lane8_out = vec![W8::zeros(); states.len() / 8];
+    (passes.batch)(&mut batch_out);
+    (passes.lanes)(&mut lane_out);
+    (passes.lanes8)(&mut lane8_out);
     for (i, s) in states.iter().enumerate() {
-        let lane = lane_out[i / 4].map(|x| x.0.to_array()[i % 4]);
+        let one = case.generated.eval(s);
         assert!(
-            lane == case.generated.eval(s),
-            "{name}: lane {} of the kernel on lanes is not the kernel on state {i}",
+            batch_out[i] == one,
+            "{name}: the batch API's output {i} is not the kernel on state {i}"
+        );
+        assert!(
+            lane_out[i / 4].map(|x| x.extract(i % 4)) == one,
+            "{name}: lane {} of the kernel on WideF64x4 lanes is not the kernel on state {i}",
             i % 4
         );
-    }
-    // Through the batch API, bit for bit the kernel on each state too.
-    let batched = (case.batch)(states, kernel);
-    let mut batch_out = vec![V::zeros(); states.len()];
-    batched(&mut batch_out);
-    for (i, s) in states.iter().enumerate() {
         assert!(
-            batch_out[i] == case.generated.eval(s),
-            "{name}: the batch API's output {i} is not the kernel on state {i}"
+            lane8_out[i / 8].map(|x| x.extract(i % 8)) == one,
+            "{name}: lane {} of the kernel on AutoF64x8 lanes is not the kernel on state {i}",
+            i % 8
         );
     }
     let (counted, hand_ops) = count::count(|| (case.counted)(&states[0].map(Counted)));
@@ -303,7 +309,7 @@ where
     g.finish();
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
     let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
-    let (mut lanes, mut batch) = (Vec::new(), Vec::new());
+    let (mut lanes, mut lanes8, mut batch) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         gen.push(elapsed(|| {
             pass(case.generated, black_box(states), &mut out)
@@ -313,14 +319,14 @@ where
             pass_one(case.generated, black_box(states), &mut out)
         }));
         hand_one.push(elapsed(|| pass_one(case.hand, black_box(states), &mut out)));
-        lanes.push(elapsed(|| {
-            pass_lanes(case.lanes, black_box(&packed), &mut lane_out)
-        }));
-        batch.push(elapsed(|| batched(&mut batch_out)));
+        lanes.push(elapsed(|| (passes.lanes)(&mut lane_out)));
+        lanes8.push(elapsed(|| (passes.lanes8)(&mut lane8_out)));
+        batch.push(elapsed(|| (passes.batch)(&mut batch_out)));
     }
     black_box(&batch_out);
     black_box(&out);
     black_box(&lane_out);
+    black_box(&lane8_out);
     let o = kernel.ops;
     Row {
         name,
@@ -329,6 +335,7 @@ where
         generated_one: median_ns(gen_one),
         hand_one: median_ns(hand_one),
         lanes: median_ns(lanes),
+        lanes8: median_ns(lanes8),
         batch: median_ns(batch),
         worst,
         kernel_ops: Ops {
@@ -424,12 +431,12 @@ fn dynamics(c: &mut Criterion) {
         "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
     );
     println!(
-        "batch: {{kernel}}_batch::<WideF64x4> on &[{{Kernel}}State<f64>], lanes: the kernel on \
-         states already in WideF64x4 lanes; each in ns per state, and its per-state throughput \
-         against the kernel one state at a time"
+        "batch: {{kernel}}_batch::<WideF64x4> on &[{{Kernel}}State<f64>]; lanes, lanes8: the \
+         kernel on those states already in WideF64x4 and AutoF64x8 lanes (from_lanes); each in \
+         ns per state, and its per-state throughput against the kernel one state at a time"
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7} {:>7} {:>7}",
+        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
         "kernel",
         "generated",
         "hand",
@@ -443,11 +450,13 @@ fn dynamics(c: &mut Criterion) {
         "batch",
         "ratio",
         "lanes",
+        "ratio",
+        "lanes8",
         "ratio"
     );
     for r in &rows {
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x",
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x",
             r.name,
             r.generated,
             r.hand,
@@ -461,7 +470,9 @@ fn dynamics(c: &mut Criterion) {
             r.batch,
             r.generated_one / r.batch,
             r.lanes,
-            r.generated_one / r.lanes
+            r.generated_one / r.lanes,
+            r.lanes8,
+            r.generated_one / r.lanes8
         );
     }
 }

@@ -2,7 +2,7 @@
 //! kernels, lane by lane and bit for bit: every lane of a SIMD kernel does the scalar kernel's
 //! operations in the same order, so nothing but exact equality is right.
 
-use dtilde_generated::{self as k, eval, LengthMismatch, WideF32x8, WideF64x4, KERNELS};
+use dtilde_generated::{self as k, eval, AutoF64x8, LengthMismatch, WideF32x8, WideF64x4, KERNELS};
 use nalgebra::{SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -22,7 +22,7 @@ fn random_inputs(n: usize, rng: &mut StdRng) -> Vec<Vec<Vector3<f64>>> {
 }
 
 /// Checks one kernel's state struct and batched form against `eval` (the positional kernel) in
-/// f64 on 1 and 4 lanes and in f32 on 8 lanes; returns how many outputs were compared.
+/// f64 on 1, 4 and 8 lanes and in f32 on 8 lanes; returns how many outputs were compared.
 macro_rules! check {
     ($eq:literal, $mode:literal, $state:ident, $batch:ident, $rng:expr) => {{
         let entry = KERNELS
@@ -63,6 +63,25 @@ macro_rules! check {
             assert_eq!(k::$state::<WideF64x4>::from_lanes(&c[..3]), None);
         }
         assert_eq!(k::$state::<WideF64x4>::from_lanes(&states[..5]), None);
+        // Eight f64 a lane, through the batch API and kept in lanes.
+        let mut out = vec![Vector3::repeat(f64::NAN); STATES];
+        k::$batch::<AutoF64x8>(&states, &mut out).unwrap();
+        assert_eq!(out, scalar, "{} {}: AutoF64x8", $eq, $mode);
+        for (c, want) in states.chunks_exact(8).zip(scalar.chunks_exact(8)) {
+            let lanes = k::$state::<AutoF64x8>::from_lanes(c).unwrap();
+            let out = lanes.eval();
+            for (i, (s, w)) in c.iter().zip(want).enumerate() {
+                assert_eq!(lanes.lane(i), Some(*s), "{} {}: lane {i} of 8", $eq, $mode);
+                assert_eq!(
+                    SimdValue::extract(&out, i),
+                    *w,
+                    "{} {}: lane {i} of 8",
+                    $eq,
+                    $mode
+                );
+            }
+            assert_eq!(lanes.lane(8), None);
+        }
         // One lane: the state itself.
         let one = k::$state::<f64>::from_lanes(&states[..1]).unwrap();
         assert_eq!(

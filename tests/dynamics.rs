@@ -612,7 +612,8 @@ fn dual_number_derivatives_equal_finite_differences() {
     }
 }
 
-/// The batched dynamics kernels on four lanes equal the scalar kernels, state by state, exactly.
+/// The batched dynamics kernels on four and on eight f64 lanes (10 states: a full chunk and a
+/// tail for each) equal the scalar kernels, state by state, exactly.
 #[test]
 fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
     use dtilde_generated as k;
@@ -634,6 +635,11 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
             k::$batch::<k::WideF64x4>(&states, &mut out).unwrap();
             for (s, o) in states.iter().zip(&out) {
                 assert_eq!(*o, s.eval(), "{}", $eq);
+            }
+            let mut out = vec![$zero; states.len()];
+            k::$batch::<k::AutoF64x8>(&states, &mut out).unwrap();
+            for (s, o) in states.iter().zip(&out) {
+                assert_eq!(*o, s.eval(), "{}: AutoF64x8", $eq);
             }
         }};
     }

@@ -576,7 +576,7 @@ tests_of!(paper_floating, Paper);
 const BATCHED: usize = 21;
 
 /// Every kernel of robot `$m` batched, bit for bit the scalar kernel: on one f64 lane (the same
-/// function on the same scalar), and on `WideF64x4` and, in f32, `WideF32x8`, each lane, those of
+/// function on the same scalar), and on `WideF64x4`, `AutoF64x8` and, in f32, `WideF32x8`, each lane, those of
 /// the short last call too (21 states: a tail of 1 past four, of 5 past eight), the sines and
 /// cosines being the same operations on a lane as on the scalar (`emit/trig.rs`); outputs start
 /// as NaN, so one left unwritten fails; with `out` of another length, shorter or longer,
@@ -585,68 +585,92 @@ macro_rules! batched_of {
     ($name:ident, $m:ident, $ty:ident) => {
         #[test]
         fn $name() {
-            use dtilde_generated::{WideF32x8, WideF64x4};
-            let (_, states) = states::<$ty>(9, BATCHED);
-            let js: Vec<$m::JointState<f64>> =
-                states.iter().map(|s| $m::state(&f64_state(s))).collect();
-            let js32: Vec<$m::JointState<f32>> = states
-                .iter()
-                .map(|s| $m::state(&GState::of(s, |x| x as f32)))
-                .collect();
-            macro_rules! check_kernel {
-                ($kernel:ident, $batch:ident) => {{
-                    let want: Vec<_> = js.iter().map($m::$kernel).collect();
-                    let mut out: Vec<_> = want.iter().map(|w| w.map(|_| f64::NAN)).collect();
-                    $m::$batch::<f64>(&js, &mut out).unwrap();
-                    assert_eq!(out, want, "{}: one lane", stringify!($kernel));
-                    out.iter_mut().for_each(|o| o.fill(f64::NAN));
-                    $m::$batch::<WideF64x4>(&js, &mut out).unwrap();
-                    assert_eq!(out, want, "{}: WideF64x4 lanes", stringify!($kernel));
+            // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on
+            // `AutoF64x8`: arm7's mass matrix takes more than a test thread's 2 MiB of stack,
+            // and less than 4 MiB. The body runs in a thread with a main thread's 8 MiB.
+            std::thread::Builder::new()
+                .stack_size(8 << 20)
+                .spawn(body)
+                .expect("a thread")
+                .join()
+                .expect("the checks pass");
 
-                    let want32: Vec<_> = js32.iter().map($m::$kernel).collect();
-                    let mut out32: Vec<_> = want32.iter().map(|w| w.map(|_| f32::NAN)).collect();
-                    $m::$batch::<WideF32x8>(&js32, &mut out32).unwrap();
-                    assert_eq!(out32, want32, "{}: WideF32x8 lanes", stringify!($kernel));
+            fn body() {
+                use dtilde_generated::{AutoF64x8, WideF32x8, WideF64x4};
+                let (_, states) = states::<$ty>(9, BATCHED);
+                let js: Vec<$m::JointState<f64>> =
+                    states.iter().map(|s| $m::state(&f64_state(s))).collect();
+                let js32: Vec<$m::JointState<f32>> = states
+                    .iter()
+                    .map(|s| $m::state(&GState::of(s, |x| x as f32)))
+                    .collect();
+                macro_rules! check_kernel {
+                    ($kernel:ident, $batch:ident) => {{
+                        let want: Vec<_> = js.iter().map($m::$kernel).collect();
+                        let mut out: Vec<_> = want.iter().map(|w| w.map(|_| f64::NAN)).collect();
+                        $m::$batch::<f64>(&js, &mut out).unwrap();
+                        assert_eq!(out, want, "{}: one lane", stringify!($kernel));
+                        out.iter_mut().for_each(|o| o.fill(f64::NAN));
+                        $m::$batch::<WideF64x4>(&js, &mut out).unwrap();
+                        assert_eq!(out, want, "{}: WideF64x4 lanes", stringify!($kernel));
+                        out.iter_mut().for_each(|o| o.fill(f64::NAN));
+                        $m::$batch::<AutoF64x8>(&js, &mut out).unwrap();
+                        assert_eq!(out, want, "{}: AutoF64x8 lanes", stringify!($kernel));
 
-                    // `out` shorter and longer than `states`: an error, nothing written; no
-                    // states, no outputs: nothing to do.
-                    for len in [BATCHED - 1, BATCHED + 1] {
-                        let mut wrong: Vec<_> = (0..len).map(|_| out[0].map(|_| 0.0)).collect();
-                        assert_eq!(
-                            $m::$batch::<WideF64x4>(&js, &mut wrong),
-                            Err($m::LengthMismatch {
-                                states: BATCHED,
-                                out: len
-                            })
-                        );
-                        assert!(
-                            wrong.iter().all(|w| w.iter().all(|x| *x == 0.0)),
-                            "nothing written"
-                        );
-                    }
-                    assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
+                        let want32: Vec<_> = js32.iter().map($m::$kernel).collect();
+                        let mut out32: Vec<_> =
+                            want32.iter().map(|w| w.map(|_| f32::NAN)).collect();
+                        $m::$batch::<WideF32x8>(&js32, &mut out32).unwrap();
+                        assert_eq!(out32, want32, "{}: WideF32x8 lanes", stringify!($kernel));
 
-                    // States kept in lanes: lane i of the kernel on them is the kernel on
-                    // state i, and reads back as that state.
-                    for (c, w) in js.chunks_exact(4).zip(want.chunks_exact(4)) {
-                        let lanes = $m::JointState::<WideF64x4>::from_lanes(c).unwrap();
-                        let value = $m::$kernel(&lanes);
-                        for i in 0..4 {
-                            assert_eq!(lanes.lane(i), Some(c[i]));
-                            assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
+                        // `out` shorter and longer than `states`: an error, nothing written; no
+                        // states, no outputs: nothing to do.
+                        for len in [BATCHED - 1, BATCHED + 1] {
+                            let mut wrong: Vec<_> = (0..len).map(|_| out[0].map(|_| 0.0)).collect();
+                            assert_eq!(
+                                $m::$batch::<WideF64x4>(&js, &mut wrong),
+                                Err($m::LengthMismatch {
+                                    states: BATCHED,
+                                    out: len
+                                })
+                            );
+                            assert!(
+                                wrong.iter().all(|w| w.iter().all(|x| *x == 0.0)),
+                                "nothing written"
+                            );
                         }
-                        assert_eq!(lanes.lane(4), None);
-                        assert_eq!($m::JointState::<WideF64x4>::from_lanes(&c[1..]), None);
-                    }
-                }};
+                        assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
+
+                        // States kept in lanes: lane i of the kernel on them is the kernel on
+                        // state i, and reads back as that state.
+                        for (c, w) in js.chunks_exact(4).zip(want.chunks_exact(4)) {
+                            let lanes = $m::JointState::<WideF64x4>::from_lanes(c).unwrap();
+                            let value = $m::$kernel(&lanes);
+                            for i in 0..4 {
+                                assert_eq!(lanes.lane(i), Some(c[i]));
+                                assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
+                            }
+                            assert_eq!(lanes.lane(4), None);
+                            assert_eq!($m::JointState::<WideF64x4>::from_lanes(&c[1..]), None);
+                        }
+                        for (c, w) in js.chunks_exact(8).zip(want.chunks_exact(8)) {
+                            let lanes = $m::JointState::<AutoF64x8>::from_lanes(c).unwrap();
+                            let value = $m::$kernel(&lanes);
+                            for i in 0..8 {
+                                assert_eq!(lanes.lane(i), Some(c[i]));
+                                assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
+                            }
+                        }
+                    }};
+                }
+                check_kernel!(tau_general, tau_general_batch);
+                check_kernel!(tau_fixed, tau_fixed_batch);
+                check_kernel!(tau_limited, tau_limited_batch);
+                check_kernel!(bias_general, bias_general_batch);
+                check_kernel!(bias_fixed, bias_fixed_batch);
+                check_kernel!(bias_limited, bias_limited_batch);
+                check_kernel!(mass_matrix, mass_matrix_batch);
             }
-            check_kernel!(tau_general, tau_general_batch);
-            check_kernel!(tau_fixed, tau_fixed_batch);
-            check_kernel!(tau_limited, tau_limited_batch);
-            check_kernel!(bias_general, bias_general_batch);
-            check_kernel!(bias_fixed, bias_fixed_batch);
-            check_kernel!(bias_limited, bias_limited_batch);
-            check_kernel!(mass_matrix, mass_matrix_batch);
         }
     };
 }

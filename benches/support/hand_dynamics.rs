@@ -27,7 +27,6 @@
 //!   (degree one) stay. Positions, masses and tensors are of degree zero.
 
 use crate::count::Real;
-use dtilde_generated::WideF64x4;
 use nalgebra::{Matrix3, Scalar, Vector3};
 
 type V<T> = Vector3<T>;
@@ -139,33 +138,6 @@ impl<T: Scalar + Copy> State<T> {
             i_c: t(&self.i_c),
             d0_i_c: t(&self.d0_i_c),
             i: self.i.each_ref().map(t),
-        }
-    }
-}
-
-impl State<f64> {
-    /// Four states as one on `WideF64x4` lanes, a state a lane: what a caller that keeps its
-    /// states in lanes passes to a kernel.
-    pub fn lanes(s: [&State<f64>; 4]) -> State<WideF64x4> {
-        let f = |x: [f64; 4]| WideF64x4::from(x);
-        let v = |g: &dyn Fn(&State<f64>) -> V<f64>| V::from_fn(|r, _| f(s.map(|x| g(x)[r])));
-        let t = |g: &dyn Fn(&State<f64>) -> M<f64>| M::from_fn(|r, c| f(s.map(|x| g(x)[(r, c)])));
-        State {
-            omega: v(&|x| x.omega),
-            d0_omega: v(&|x| x.d0_omega),
-            w: std::array::from_fn(|k| v(&|x| x.w[k])),
-            dw: std::array::from_fn(|k| v(&|x| x.dw[k])),
-            p_co1: v(&|x| x.p_co1),
-            joint: std::array::from_fn(|k| v(&|x| x.joint[k])),
-            centre: std::array::from_fn(|k| v(&|x| x.centre[k])),
-            da_vc: v(&|x| x.da_vc),
-            h_c: v(&|x| x.h_c),
-            d0_h_c: v(&|x| x.d0_h_c),
-            m_c: f(s.map(|x| x.m_c)),
-            m: std::array::from_fn(|k| f(s.map(|x| x.m[k]))),
-            i_c: t(&|x| x.i_c),
-            d0_i_c: t(&|x| x.d0_i_c),
-            i: std::array::from_fn(|k| t(&|x| x.i[k])),
         }
     }
 }
