@@ -12,8 +12,9 @@
 //! vector registers, a batch of its own. It also prints the op counts of the three generated
 //! kernels (`JointKernel::count` under `Options::OPTIMISED`, recomputed here from the same URDF)
 //! and of the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
-//! kernels' batched forms on `WideF64x4`, through the batch API on `&[JointState<f64>]` and on
-//! states already in lanes, each per state against the single-state kernel (checked first to
+//! kernels' batched forms on `WideF64x4` through the batch API on `&[JointState<f64>]`, and the
+//! kernels on states already in lanes (`JointState::from_lanes`) of four and of eight f64
+//! (`WideF64x4`, `AutoF64x8`), each per state against the single-state kernel (checked first to
 //! equal it bit for bit).
 //!
 //! The scaling of the derivation with the chain's length is `examples/joint_scaling.rs`.
@@ -28,8 +29,9 @@ mod arm7 {
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_codegen::joints::JointKernel;
 use dtilde_codegen::Options;
-use dtilde_generated::WideF64x4;
+use dtilde_generated::{AutoF64x8, WideF64x4};
 use hand_rnea::HandChain;
+use nalgebra::{SMatrix, SVector, SimdRealField, SimdValue};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
@@ -163,44 +165,36 @@ fn pass_mass_one(s: &[arm7::JointState<f64>], out: &mut [nalgebra::SMatrix<f64, 
 
 type Tau = nalgebra::SVector<f64, N>;
 type Mass = nalgebra::SMatrix<f64, N, N>;
-/// A state of four lanes: what a caller that keeps its states in lanes passes.
-type Lanes = arm7::JointState<WideF64x4>;
-
-/// The states four at a time, in lanes.
-fn packed(states: &[S]) -> Vec<Lanes> {
-    states
-        .chunks_exact(4)
-        .map(|c| {
-            let lanes = |f: fn(&S) -> &[f64; N]| -> [WideF64x4; N] {
-                std::array::from_fn(|i| {
-                    WideF64x4::from([f(&c[0])[i], f(&c[1])[i], f(&c[2])[i], f(&c[3])[i]])
-                })
-            };
-            arm7::JointState::from_coordinates(
-                &lanes(|s| &s.q),
-                &lanes(|s| &s.qd),
-                &lanes(|s| &s.qdd),
-            )
-        })
+/// The states `L::LANES` at a time in lanes (`from_lanes`): what a caller that keeps its states
+/// in lanes passes.
+fn packed<L>(js: &[arm7::JointState<f64>]) -> Vec<arm7::JointState<L>>
+where
+    L: SimdRealField<Element = f64> + Copy,
+{
+    js.chunks_exact(L::LANES)
+        .map(|c| arm7::JointState::from_lanes(c).expect("L::LANES states"))
         .collect()
 }
 
 #[inline(never)]
-fn pass_tau_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
+fn pass_tau_lanes<L: SimdRealField + Copy>(s: &[arm7::JointState<L>], out: &mut [SVector<L, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::tau_general(s);
     }
 }
 
 #[inline(never)]
-fn pass_bias_lanes(s: &[Lanes], out: &mut [nalgebra::SVector<WideF64x4, N>]) {
+fn pass_bias_lanes<L: SimdRealField + Copy>(s: &[arm7::JointState<L>], out: &mut [SVector<L, N>]) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::bias_general(s);
     }
 }
 
 #[inline(never)]
-fn pass_mass_lanes(s: &[Lanes], out: &mut [nalgebra::SMatrix<WideF64x4, N, N>]) {
+fn pass_mass_lanes<L: SimdRealField + Copy>(
+    s: &[arm7::JointState<L>],
+    out: &mut [SMatrix<L, N, N>],
+) {
     for (s, o) in s.iter().zip(out.iter_mut()) {
         *o = arm7::mass_matrix(s);
     }
@@ -284,24 +278,31 @@ fn joints(c: &mut Criterion) {
     // The batched kernels on `&[JointState<f64>]`, and the kernels on states already in lanes,
     // against the scalar kernels: bit for bit (their sines and cosines are one function of the
     // scalar, `emit/trig.rs`).
-    let lanes = packed(&states);
+    let lanes = packed::<WideF64x4>(&js);
+    let lanes8 = packed::<AutoF64x8>(&js);
     let mut tau_b = vec![Tau::zeros(); BATCH];
     let mut bias_b = vec![Tau::zeros(); BATCH];
     let mut mass_b = vec![Mass::zeros(); BATCH];
     let mut tau_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
     let mut bias_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
     let mut mass_l = vec![nalgebra::SMatrix::<WideF64x4, N, N>::zeros(); BATCH / 4];
+    let mut tau_l8 = vec![SVector::<AutoF64x8, N>::zeros(); BATCH / 8];
+    let mut bias_l8 = vec![SVector::<AutoF64x8, N>::zeros(); BATCH / 8];
+    let mut mass_l8 = vec![SMatrix::<AutoF64x8, N, N>::zeros(); BATCH / 8];
     arm7::tau_general_batch::<WideF64x4>(&js, &mut tau_b).expect("as many outputs as states");
     arm7::bias_general_batch::<WideF64x4>(&js, &mut bias_b).expect("as many outputs as states");
     arm7::mass_matrix_batch::<WideF64x4>(&js, &mut mass_b).expect("as many outputs as states");
     pass_tau_lanes(&lanes, &mut tau_l);
     pass_bias_lanes(&lanes, &mut bias_l);
     pass_mass_lanes(&lanes, &mut mass_l);
-    fn unlaned<const C: usize>(
-        v: &[nalgebra::SMatrix<WideF64x4, N, C>],
-    ) -> Vec<nalgebra::SMatrix<f64, N, C>> {
+    pass_tau_lanes(&lanes8, &mut tau_l8);
+    pass_bias_lanes(&lanes8, &mut bias_l8);
+    pass_mass_lanes(&lanes8, &mut mass_l8);
+    fn unlaned<L: SimdValue<Element = f64> + nalgebra::Scalar + Copy, const C: usize>(
+        v: &[SMatrix<L, N, C>],
+    ) -> Vec<SMatrix<f64, N, C>> {
         v.iter()
-            .flat_map(|w| (0..4).map(move |i| w.map(|x| x.0.to_array()[i])))
+            .flat_map(|w| (0..L::LANES).map(move |i| w.map(|x| x.extract(i))))
             .collect()
     }
     let worst_batch = [
@@ -311,11 +312,14 @@ fn joints(c: &mut Criterion) {
         worst_of(&unlaned(&tau_l), gen.iter().map(|t| Tau::from(*t))),
         worst_of(&unlaned(&bias_l), bias.iter().map(|t| Tau::from(*t))),
         worst_of(&unlaned(&mass_l), mass.iter().copied()),
+        worst_of(&unlaned(&tau_l8), gen.iter().map(|t| Tau::from(*t))),
+        worst_of(&unlaned(&bias_l8), bias.iter().map(|t| Tau::from(*t))),
+        worst_of(&unlaned(&mass_l8), mass.iter().copied()),
     ]
     .into_iter()
     .fold(0.0, f64::max);
     println!(
-        "batched (WideF64x4) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
+        "batched (WideF64x4, AutoF64x8) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
     );
     assert!(worst_batch == 0.0, "batched and scalar kernels differ");
 
@@ -339,12 +343,16 @@ fn joints(c: &mut Criterion) {
     g.bench_function("tau_general_lanes_f64x4", |b| {
         b.iter(|| pass_tau_lanes(black_box(&lanes), &mut tau_l))
     });
+    g.bench_function("tau_general_lanes_f64x8", |b| {
+        b.iter(|| pass_tau_lanes(black_box(&lanes8), &mut tau_l8))
+    });
     g.finish();
 
     // tau generated, hand, mass matrix, bias: in a loop, then one state at a time.
     let mut single: [Vec<Duration>; 8] = [(); 8].map(|_| Vec::new());
-    // Batched on `&[JointState<f64>]` and on lanes: tau_general, bias_general, mass_matrix.
-    let (mut tb, mut tl) = ([(); 3].map(|_| Vec::new()), [(); 3].map(|_| Vec::new()));
+    // Batched on `&[JointState<f64>]`, on lanes of four and of eight: tau_general,
+    // bias_general, mass_matrix.
+    let mut batched: [[Vec<Duration>; 3]; 3] = [(); 3].map(|_| [(); 3].map(|_| Vec::new()));
     for round in 0..ROUNDS {
         for (k, t_k) in single.iter_mut().enumerate() {
             let t = Instant::now();
@@ -360,9 +368,10 @@ fn joints(c: &mut Criterion) {
             }
             t_k.push(t.elapsed());
         }
-        // The batched passes, batch API and lanes alternately first from one round to the next.
-        for k in 0..6 {
-            let k = if round % 2 == 0 { k } else { (k + 3) % 6 };
+        // The batched passes, the batch API, lanes of four and of eight first in turn from one
+        // round to the next.
+        for k in 0..9 {
+            let k = (k + 3 * (round % 3)) % 9;
             let t = Instant::now();
             match k {
                 0 => arm7::tau_general_batch::<WideF64x4>(black_box(&js), &mut tau_b)
@@ -373,17 +382,16 @@ fn joints(c: &mut Criterion) {
                     .expect("as many outputs as states"),
                 3 => pass_tau_lanes(black_box(&lanes), &mut tau_l),
                 4 => pass_bias_lanes(black_box(&lanes), &mut bias_l),
-                _ => pass_mass_lanes(black_box(&lanes), &mut mass_l),
+                5 => pass_mass_lanes(black_box(&lanes), &mut mass_l),
+                6 => pass_tau_lanes(black_box(&lanes8), &mut tau_l8),
+                7 => pass_bias_lanes(black_box(&lanes8), &mut bias_l8),
+                _ => pass_mass_lanes(black_box(&lanes8), &mut mass_l8),
             }
-            let elapsed = t.elapsed();
-            if k < 3 {
-                tb[k].push(elapsed);
-            } else {
-                tl[k - 3].push(elapsed);
-            }
+            batched[k / 3][k % 3].push(t.elapsed());
         }
     }
     black_box((&tau_b, &bias_b, &mass_b, &tau_l, &bias_l, &mass_l));
+    black_box((&tau_l8, &bias_l8, &mass_l8));
     black_box((&gen, &by_hand, &mass, &bias));
     let [g_ns, h_ns, m_ns, b_ns, g1, h1, m1, b1] = single.map(median_ns);
     println!(
@@ -403,8 +411,8 @@ fn joints(c: &mut Criterion) {
     println!(
         "\nbatched, median ns per state over the same passes; the ratios: per-state throughput against the single-state kernel one at a time (and in the loop)"
     );
-    println!("  kernel           one   loop    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)");
-    let [tb, tl] = [tb, tl].map(|t| t.map(median_ns));
+    println!("  kernel           one   loop    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)    lanes (JointState<AutoF64x8>)");
+    let [tb, tl, tl8] = batched.map(|t| t.map(median_ns));
     for (i, (name, one, looped)) in [
         ("tau_general", g1, g_ns),
         ("bias_general", b1, b_ns),
@@ -414,13 +422,16 @@ fn joints(c: &mut Criterion) {
     .enumerate()
     {
         println!(
-            "  {name:<14} {one:>6.1} {looped:>6.1}    {:>7.1} {:>5.2}x ({:.2}x)          {:>7.1} {:>5.2}x ({:.2}x)",
+            "  {name:<14} {one:>6.1} {looped:>6.1}    {:>7.1} {:>5.2}x ({:.2}x)          {:>7.1} {:>5.2}x ({:.2}x)          {:>7.1} {:>5.2}x ({:.2}x)",
             tb[i],
             one / tb[i],
             looped / tb[i],
             tl[i],
             one / tl[i],
-            looped / tl[i]
+            looped / tl[i],
+            tl8[i],
+            one / tl8[i],
+            looped / tl8[i]
         );
     }
     op_counts();

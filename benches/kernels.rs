@@ -1,6 +1,7 @@
 //! Kernel speed, f64, on one batch of random states in one run: every generated kernel beside the
 //! compact form a person writes with nalgebra (`support/hand.rs`), checked to agree before it is
-//! timed, and its batched form on `WideF64x4` lanes (checked equal to it, bit for bit); eq21 and
+//! timed, and its batched form on `WideF64x4` lanes and the kernel on states kept in lanes of four
+//! and of eight f64 (`WideF64x4`, `AutoF64x8`), each checked equal to it, bit for bit; eq21 and
 //! eq7 beside their naive term-by-term forms and the interpreter.
 //!
 //! Criterion measures each; the summary tables at the end are computed here from the medians of
@@ -20,8 +21,8 @@ mod hand;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde::symbolic::{Assignment, Model, Value};
-use dtilde_generated::{self as k, WideF64x4};
-use nalgebra::Vector3;
+use dtilde_generated::{self as k, AutoF64x8, WideF64x4};
+use nalgebra::{SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
@@ -55,7 +56,7 @@ trait Side<const N: usize>: Copy {
 /// One kernel of `dtilde-generated`, its hand-written form (each a [`Side`]), and its batched
 /// form on states built from the same inputs. All are static calls, so that each kernel is
 /// inlined into its pass over the batch as it would be in a user's loop.
-struct Case<G, H, F, B, P, E> {
+struct Case<G, H, F, B, P, E, P8, E8> {
     name: &'static str,
     generated: G,
     hand: H,
@@ -65,9 +66,13 @@ struct Case<G, H, F, B, P, E> {
     packed: P,
     /// The kernel on one state of lanes.
     lanes: E,
+    /// The states eight at a time in `AutoF64x8` lanes, and the kernel on one of them.
+    packed8: P8,
+    lanes8: E8,
 }
 
 type W = Vector3<WideF64x4>;
+type W8 = Vector3<AutoF64x8>;
 
 /// A kernel's case: its positional function called with the elements of an array, its state
 /// struct and its batched form on `WideF64x4` lanes.
@@ -117,6 +122,19 @@ macro_rules! case {
                     .collect()
             },
             lanes: |s: &k::$state<WideF64x4>| s.eval(),
+            packed8: |states: &[[V; _]]| -> Vec<k::$state<AutoF64x8>> {
+                states
+                    .chunks_exact(8)
+                    .map(|c| {
+                        let one: Vec<k::$state<f64>> = c
+                            .iter()
+                            .map(|a| k::$state::from_inputs(a, &[], &[]).expect("the kernel's inputs"))
+                            .collect();
+                        k::$state::from_lanes(&one).expect("eight states")
+                    })
+                    .collect()
+            },
+            lanes8: |s: &k::$state<AutoF64x8>| s.eval(),
         }
     };
 }
@@ -147,7 +165,7 @@ fn pass_one<const N: usize>(f: impl Side<N>, states: &[[V; N]], out: &mut [V]) {
 
 /// One pass of `f` over states in lanes.
 #[inline(never)]
-fn pass_lanes<S>(f: impl Fn(&S) -> W, states: &[S], out: &mut [W]) {
+fn pass_lanes<S, O>(f: impl Fn(&S) -> O, states: &[S], out: &mut [O]) {
     for (s, o) in states.iter().zip(out.iter_mut()) {
         *o = f(s);
     }
@@ -184,6 +202,8 @@ struct Times {
     hand: f64,
     batch: f64,
     lanes: f64,
+    /// The kernel on states in `AutoF64x8` lanes.
+    lanes8: f64,
 }
 
 /// A row of the summary tables: the kernel on the whole batch, streamed from memory, and on the
@@ -196,9 +216,9 @@ struct Row {
     one: Times,
 }
 
-fn compare<const N: usize, G, H, F, B, S, P, E, SL>(
+fn compare<const N: usize, G, H, F, B, S, P, E, SL, P8, E8, SL8>(
     c: &mut Criterion,
-    case: Case<G, H, F, B, P, E>,
+    case: Case<G, H, F, B, P, E, P8, E8>,
     rng: &mut StdRng,
 ) -> Row
 where
@@ -208,6 +228,8 @@ where
     B: Fn(&[S], &mut [V]) + Copy,
     P: Fn(&[[V; N]]) -> Vec<SL>,
     E: Fn(&SL) -> W + Copy,
+    P8: Fn(&[[V; N]]) -> Vec<SL8>,
+    E8: Fn(&SL8) -> W8 + Copy,
 {
     let states = states::<N>(rng);
     let worst = disagreement(case.generated, case.hand, &states);
@@ -236,6 +258,17 @@ where
         "{}: the kernel on lanes differs from the scalar one",
         case.name
     );
+    let packed8 = (case.packed8)(&states);
+    let mut lane8_out = vec![W8::zeros(); BATCH / 8];
+    pass_lanes(case.lanes8, &packed8, &mut lane8_out);
+    let unpacked = lane8_out
+        .iter()
+        .flat_map(|w| (0..8).map(move |i| w.map(|x| x.extract(i))));
+    assert!(
+        unpacked.eq(single.iter().copied()),
+        "{}: the kernel on eight lanes differs from the scalar one",
+        case.name
+    );
     let mut out = vec![V::zeros(); BATCH];
     let mut g = c.benchmark_group(case.name);
     g.throughput(criterion::Throughput::Elements(BATCH as u64));
@@ -251,13 +284,17 @@ where
     g.bench_function("lanes_f64x4", |b| {
         b.iter(|| pass_lanes(case.lanes, black_box(&packed), &mut lane_out))
     });
+    g.bench_function("lanes_f64x8", |b| {
+        b.iter(|| pass_lanes(case.lanes8, black_box(&packed8), &mut lane8_out))
+    });
     g.finish();
-    let streamed = timed(&case, &states, &structs, &packed, 1, false);
-    // The first states of the batch, as many as fit in `HOT_BYTES` (a multiple of 4), passed
+    let streamed = timed(&case, &states, &structs, (&packed, &packed8), 1, false);
+    // The first states of the batch, as many as fit in `HOT_BYTES` (a multiple of 8), passed
     // over until they are about `BATCH` evaluations (`BATCH / hot` passes).
-    let hot = (HOT_BYTES / (N + 1) / size_of::<V>()) / 4 * 4;
-    let hot = hot.clamp(4, BATCH);
-    let (states, structs, packed) = (&states[..hot], &structs[..hot], &packed[..hot / 4]);
+    let hot = (HOT_BYTES / (N + 1) / size_of::<V>()) / 8 * 8;
+    let hot = hot.clamp(8, BATCH);
+    let (states, structs) = (&states[..hot], &structs[..hot]);
+    let packed = (&packed[..hot / 4], &packed8[..hot / 8]);
     Row {
         name: case.name,
         streamed,
@@ -293,11 +330,12 @@ fn repeated(repeat: usize, mut f: impl FnMut()) -> Duration {
 
 /// The medians of `ROUNDS` alternating passes of each side over `states`, each pass repeated
 /// `repeat` times, in ns per state.
-fn timed<const N: usize, G, H, F, B, S, P, E, SL>(
-    case: &Case<G, H, F, B, P, E>,
+#[allow(clippy::too_many_arguments)]
+fn timed<const N: usize, G, H, F, B, S, P, E, SL, P8, E8, SL8>(
+    case: &Case<G, H, F, B, P, E, P8, E8>,
     states: &[[V; N]],
     structs: &[S],
-    packed: &[SL],
+    (packed, packed8): (&[SL], &[SL8]),
     repeat: usize,
     one_at_a_time: bool,
 ) -> Times
@@ -306,12 +344,14 @@ where
     H: Side<N>,
     B: Fn(&[S], &mut [V]) + Copy,
     E: Fn(&SL) -> W + Copy,
+    E8: Fn(&SL8) -> W8 + Copy,
 {
     let mut out = vec![V::zeros(); states.len()];
     let mut lane_out = vec![W::zeros(); packed.len()];
+    let mut lane8_out = vec![W8::zeros(); packed8.len()];
     let evaluations = states.len() * repeat;
-    let (mut gen, mut hand, mut batch, mut lanes) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut gen, mut hand, mut batch, mut lanes, mut lanes8) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         gen.push(repeated(repeat, || {
             single_pass(one_at_a_time, case.generated, states, &mut out)
@@ -325,8 +365,12 @@ where
         lanes.push(repeated(repeat, || {
             pass_lanes(case.lanes, black_box(packed), &mut lane_out)
         }));
+        lanes8.push(repeated(repeat, || {
+            pass_lanes(case.lanes8, black_box(packed8), &mut lane8_out)
+        }));
     }
     black_box(&lane_out);
+    black_box(&lane8_out);
     black_box(&out);
     Times {
         states: states.len(),
@@ -335,6 +379,7 @@ where
         hand: median_ns(hand, evaluations),
         batch: median_ns(batch, evaluations),
         lanes: median_ns(lanes, evaluations),
+        lanes8: median_ns(lanes8, evaluations),
     }
 }
 
@@ -476,10 +521,10 @@ fn kernels(c: &mut Criterion) {
 fn table(title: &str, rows: &[(&str, &Times)]) {
     println!("\nmedian ns per state over {ROUNDS} timed samples of {title}, f64");
     println!("batch: {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
-    println!("lanes: the kernel on states already in WideF64x4 lanes;");
+    println!("lanes, lanes8: the kernel on states already in WideF64x4 and AutoF64x8 lanes;");
     println!("the ratios after them: per-state throughput against the single-state kernel");
     println!(
-        "{:<14} {:>7} {:>7} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8}",
+        "{:<14} {:>7} {:>7} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "kernel",
         "states",
         "KiB",
@@ -489,11 +534,13 @@ fn table(title: &str, rows: &[(&str, &Times)]) {
         "batch",
         "ratio",
         "lanes",
+        "ratio",
+        "lanes8",
         "ratio"
     );
     for (name, t) in rows {
         println!(
-            "{:<14} {:>7} {:>7.0} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
+            "{:<14} {:>7} {:>7.0} {:>10.2} {:>10.2} {:>15.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2}",
             name,
             t.states,
             t.kib,
@@ -503,7 +550,9 @@ fn table(title: &str, rows: &[(&str, &Times)]) {
             t.batch,
             t.generated / t.batch,
             t.lanes,
-            t.generated / t.lanes
+            t.generated / t.lanes,
+            t.lanes8,
+            t.generated / t.lanes8
         );
     }
 }
