@@ -10,7 +10,7 @@
 //! rounds time the batch API, `{kernel}_batch::<WideF64x4>` on the kernel's own state structs,
 //! and the kernel on those states already in lanes (`{Kernel}State::<L>::from_lanes`, as a
 //! caller that keeps its states in lanes holds them), four f64 a lane in `WideF64x4` and eight
-//! in `AutoF64x8` (each checked first to be the kernel on each state bit for bit), per state
+//! in `WideF64x8` (each checked first to be the kernel on each state bit for bit), per state
 //! against the kernel one state at a time.
 
 #[path = "support/count.rs"]
@@ -21,7 +21,7 @@ mod hand_dynamics;
 use count::{Counted, Ops};
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_generated as k;
-use dtilde_generated::{AutoF64x8, WideF64x4};
+use dtilde_generated::{WideF64x4, WideF64x8};
 use hand_dynamics::State;
 use nalgebra::{Matrix3, SimdValue, Vector3};
 use rand::rngs::StdRng;
@@ -31,7 +31,7 @@ use std::time::{Duration, Instant};
 
 type V = Vector3<f64>;
 type W = Vector3<WideF64x4>;
-type W8 = Vector3<AutoF64x8>;
+type W8 = Vector3<WideF64x8>;
 type S = State<f64>;
 
 /// States per batch: a state of every input is about 1 KB, so that the batch stays in L2.
@@ -72,7 +72,7 @@ type Pass<O> = Box<dyn Fn(&mut [O])>;
 struct Batched {
     /// `{kernel}_batch::<WideF64x4>` on the structs.
     batch: Pass<V>,
-    /// The kernel (`eval`) on the structs in `WideF64x4` lanes, and in `AutoF64x8` lanes.
+    /// The kernel (`eval`) on the structs in `WideF64x4` lanes, and in `WideF64x8` lanes.
     lanes: Pass<W>,
     lanes8: Pass<W8>,
 }
@@ -125,7 +125,7 @@ macro_rules! case {
                     .chunks_exact(4)
                     .map(|c| k::$state::from_lanes(c).expect("four states"))
                     .collect();
-                let lanes8: Vec<k::$state<AutoF64x8>> = structs
+                let lanes8: Vec<k::$state<WideF64x8>> = structs
                     .chunks_exact(8)
                     .map(|c| k::$state::from_lanes(c).expect("eight states"))
                     .collect();
@@ -220,7 +220,7 @@ struct Row {
     /// The same, one state at a time (`pass_one`).
     generated_one: f64,
     hand_one: f64,
-    /// The generated kernel on states in `WideF64x4` lanes, and in `AutoF64x8` lanes, per state.
+    /// The generated kernel on states in `WideF64x4` lanes, and in `WideF64x8` lanes, per state.
     lanes: f64,
     lanes8: f64,
     /// The batch API on the states, per state.
@@ -288,7 +288,7 @@ where
         );
         assert!(
             lane8_out[i / 8].map(|x| x.extract(i % 8)) == one,
-            "{name}: lane {} of the kernel on AutoF64x8 lanes is not the kernel on state {i}",
+            "{name}: lane {} of the kernel on WideF64x8 lanes is not the kernel on state {i}",
             i % 8
         );
     }
@@ -432,7 +432,7 @@ fn dynamics(c: &mut Criterion) {
     );
     println!(
         "batch: {{kernel}}_batch::<WideF64x4> on &[{{Kernel}}State<f64>]; lanes, lanes8: the \
-         kernel on those states already in WideF64x4 and AutoF64x8 lanes (from_lanes); each in \
+         kernel on those states already in WideF64x4 and WideF64x8 lanes (from_lanes); each in \
          ns per state, and its per-state throughput against the kernel one state at a time"
     );
     println!(

@@ -14,7 +14,7 @@
 //! and of the hand RNEA (counted by hand from its code: see [`HAND_OPS`]). The same passes time the
 //! kernels' batched forms on `WideF64x4` through the batch API on `&[JointState<f64>]`, and the
 //! kernels on states already in lanes (`JointState::from_lanes`) of four and of eight f64
-//! (`WideF64x4`, `AutoF64x8`), each per state against the single-state kernel (checked first to
+//! (`WideF64x4`, `WideF64x8`), each per state against the single-state kernel (checked first to
 //! equal it bit for bit).
 //!
 //! The scaling of the derivation with the chain's length is `examples/joint_scaling.rs`.
@@ -29,7 +29,7 @@ mod arm7 {
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde_codegen::joints::JointKernel;
 use dtilde_codegen::Options;
-use dtilde_generated::{AutoF64x8, WideF64x4};
+use dtilde_generated::{WideF64x4, WideF64x8};
 use hand_rnea::HandChain;
 use nalgebra::{SMatrix, SVector, SimdRealField, SimdValue};
 use rand::rngs::StdRng;
@@ -279,16 +279,16 @@ fn joints(c: &mut Criterion) {
     // against the scalar kernels: bit for bit (their sines and cosines are one function of the
     // scalar, `emit/trig.rs`).
     let lanes = packed::<WideF64x4>(&js);
-    let lanes8 = packed::<AutoF64x8>(&js);
+    let lanes8 = packed::<WideF64x8>(&js);
     let mut tau_b = vec![Tau::zeros(); BATCH];
     let mut bias_b = vec![Tau::zeros(); BATCH];
     let mut mass_b = vec![Mass::zeros(); BATCH];
     let mut tau_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
     let mut bias_l = vec![nalgebra::SVector::<WideF64x4, N>::zeros(); BATCH / 4];
     let mut mass_l = vec![nalgebra::SMatrix::<WideF64x4, N, N>::zeros(); BATCH / 4];
-    let mut tau_l8 = vec![SVector::<AutoF64x8, N>::zeros(); BATCH / 8];
-    let mut bias_l8 = vec![SVector::<AutoF64x8, N>::zeros(); BATCH / 8];
-    let mut mass_l8 = vec![SMatrix::<AutoF64x8, N, N>::zeros(); BATCH / 8];
+    let mut tau_l8 = vec![SVector::<WideF64x8, N>::zeros(); BATCH / 8];
+    let mut bias_l8 = vec![SVector::<WideF64x8, N>::zeros(); BATCH / 8];
+    let mut mass_l8 = vec![SMatrix::<WideF64x8, N, N>::zeros(); BATCH / 8];
     arm7::tau_general_batch::<WideF64x4>(&js, &mut tau_b).expect("as many outputs as states");
     arm7::bias_general_batch::<WideF64x4>(&js, &mut bias_b).expect("as many outputs as states");
     arm7::mass_matrix_batch::<WideF64x4>(&js, &mut mass_b).expect("as many outputs as states");
@@ -319,7 +319,7 @@ fn joints(c: &mut Criterion) {
     .into_iter()
     .fold(0.0, f64::max);
     println!(
-        "batched (WideF64x4, AutoF64x8) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
+        "batched (WideF64x4, WideF64x8) vs scalar kernels: {worst_batch:e} (relative to max(1, max |value|))"
     );
     assert!(worst_batch == 0.0, "batched and scalar kernels differ");
 
@@ -411,7 +411,7 @@ fn joints(c: &mut Criterion) {
     println!(
         "\nbatched, median ns per state over the same passes; the ratios: per-state throughput against the single-state kernel one at a time (and in the loop)"
     );
-    println!("  kernel           one   loop    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)    lanes (JointState<AutoF64x8>)");
+    println!("  kernel           one   loop    batch (&[JointState<f64>], WideF64x4)    lanes (JointState<WideF64x4>)    lanes (JointState<WideF64x8>)");
     let [tb, tl, tl8] = batched.map(|t| t.map(median_ns));
     for (i, (name, one, looped)) in [
         ("tau_general", g1, g_ns),

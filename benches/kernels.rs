@@ -1,7 +1,7 @@
 //! Kernel speed, f64, on one batch of random states in one run: every generated kernel beside the
 //! compact form a person writes with nalgebra (`support/hand.rs`), checked to agree before it is
 //! timed, and its batched form on `WideF64x4` lanes and the kernel on states kept in lanes of four
-//! and of eight f64 (`WideF64x4`, `AutoF64x8`), each checked equal to it, bit for bit; eq21 and
+//! and of eight f64 (`WideF64x4`, `WideF64x8`), each checked equal to it, bit for bit; eq21 and
 //! eq7 beside their naive term-by-term forms and the interpreter.
 //!
 //! Criterion measures each; the summary tables at the end are computed here from the medians of
@@ -21,7 +21,7 @@ mod hand;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dtilde::symbolic::{Assignment, Model, Value};
-use dtilde_generated::{self as k, AutoF64x8, WideF64x4};
+use dtilde_generated::{self as k, WideF64x4, WideF64x8};
 use nalgebra::{SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -66,13 +66,13 @@ struct Case<G, H, F, B, P, E, P8, E8> {
     packed: P,
     /// The kernel on one state of lanes.
     lanes: E,
-    /// The states eight at a time in `AutoF64x8` lanes, and the kernel on one of them.
+    /// The states eight at a time in `WideF64x8` lanes, and the kernel on one of them.
     packed8: P8,
     lanes8: E8,
 }
 
 type W = Vector3<WideF64x4>;
-type W8 = Vector3<AutoF64x8>;
+type W8 = Vector3<WideF64x8>;
 
 /// A kernel's case: its positional function called with the elements of an array, its state
 /// struct and its batched form on `WideF64x4` lanes.
@@ -122,7 +122,7 @@ macro_rules! case {
                     .collect()
             },
             lanes: |s: &k::$state<WideF64x4>| s.eval(),
-            packed8: |states: &[[V; _]]| -> Vec<k::$state<AutoF64x8>> {
+            packed8: |states: &[[V; _]]| -> Vec<k::$state<WideF64x8>> {
                 states
                     .chunks_exact(8)
                     .map(|c| {
@@ -134,7 +134,7 @@ macro_rules! case {
                     })
                     .collect()
             },
-            lanes8: |s: &k::$state<AutoF64x8>| s.eval(),
+            lanes8: |s: &k::$state<WideF64x8>| s.eval(),
         }
     };
 }
@@ -202,7 +202,7 @@ struct Times {
     hand: f64,
     batch: f64,
     lanes: f64,
-    /// The kernel on states in `AutoF64x8` lanes.
+    /// The kernel on states in `WideF64x8` lanes.
     lanes8: f64,
 }
 
@@ -521,7 +521,7 @@ fn kernels(c: &mut Criterion) {
 fn table(title: &str, rows: &[(&str, &Times)]) {
     println!("\nmedian ns per state over {ROUNDS} timed samples of {title}, f64");
     println!("batch: {{kernel}}_batch::<WideF64x4> on &[State<f64>];");
-    println!("lanes, lanes8: the kernel on states already in WideF64x4 and AutoF64x8 lanes;");
+    println!("lanes, lanes8: the kernel on states already in WideF64x4 and WideF64x8 lanes;");
     println!("the ratios after them: per-state throughput against the single-state kernel");
     println!(
         "{:<14} {:>7} {:>7} {:>10} {:>10} {:>15} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}",

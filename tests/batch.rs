@@ -2,7 +2,7 @@
 //! kernels, lane by lane and bit for bit: every lane of a SIMD kernel does the scalar kernel's
 //! operations in the same order, so nothing but exact equality is right.
 
-use dtilde_generated::{self as k, eval, AutoF64x8, LengthMismatch, WideF32x8, WideF64x4, KERNELS};
+use dtilde_generated::{self as k, eval, LengthMismatch, WideF32x8, WideF64x4, WideF64x8, KERNELS};
 use nalgebra::{SimdValue, Vector3};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -65,10 +65,10 @@ macro_rules! check {
         assert_eq!(k::$state::<WideF64x4>::from_lanes(&states[..5]), None);
         // Eight f64 a lane, through the batch API and kept in lanes.
         let mut out = vec![Vector3::repeat(f64::NAN); STATES];
-        k::$batch::<AutoF64x8>(&states, &mut out).unwrap();
-        assert_eq!(out, scalar, "{} {}: AutoF64x8", $eq, $mode);
+        k::$batch::<WideF64x8>(&states, &mut out).unwrap();
+        assert_eq!(out, scalar, "{} {}: WideF64x8", $eq, $mode);
         for (c, want) in states.chunks_exact(8).zip(scalar.chunks_exact(8)) {
-            let lanes = k::$state::<AutoF64x8>::from_lanes(c).unwrap();
+            let lanes = k::$state::<WideF64x8>::from_lanes(c).unwrap();
             let out = lanes.eval();
             for (i, (s, w)) in c.iter().zip(want).enumerate() {
                 assert_eq!(lanes.lane(i), Some(*s), "{} {}: lane {i} of 8", $eq, $mode);

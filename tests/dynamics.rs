@@ -616,6 +616,18 @@ fn dual_number_derivatives_equal_finite_differences() {
 /// tail for each) equal the scalar kernels, state by state, exactly.
 #[test]
 fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
+    // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on eight f64
+    // lanes: these checks overflow a test thread's 2 MiB of stack and pass in 4 MiB. They run in
+    // a thread with a main thread's 8 MiB.
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(batched_lane_by_lane)
+        .expect("a thread")
+        .join()
+        .expect("the checks pass");
+}
+
+fn batched_lane_by_lane() {
     use dtilde_generated as k;
     let clouds = clouds(25, false);
     macro_rules! check {
@@ -637,9 +649,9 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
                 assert_eq!(*o, s.eval(), "{}", $eq);
             }
             let mut out = vec![$zero; states.len()];
-            k::$batch::<k::AutoF64x8>(&states, &mut out).unwrap();
+            k::$batch::<k::WideF64x8>(&states, &mut out).unwrap();
             for (s, o) in states.iter().zip(&out) {
-                assert_eq!(*o, s.eval(), "{}: AutoF64x8", $eq);
+                assert_eq!(*o, s.eval(), "{}: WideF64x8", $eq);
             }
         }};
     }

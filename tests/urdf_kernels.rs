@@ -576,7 +576,7 @@ tests_of!(paper_floating, Paper);
 const BATCHED: usize = 21;
 
 /// Every kernel of robot `$m` batched, bit for bit the scalar kernel: on one f64 lane (the same
-/// function on the same scalar), and on `WideF64x4`, `AutoF64x8` and, in f32, `WideF32x8`, each lane, those of
+/// function on the same scalar), and on `WideF64x4`, `WideF64x8` and, in f32, `WideF32x8`, each lane, those of
 /// the short last call too (21 states: a tail of 1 past four, of 5 past eight), the sines and
 /// cosines being the same operations on a lane as on the scalar (`emit/trig.rs`); outputs start
 /// as NaN, so one left unwritten fails; with `out` of another length, shorter or longer,
@@ -586,8 +586,8 @@ macro_rules! batched_of {
         #[test]
         fn $name() {
             // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on
-            // `AutoF64x8`: arm7's mass matrix takes more than a test thread's 2 MiB of stack,
-            // and less than 4 MiB. The body runs in a thread with a main thread's 8 MiB.
+            // eight f64 lanes: arm7's mass matrix can take more than a test thread's 2 MiB of
+            // stack. The body runs in a thread with a main thread's 8 MiB.
             std::thread::Builder::new()
                 .stack_size(8 << 20)
                 .spawn(body)
@@ -596,7 +596,7 @@ macro_rules! batched_of {
                 .expect("the checks pass");
 
             fn body() {
-                use dtilde_generated::{AutoF64x8, WideF32x8, WideF64x4};
+                use dtilde_generated::{WideF32x8, WideF64x4, WideF64x8};
                 let (_, states) = states::<$ty>(9, BATCHED);
                 let js: Vec<$m::JointState<f64>> =
                     states.iter().map(|s| $m::state(&f64_state(s))).collect();
@@ -614,8 +614,8 @@ macro_rules! batched_of {
                         $m::$batch::<WideF64x4>(&js, &mut out).unwrap();
                         assert_eq!(out, want, "{}: WideF64x4 lanes", stringify!($kernel));
                         out.iter_mut().for_each(|o| o.fill(f64::NAN));
-                        $m::$batch::<AutoF64x8>(&js, &mut out).unwrap();
-                        assert_eq!(out, want, "{}: AutoF64x8 lanes", stringify!($kernel));
+                        $m::$batch::<WideF64x8>(&js, &mut out).unwrap();
+                        assert_eq!(out, want, "{}: WideF64x8 lanes", stringify!($kernel));
 
                         let want32: Vec<_> = js32.iter().map($m::$kernel).collect();
                         let mut out32: Vec<_> =
@@ -654,7 +654,7 @@ macro_rules! batched_of {
                             assert_eq!($m::JointState::<WideF64x4>::from_lanes(&c[1..]), None);
                         }
                         for (c, w) in js.chunks_exact(8).zip(want.chunks_exact(8)) {
-                            let lanes = $m::JointState::<AutoF64x8>::from_lanes(c).unwrap();
+                            let lanes = $m::JointState::<WideF64x8>::from_lanes(c).unwrap();
                             let value = $m::$kernel(&lanes);
                             for i in 0..8 {
                                 assert_eq!(lanes.lane(i), Some(c[i]));

@@ -3,7 +3,7 @@
 //! Every equation × mode of the paper's model (`symbolic/models/paper.dtl`) as a kernel, generated
 //! at build time by `dtilde_macros::kernels!`: generic over `T: nalgebra::SimdRealField + Copy`,
 //! so over any real scalar (f32, f64, dual numbers) and over SIMD lanes of one ([`WideF64x4`],
-//! [`AutoF64x8`], [`WideF32x8`]: 4 or 8 states per call), taking `Vector3<T>` inputs named as in the paper's
+//! [`WideF64x8`], [`WideF32x8`]: 4 or 8 states per call), taking `Vector3<T>` inputs named as in the paper's
 //! notation (in lower case) and returning `Vector3<T>`. Each function's documentation shows the
 //! expanded form it computes and its operation count. The limited mode's kernels have a
 //! `_with_neglected` companion that also returns the terms the approximation drops, to check at
@@ -34,9 +34,10 @@
 
 /// SIMD lanes for the batched kernels: 4 × f64 and 8 × f32 (simba's types over `wide`; without
 /// AVX enabled at compile time, `WideF64x4` is two 128-bit SSE2 registers), and 8 × f64
-/// (`AutoF64x8`, simba's `[f64; 8]` whose operations the compiler vectorises: one AVX-512
-/// register where the target has AVX-512, as with `-C target-cpu=native` on such a machine).
-pub use simba::simd::{AutoF64x8, WideF32x8, WideF64x4};
+/// (`dtilde-lanes`' type over `wide`'s eight f64: one AVX-512 register where the target has
+/// AVX-512, as with `-C target-cpu=native` on such a machine, and otherwise two `WideF64x4`).
+pub use dtilde_lanes::WideF64x8;
+pub use simba::simd::{WideF32x8, WideF64x4};
 
 #[cfg(not(feature = "naive"))]
 dtilde_macros::kernels!(file = "../symbolic/models/paper.dtl");
