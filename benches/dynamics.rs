@@ -38,6 +38,10 @@ type S = State<f64>;
 const BATCH: usize = 512;
 /// Timed passes of the batch per kernel and side, for the summary table.
 const ROUNDS: usize = 201;
+/// The first states of the batch passed over again and again (`BATCH / HOT` passes a sample),
+/// which with their structs in lanes (about 1 KiB a state each) stay in the first-level data
+/// cache: what their table times is arithmetic, not the bandwidth of the second-level cache.
+const HOT: usize = 16;
 /// The largest relative difference |g − h| / |h| allowed between the two sides.
 const TOLERANCE: f64 = 1e-12;
 
@@ -70,8 +74,9 @@ type Pass<O> = Box<dyn Fn(&mut [O])>;
 
 /// The passes over states already in the kernel's own struct.
 struct Batched {
-    /// `{kernel}_batch::<WideF64x4>` on the structs.
+    /// `{kernel}_batch::<WideF64x4>` on the structs, and `::<WideF64x8>`.
     batch: Pass<V>,
+    batch8: Pass<V>,
     /// The kernel (`eval`) on the structs in `WideF64x4` lanes, and in `WideF64x8` lanes.
     lanes: Pass<W>,
     lanes8: Pass<W8>,
@@ -129,9 +134,14 @@ macro_rules! case {
                     .chunks_exact(8)
                     .map(|c| k::$state::from_lanes(c).expect("eight states"))
                     .collect();
+                let structs8 = structs.clone();
                 Batched {
                     batch: Box::new(move |out: &mut [V]| {
                         k::$batch::<WideF64x4>(black_box(&structs), out)
+                            .expect("as many outputs as states")
+                    }),
+                    batch8: Box::new(move |out: &mut [V]| {
+                        k::$batch::<WideF64x8>(black_box(&structs8), out)
                             .expect("as many outputs as states")
                     }),
                     lanes: Box::new(move |out: &mut [W]| {
@@ -223,8 +233,13 @@ struct Row {
     /// The generated kernel on states in `WideF64x4` lanes, and in `WideF64x8` lanes, per state.
     lanes: f64,
     lanes8: f64,
-    /// The batch API on the states, per state.
+    /// The batch API on the states, per state, on `WideF64x4` and on `WideF64x8`.
     batch: f64,
+    batch8: f64,
+    /// The kernel one state at a time and on lanes of four and of eight, on the `HOT` states.
+    hot_one: f64,
+    hot_lanes: f64,
+    hot_lanes8: f64,
     /// The largest relative difference between the two sides over the batch.
     worst: f64,
     kernel_ops: Ops,
@@ -272,13 +287,15 @@ where
     let mut batch_out = vec![V::zeros(); states.len()];
     let mut lane_out = vec![W::zeros(); states.len() / 4];
     let mut lane8_out = vec![W8::zeros(); states.len() / 8];
+    let mut batch8_out = vec![V::zeros(); states.len()];
     (passes.batch)(&mut batch_out);
+    (passes.batch8)(&mut batch8_out);
     (passes.lanes)(&mut lane_out);
     (passes.lanes8)(&mut lane8_out);
     for (i, s) in states.iter().enumerate() {
         let one = case.generated.eval(s);
         assert!(
-            batch_out[i] == one,
+            batch_out[i] == one && batch8_out[i] == one,
             "{name}: the batch API's output {i} is not the kernel on state {i}"
         );
         assert!(
@@ -309,7 +326,8 @@ where
     g.finish();
     let (mut gen, mut hand) = (Vec::new(), Vec::new());
     let (mut gen_one, mut hand_one) = (Vec::new(), Vec::new());
-    let (mut lanes, mut lanes8, mut batch) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut lanes, mut lanes8) = (Vec::new(), Vec::new());
+    let (mut batch, mut batch8) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         gen.push(elapsed(|| {
             pass(case.generated, black_box(states), &mut out)
@@ -322,8 +340,30 @@ where
         lanes.push(elapsed(|| (passes.lanes)(&mut lane_out)));
         lanes8.push(elapsed(|| (passes.lanes8)(&mut lane8_out)));
         batch.push(elapsed(|| (passes.batch)(&mut batch_out)));
+        batch8.push(elapsed(|| (passes.batch8)(&mut batch8_out)));
+    }
+    let hot = &states[..HOT];
+    let hot_passes = (case.batch)(hot, kernel);
+    let (mut hot_one, mut hot_lanes, mut hot_lanes8) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        hot_one.push(elapsed(|| {
+            for _ in 0..BATCH / HOT {
+                pass_one(case.generated, black_box(hot), &mut out[..HOT])
+            }
+        }));
+        hot_lanes.push(elapsed(|| {
+            for _ in 0..BATCH / HOT {
+                (hot_passes.lanes)(&mut lane_out[..HOT / 4])
+            }
+        }));
+        hot_lanes8.push(elapsed(|| {
+            for _ in 0..BATCH / HOT {
+                (hot_passes.lanes8)(&mut lane8_out[..HOT / 8])
+            }
+        }));
     }
     black_box(&batch_out);
+    black_box(&batch8_out);
     black_box(&out);
     black_box(&lane_out);
     black_box(&lane8_out);
@@ -337,6 +377,10 @@ where
         lanes: median_ns(lanes),
         lanes8: median_ns(lanes8),
         batch: median_ns(batch),
+        batch8: median_ns(batch8),
+        hot_one: median_ns(hot_one),
+        hot_lanes: median_ns(hot_lanes),
+        hot_lanes8: median_ns(hot_lanes8),
         worst,
         kernel_ops: Ops {
             mul: o.mul,
@@ -431,12 +475,13 @@ fn dynamics(c: &mut Criterion) {
         "operations mul/add/neg: the kernel's (KERNELS[..].ops), the hand-written form's (counted)"
     );
     println!(
-        "batch: {{kernel}}_batch::<WideF64x4> on &[{{Kernel}}State<f64>]; lanes, lanes8: the \
+        "batch, batch8: {{kernel}}_batch::<WideF64x4> and ::<WideF64x8> on \
+         &[{{Kernel}}State<f64>]; lanes, lanes8: the \
          kernel on those states already in WideF64x4 and WideF64x8 lanes (from_lanes); each in \
          ns per state, and its per-state throughput against the kernel one state at a time"
     );
     println!(
-        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+        "{:<16} {:>10} {:>10} {:>15} {:>10} {:>10} {:>7} {:>16} {:>16} {:>10} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
         "kernel",
         "generated",
         "hand",
@@ -449,6 +494,8 @@ fn dynamics(c: &mut Criterion) {
         "worst",
         "batch",
         "ratio",
+        "batch8",
+        "ratio",
         "lanes",
         "ratio",
         "lanes8",
@@ -456,7 +503,7 @@ fn dynamics(c: &mut Criterion) {
     );
     for r in &rows {
         println!(
-            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x",
+            "{:<16} {:>10.1} {:>10.1} {:>15.2} {:>10.1} {:>10.1} {:>7.2} {:>16} {:>16} {:>10.1e} {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x {:>7.1} {:>6.2}x",
             r.name,
             r.generated,
             r.hand,
@@ -469,10 +516,32 @@ fn dynamics(c: &mut Criterion) {
             r.worst,
             r.batch,
             r.generated_one / r.batch,
+            r.batch8,
+            r.generated_one / r.batch8,
             r.lanes,
             r.generated_one / r.lanes,
             r.lanes8,
             r.generated_one / r.lanes8
+        );
+    }
+    println!(
+        "\nthe first {HOT} states, passed over {} times a sample (in the first-level cache), \
+         ns per state: the kernel one state at a time, and on the same states in lanes",
+        BATCH / HOT
+    );
+    println!(
+        "{:<16} {:>10} {:>8} {:>7} {:>8} {:>7}",
+        "kernel", "one: gen.", "lanes", "ratio", "lanes8", "ratio"
+    );
+    for r in &rows {
+        println!(
+            "{:<16} {:>10.2} {:>8.2} {:>6.2}x {:>8.2} {:>6.2}x",
+            r.name,
+            r.hot_one,
+            r.hot_lanes,
+            r.hot_one / r.hot_lanes,
+            r.hot_lanes8,
+            r.hot_one / r.hot_lanes8
         );
     }
 }
