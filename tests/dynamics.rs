@@ -17,6 +17,8 @@
 mod clouds;
 #[path = "support/dual.rs"]
 mod dual;
+#[path = "support/stack.rs"]
+mod stack;
 #[path = "support/truth.rs"]
 mod truth;
 
@@ -619,12 +621,7 @@ fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
     // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on eight f64
     // lanes: these checks overflow a test thread's 2 MiB of stack and pass in 4 MiB. They run in
     // a thread with a main thread's 8 MiB.
-    std::thread::Builder::new()
-        .stack_size(8 << 20)
-        .spawn(batched_lane_by_lane)
-        .expect("a thread")
-        .join()
-        .expect("the checks pass");
+    stack::with_main_stack(batched_lane_by_lane);
 }
 
 fn batched_lane_by_lane() {

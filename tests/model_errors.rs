@@ -29,6 +29,9 @@
 //!   suffix, values of the wrong shape. Valid jointed models are accepted, with the entries of
 //!   `tau` their base and joints give.
 
+#[path = "support/stack.rs"]
+mod stack;
+
 use dtilde::symbolic::parse::parse_model;
 use dtilde::symbolic::syntax::{ExprKind, Item};
 use dtilde::symbolic::{Format, Model, ModelError, Renderer};
@@ -406,12 +409,7 @@ fn a_derivative_at_the_order_limit_is_accepted() {
 /// 2 MiB, so the checks run on a thread of that size.
 #[test]
 fn lets_built_on_each_other_stop_at_a_named_depth() {
-    std::thread::Builder::new()
-        .stack_size(8 << 20)
-        .spawn(deep_lets_stop_at_their_limits)
-        .expect("spawns")
-        .join()
-        .expect("the checks pass");
+    stack::with_main_stack(deep_lets_stop_at_their_limits);
 }
 
 fn deep_lets_stop_at_their_limits() {

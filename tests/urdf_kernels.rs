@@ -19,6 +19,8 @@
 
 #[path = "support/joint_truth.rs"]
 mod joint_truth;
+#[path = "support/stack.rs"]
+mod stack;
 
 use joint_truth::{
     fixture, kinetic_energy, mass_matrix_numeric, random_state, rates, skew, tau, Base, Robot,
@@ -588,12 +590,7 @@ macro_rules! batched_of {
             // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on
             // eight f64 lanes: arm7's mass matrix can take more than a test thread's 2 MiB of
             // stack. The body runs in a thread with a main thread's 8 MiB.
-            std::thread::Builder::new()
-                .stack_size(8 << 20)
-                .spawn(body)
-                .expect("a thread")
-                .join()
-                .expect("the checks pass");
+            stack::with_main_stack(body);
 
             fn body() {
                 use dtilde_generated::{WideF32x8, WideF64x4, WideF64x8};

@@ -87,39 +87,29 @@ impl Num for WideF64x8 {
     }
 }
 
-impl SubsetOf<WideF64x8> for WideF64x8 {
-    #[inline(always)]
-    fn to_superset(&self) -> Self {
-        *self
-    }
+/// Each type a subset of itself.
+macro_rules! itself {
+    ($($t:ty),*) => {$(
+        impl SubsetOf<$t> for $t {
+            #[inline(always)]
+            fn to_superset(&self) -> Self {
+                *self
+            }
 
-    #[inline(always)]
-    fn from_superset_unchecked(element: &Self) -> Self {
-        *element
-    }
+            #[inline(always)]
+            fn from_superset_unchecked(element: &Self) -> Self {
+                *element
+            }
 
-    #[inline(always)]
-    fn is_in_subset(_: &Self) -> bool {
-        true
-    }
+            #[inline(always)]
+            fn is_in_subset(_: &Self) -> bool {
+                true
+            }
+        }
+    )*};
 }
 
-impl SubsetOf<WideBoolF64x8> for WideBoolF64x8 {
-    #[inline(always)]
-    fn to_superset(&self) -> Self {
-        *self
-    }
-
-    #[inline(always)]
-    fn from_superset_unchecked(element: &Self) -> Self {
-        *element
-    }
-
-    #[inline(always)]
-    fn is_in_subset(_: &Self) -> bool {
-        true
-    }
-}
+itself!(WideF64x8, WideBoolF64x8);
 
 /// A scalar as lanes: every lane its value as an f64; back, lane 0's value, which is in the
 /// scalar's set only when every lane holds the same.
