@@ -38,7 +38,8 @@ use simba::simd::{PrimitiveSimdValue, SimdBool, SimdValue};
 pub struct WideF64x8(pub wide::f64x8);
 
 /// The lane-wise booleans of [`WideF64x8`]'s comparisons: each lane all ones (true) or all zeros
-/// (false), as `wide`'s comparisons return them.
+/// (false), as `wide`'s comparisons return them. A lane is read by its sign bit (as `wide`'s
+/// `select`, `all` and `any` read it), so a mask built by hand must set or clear whole lanes.
 #[repr(transparent)]
 #[derive(Copy, Clone, Debug, Default)]
 pub struct WideBoolF64x8(pub wide::f64x8);
@@ -163,13 +164,13 @@ impl SimdValue for WideBoolF64x8 {
 
     #[inline(always)]
     fn extract(&self, i: usize) -> bool {
-        self.0.to_array()[i].to_bits() != 0
+        assert!(i < LANES, "lane {i} of {LANES}");
+        (self.bitmask() >> i) & 1 == 1
     }
 
     #[inline(always)]
     unsafe fn extract_unchecked(&self, i: usize) -> bool {
-        // SAFETY: the caller promises i < LANES.
-        unsafe { self.0.to_array().get_unchecked(i).to_bits() != 0 }
+        (self.bitmask() >> i) & 1 == 1
     }
 
     #[inline(always)]
@@ -225,21 +226,11 @@ impl core::ops::BitXor for WideBoolF64x8 {
     }
 }
 
-impl WideBoolF64x8 {
-    /// The lanes as booleans.
-    #[inline(always)]
-    fn to_bools(self) -> [bool; LANES] {
-        self.0.to_array().map(|x| x.to_bits() != 0)
-    }
-}
-
 impl SimdBool for WideBoolF64x8 {
+    /// Lane i's sign bit as bit i.
     #[inline(always)]
     fn bitmask(self) -> u64 {
-        self.to_bools()
-            .iter()
-            .enumerate()
-            .fold(0, |m, (i, b)| m | (u64::from(*b) << i))
+        u64::from(self.0.to_bitmask())
     }
 
     #[inline(always)]
@@ -254,7 +245,7 @@ impl SimdBool for WideBoolF64x8 {
 
     #[inline(always)]
     fn xor(self) -> bool {
-        self.to_bools().iter().fold(false, |x, b| x ^ b)
+        self.bitmask().count_ones() % 2 == 1
     }
 
     #[inline(always)]

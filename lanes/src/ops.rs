@@ -5,7 +5,7 @@ use crate::{WideBoolF64x8, WideF64x8, LANES};
 use core::ops::{
     Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Rem, RemAssign, Sub, SubAssign,
 };
-use num_traits::{Num, One, Zero};
+use num_traits::{FromPrimitive, Num, One, Zero};
 use simba::scalar::{SubsetOf, SupersetOf};
 use simba::simd::SimdValue;
 
@@ -84,6 +84,26 @@ impl Num for WideF64x8 {
     /// Every lane the number `s` reads as.
     fn from_str_radix(s: &str, radix: u32) -> Result<Self, Self::FromStrRadixErr> {
         f64::from_str_radix(s, radix).map(Self::splat)
+    }
+}
+
+impl FromPrimitive for WideF64x8 {
+    /// Every lane the integer as an f64 (rounded as `as f64` rounds it).
+    #[inline(always)]
+    fn from_i64(n: i64) -> Option<Self> {
+        Some(Self::splat(n as f64))
+    }
+
+    /// Every lane the integer as an f64 (rounded as `as f64` rounds it).
+    #[inline(always)]
+    fn from_u64(n: u64) -> Option<Self> {
+        Some(Self::splat(n as f64))
+    }
+
+    /// Every lane the number.
+    #[inline(always)]
+    fn from_f64(n: f64) -> Option<Self> {
+        Some(Self::splat(n))
     }
 }
 

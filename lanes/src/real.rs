@@ -47,21 +47,24 @@ impl SimdPartialOrd for WideF64x8 {
         WideF64x8(self.0.min(other.0))
     }
 
+    /// As f64's: `min` below it, else `max` above it, else the lane itself (a NaN stays NaN).
     #[inline(always)]
     fn simd_clamp(self, min: Self, max: Self) -> Self {
-        self.simd_min(max).simd_max(min)
+        min.select(self.simd_lt(min), max.select(self.simd_gt(max), self))
     }
 
+    /// The least lane, as a fold of f64's `min` from lane 0 (NaN only if every lane is).
     #[inline(always)]
     fn simd_horizontal_min(self) -> f64 {
-        self.to_array().into_iter().fold(f64::INFINITY, f64::min)
+        let lanes = self.to_array();
+        lanes[1..].iter().fold(lanes[0], |m, x| m.min(*x))
     }
 
+    /// The greatest lane, as a fold of f64's `max` from lane 0.
     #[inline(always)]
     fn simd_horizontal_max(self) -> f64 {
-        self.to_array()
-            .into_iter()
-            .fold(f64::NEG_INFINITY, f64::max)
+        let lanes = self.to_array();
+        lanes[1..].iter().fold(lanes[0], |m, x| m.max(*x))
     }
 }
 
@@ -71,9 +74,10 @@ impl SimdSigned for WideF64x8 {
         WideF64x8(self.0.abs())
     }
 
+    /// As f64's: zero where `self <= other`, `self - other` otherwise (NaN in, NaN out).
     #[inline(always)]
     fn simd_abs_sub(&self, other: &Self) -> Self {
-        WideF64x8((self.0 - other.0).max(wide::f64x8::ZERO))
+        Self::zero().select(self.simd_le(*other), *self - *other)
     }
 
     #[inline(always)]
@@ -81,14 +85,16 @@ impl SimdSigned for WideF64x8 {
         self.lanewise(<f64 as ComplexField>::signum)
     }
 
+    /// As f64's: the sign bit clear (+0 and +∞ included).
     #[inline(always)]
     fn is_simd_positive(&self) -> WideBoolF64x8 {
-        self.simd_gt(Self::zero())
+        WideBoolF64x8(self.0.is_sign_positive())
     }
 
+    /// As f64's: the sign bit set (-0 and -∞ included).
     #[inline(always)]
     fn is_simd_negative(&self) -> WideBoolF64x8 {
-        self.simd_lt(Self::zero())
+        WideBoolF64x8(self.0.is_sign_negative())
     }
 }
 
@@ -193,10 +199,11 @@ impl SimdComplexField for WideF64x8 {
         self / factor
     }
 
+    /// As f64's: `(self, 1)` where `self >= 0`, `(-self, -1)` otherwise (NaN included).
     #[inline(always)]
     fn simd_to_exp(self) -> (Self, Self) {
-        let sign = Self::one().select(self.simd_ge(Self::zero()), -Self::one());
-        (self * sign, sign)
+        let ge = self.simd_ge(Self::zero());
+        (self.select(ge, -self), Self::one().select(ge, -Self::one()))
     }
 
     #[inline(always)]

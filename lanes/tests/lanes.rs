@@ -1,11 +1,17 @@
 //! `WideF64x8` against f64, lane by lane: every operation the kernels do on their scalar is, on
-//! each lane, f64's own operation, bit for bit (the kernels' batched forms are tested against the
+//! each lane, f64's own operation, bit for bit (a NaN for a NaN, whatever its payload), on
+//! finite numbers, ±0, ±∞, NaN and subnormals (the kernels' batched forms are tested against the
 //! scalar kernels in the root package's `tests/batch.rs`, `dynamics.rs` and `urdf_kernels.rs`);
-//! the functions that are `wide`'s polynomials (sin, cos) are within a few ε of f64's.
+//! the functions that are `wide`'s polynomials (sin, cos) are within a few ε of f64's; the rest of
+//! simba's traits answer as they do for f64.
 
 use dtilde_lanes::{WideBoolF64x8, WideF64x8};
-use nalgebra::{SimdBool, SimdComplexField, SimdPartialOrd, SimdRealField, SimdValue};
+use nalgebra::{
+    ComplexField, RealField, SimdBool, SimdComplexField, SimdPartialOrd, SimdRealField, SimdValue,
+};
+use num_traits::Signed;
 use proptest::prelude::*;
+use simba::simd::SimdSigned;
 
 fn lanes() -> impl Strategy<Value = [f64; 8]> {
     prop::array::uniform8(prop_oneof![
@@ -13,82 +19,118 @@ fn lanes() -> impl Strategy<Value = [f64; 8]> {
         1 => -1.0..1.0f64,
         1 => Just(0.0),
         1 => Just(-0.0),
+        1 => prop_oneof![
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(f64::MIN_POSITIVE / 3.0),
+            Just(-5e-324),
+        ],
     ])
 }
 
-/// Each lane of `got` is `want` of the same lanes of the arguments, as bits (so that -0 and +0
-/// differ, and NaN equals NaN of the same bits).
+/// `g` and `w` are the same f64: the same bits (so that -0 and +0 differ), or both NaN.
+fn same(g: f64, w: f64) -> bool {
+    g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan())
+}
+
+/// Each lane of `got` is `want` of the same lanes of the arguments ([`same`]).
 fn each(what: &str, got: WideF64x8, want: impl Fn(usize) -> f64) -> Result<(), TestCaseError> {
     for i in 0..8 {
         let (g, w) = (got.extract(i), want(i));
-        prop_assert_eq!(
-            g.to_bits(),
-            w.to_bits(),
-            "{}, lane {}: {} against {}",
-            what,
-            i,
-            g,
-            w
-        );
+        prop_assert!(same(g, w), "{}, lane {}: {} against {}", what, i, g, w);
     }
     Ok(())
 }
 
 proptest! {
     #[test]
-    fn arithmetic_is_f64s_on_each_lane(a in lanes(), b in lanes(), c in lanes()) {
+    fn what_the_kernels_do_is_f64s_on_each_lane(a in lanes(), b in lanes(), c in lanes()) {
         let (x, y, z) = (WideF64x8::from(a), WideF64x8::from(b), WideF64x8::from(c));
-        each("x + y", x + y, |i| a[i] + b[i])?;
-        each("x - y", x - y, |i| a[i] - b[i])?;
-        each("x * y", x * y, |i| a[i] * b[i])?;
-        each("x / y", x / y, |i| a[i] / b[i])?;
-        each("x % y", x % y, |i| a[i] % b[i])?;
-        each("-x", -x, |i| -a[i])?;
+        each("+", x + y, |i| a[i] + b[i])?;
+        each("-", x - y, |i| a[i] - b[i])?;
+        each("*", x * y, |i| a[i] * b[i])?;
+        each("/", x / y, |i| a[i] / b[i])?;
+        each("%", x % y, |i| a[i] % b[i])?;
+        each("neg", -x, |i| -a[i])?;
         let mut w = x;
         w += y;
         w *= z;
         w -= x;
         w /= y;
-        each("w", w, |i| (((a[i] + b[i]) * c[i]) - a[i]) / b[i])?;
-        // Fused where the target has FMA (as the kernels' own `mul_add` asks for it only there),
-        // otherwise a product and a sum.
+        each("assignments", w, |i| (((a[i] + b[i]) * c[i]) - a[i]) / b[i])?;
+        // Fused where the target has FMA (as the kernels' own `mul_add` asks for it only there;
+        // wide fuses on aarch64's NEON too), otherwise a product and a sum.
         let fused = x.simd_mul_add(y, z);
-        if cfg!(target_feature = "fma") {
-            each("fused", fused, |i| a[i].mul_add(b[i], c[i]))?;
+        if cfg!(any(target_feature = "fma", target_arch = "aarch64")) {
+            each("mul_add", fused, |i| a[i].mul_add(b[i], c[i]))?;
         } else {
-            each("fused", fused, |i| a[i] * b[i] + c[i])?;
+            each("mul_add", fused, |i| a[i] * b[i] + c[i])?;
         }
-        each("x.simd_abs().simd_sqrt()", x.simd_abs().simd_sqrt(), |i| a[i].abs().sqrt())?;
-        each("x.simd_abs()", x.simd_abs(), |i| a[i].abs())?;
-        each("x.simd_copysign(y)", x.simd_copysign(y), |i| a[i].copysign(b[i]))?;
+        each("sqrt", x.simd_sqrt(), |i| a[i].sqrt())?;
+        each("abs", x.simd_abs(), |i| a[i].abs())?;
+        each("copysign", x.simd_copysign(y), |i| a[i].copysign(b[i]))?;
+        let splat: WideF64x8 = nalgebra::convert(c[3]);
+        each("convert", splat, |_| c[3])?;
+    }
+
+    #[test]
+    fn the_rest_answers_as_for_f64(a in lanes(), b in lanes(), c in lanes()) {
+        let (x, y, z) = (WideF64x8::from(a), WideF64x8::from(b), WideF64x8::from(c));
         // The larger and the smaller: of +0 and -0 either (as IEEE 754's maxNum), so by value.
         for i in 0..8 {
-            prop_assert_eq!(x.simd_max(y).extract(i), a[i].max(b[i]));
-            prop_assert_eq!(x.simd_min(y).extract(i), a[i].min(b[i]));
+            let (max, min) = (x.simd_max(y).extract(i), x.simd_min(y).extract(i));
+            prop_assert!(max == a[i].max(b[i]) || (max.is_nan() && a[i].max(b[i]).is_nan()));
+            prop_assert!(min == a[i].min(b[i]) || (min.is_nan() && a[i].min(b[i]).is_nan()));
+            prop_assert_eq!(x.is_simd_positive().extract(i), Signed::is_positive(&a[i]));
+            prop_assert_eq!(x.is_simd_negative().extract(i), Signed::is_negative(&a[i]));
         }
-        each("x.simd_floor()", x.simd_floor(), |i| a[i].floor())?;
-        each("x.simd_atan2(y)", x.simd_atan2(y), |i| a[i].atan2(b[i]))?;
-        each("x.simd_exp()", x.simd_exp(), |i| a[i].exp())?;
+        // simba's f64 functions, lane by lane (those no kernel calls go through them).
+        each("floor", x.simd_floor(), |i| ComplexField::floor(a[i]))?;
+        each("atan2", x.simd_atan2(y), |i| RealField::atan2(a[i], b[i]))?;
+        each("exp", x.simd_exp(), |i| ComplexField::exp(a[i]))?;
+        each("powf", x.simd_powf(y), |i| ComplexField::powf(a[i], b[i]))?;
+        each("signum", SimdSigned::simd_signum(&x), |i| ComplexField::signum(a[i]))?;
+        each("abs_sub", x.simd_abs_sub(&y), |i| Signed::abs_sub(&a[i], &b[i]))?;
+        each("clamp", x.simd_clamp(y, z), |i| SimdPartialOrd::simd_clamp(a[i], b[i], c[i]))?;
+        let (modulus, sign) = x.simd_to_exp();
+        each("to_exp", modulus, |i| ComplexField::to_exp(a[i]).0)?;
+        each("to_exp sign", sign, |i| ComplexField::to_exp(a[i]).1)?;
+        let fold = |f: fn(f64, f64) -> f64| a[1..].iter().fold(a[0], |m, v| f(m, *v));
+        prop_assert!(same(x.simd_horizontal_min(), fold(f64::min)));
+        prop_assert!(same(x.simd_horizontal_max(), fold(f64::max)));
     }
 
     #[test]
     fn comparisons_select_lane_by_lane(a in lanes(), b in lanes()) {
         let (x, y) = (WideF64x8::from(a), WideF64x8::from(b));
-        let gt = x.simd_gt(y);
+        let (gt, lt) = (x.simd_gt(y), x.simd_lt(y));
         for i in 0..8 {
             prop_assert_eq!(gt.extract(i), a[i] > b[i]);
-            prop_assert_eq!(x.simd_lt(y).extract(i), a[i] < b[i]);
+            prop_assert_eq!(lt.extract(i), a[i] < b[i]);
             prop_assert_eq!(x.simd_ge(y).extract(i), a[i] >= b[i]);
             prop_assert_eq!(x.simd_le(y).extract(i), a[i] <= b[i]);
             prop_assert_eq!(x.simd_eq(y).extract(i), a[i] == b[i]);
             prop_assert_eq!(x.simd_ne(y).extract(i), a[i] != b[i]);
-            prop_assert_eq!((!gt).extract(i), a[i] <= b[i] || a[i].is_nan() || b[i].is_nan());
+            prop_assert_eq!((!gt).extract(i), !(a[i] > b[i]));
         }
         each("select", x.select(gt, y), |i| if a[i] > b[i] { a[i] } else { b[i] })?;
+        each("if_else", gt.if_else(|| x, || y), |i| if a[i] > b[i] { a[i] } else { b[i] })?;
+        each("if_else2", gt.if_else2(|| x, (|| lt, || y), || -x), |i| {
+            if a[i] > b[i] {
+                a[i]
+            } else if a[i] < b[i] {
+                b[i]
+            } else {
+                -a[i]
+            }
+        })?;
         let mask = (0..8).fold(0u64, |m, i| m | (u64::from(a[i] > b[i]) << i));
         prop_assert_eq!(gt.bitmask(), mask);
         prop_assert_eq!(gt.all(), mask == 0xff);
+        prop_assert_eq!(gt.and(), mask == 0xff);
         prop_assert_eq!(gt.any(), mask != 0);
+        prop_assert_eq!(gt.or(), mask != 0);
         prop_assert_eq!(gt.none(), mask == 0);
         prop_assert_eq!(gt.xor(), mask.count_ones() % 2 == 1);
     }
@@ -122,11 +164,32 @@ fn lanes_are_put_and_read_one_by_one() {
     assert_eq!((b | !b).bitmask(), 0xff);
     assert_eq!((b & !b).bitmask(), 0);
     assert_eq!((b ^ b).bitmask(), 0);
-    // A scalar converted to lanes is every lane; back, it is the scalar only when all agree.
+    // A lane of a mask is read by its sign bit, as `select` reads it.
+    let by_sign = WideBoolF64x8(wide::f64x8::from([
+        -0.0, 0.0, -1.0, 1.0, 0.0, 0.0, 0.0, 0.0,
+    ]));
+    assert_eq!(by_sign.bitmask(), 0b0101);
+    assert!(by_sign.extract(2) && !by_sign.extract(3));
+    assert!(by_sign.any() && !by_sign.all());
+    // A scalar converted to lanes is every lane; back, it is the scalar only when all agree,
+    // and then as simba converts an f64.
     let c: WideF64x8 = nalgebra::convert(0.25f64);
     assert_eq!(c, WideF64x8::splat(0.25));
     assert_eq!(nalgebra::try_convert::<WideF64x8, f64>(c), Some(0.25));
     assert_eq!(nalgebra::try_convert::<WideF64x8, f64>(x), None);
+    assert_eq!(
+        nalgebra::try_convert::<WideF64x8, i32>(WideF64x8::splat(3.0)),
+        Some(3)
+    );
+    assert_eq!(
+        nalgebra::try_convert::<WideF64x8, i32>(WideF64x8::splat(3.5)),
+        nalgebra::try_convert::<f64, i32>(3.5),
+        "as simba converts an f64"
+    );
+    assert_eq!(
+        <WideF64x8 as num_traits::Num>::from_str_radix("2.5", 10).ok(),
+        Some(WideF64x8::splat(2.5))
+    );
     assert_eq!(WideF64x8::simd_pi().extract(7), std::f64::consts::PI);
     assert_eq!(x.simd_horizontal_max(), 1.5);
     assert_eq!(x.simd_horizontal_min(), -2.0);
