@@ -112,7 +112,7 @@ proptest! {
             prop_assert_eq!(x.simd_le(y).extract(i), a[i] <= b[i]);
             prop_assert_eq!(x.simd_eq(y).extract(i), a[i] == b[i]);
             prop_assert_eq!(x.simd_ne(y).extract(i), a[i] != b[i]);
-            prop_assert_eq!((!gt).extract(i), !(a[i] > b[i]));
+            prop_assert_eq!((!gt).extract(i), a[i].partial_cmp(&b[i]) != Some(std::cmp::Ordering::Greater));
         }
         each("select", x.select(gt, y), |i| if a[i] > b[i] { a[i] } else { b[i] })?;
         each("if_else", gt.if_else(|| x, || y), |i| if a[i] > b[i] { a[i] } else { b[i] })?;
