@@ -81,7 +81,9 @@ macro_rules! check {
                 );
             }
             assert_eq!(lanes.lane(8), None);
+            assert_eq!(k::$state::<WideF64x8>::from_lanes(&c[..7]), None);
         }
+        assert_eq!(k::$state::<WideF64x8>::from_lanes(&states[..9]), None);
         // One lane: the state itself.
         let one = k::$state::<f64>::from_lanes(&states[..1]).unwrap();
         assert_eq!(

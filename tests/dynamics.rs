@@ -614,8 +614,8 @@ fn dual_number_derivatives_equal_finite_differences() {
     }
 }
 
-/// The batched dynamics kernels on four and on eight f64 lanes (10 states: a full chunk and a
-/// tail for each) equal the scalar kernels, state by state, exactly.
+/// The batched dynamics kernels on four and on eight f64 lanes (10 states: full chunks and a
+/// tail at each width) equal the scalar kernels, state by state, exactly.
 #[test]
 fn batched_kernels_equal_the_scalar_kernels_lane_by_lane() {
     // A debug build keeps each temporary of a kernel in its frame, 64 bytes each on eight f64

@@ -657,6 +657,8 @@ macro_rules! batched_of {
                                 assert_eq!(lanes.lane(i), Some(c[i]));
                                 assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
                             }
+                            assert_eq!(lanes.lane(8), None);
+                            assert_eq!($m::JointState::<WideF64x8>::from_lanes(&c[1..]), None);
                         }
                     }};
                 }
@@ -791,12 +793,12 @@ fn spherical_joint_batched_is_the_scalar_kernel_lane_by_lane() {
 /// |v| taken as at least 2⁻¹⁰, since near a zero of the sine what a reduction leaves is an
 /// absolute error), over angles up to ±1000 rad, ±8192, ±1e6 and ±1e8 (f32 past 8192, where its
 /// own reduction stops being exact, through the f64 one, `emit/trig.rs`). Each lane of
-/// `WideF64x4` and `WideF32x8`, four and eight different angles at once, is the scalar's bit for
-/// bit; the sine of −0 is −0; NaN, ±∞ and angles past the exact range (2²⁸ rad) give NaN.
+/// `WideF64x4`, `WideF64x8` and `WideF32x8`, four and eight different angles at once, is the
+/// scalar's bit for bit; the sine of −0 is −0; NaN, ±∞ and angles past the exact range (2²⁸ rad) give NaN.
 #[test]
 fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
     use arm7::__dtilde_lanes::sin_cos;
-    use dtilde_generated::{WideF32x8, WideF64x4};
+    use dtilde_generated::{WideF32x8, WideF64x4, WideF64x8};
     use nalgebra::SimdValue;
     use rand::Rng;
     let mut rng = StdRng::seed_from_u64(90);
@@ -809,6 +811,7 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
             let x: [f64; 8] = std::array::from_fn(|_| rng.random_range(-range..range));
             let x32 = x.map(|x| x as f32);
             let lanes64 = sin_cos(WideF64x4::from([x[0], x[1], x[2], x[3]]));
+            let lanes8 = sin_cos(WideF64x8::from(x));
             let lanes32 = sin_cos(WideF32x8::from(x32));
             for (i, &x) in x.iter().enumerate() {
                 let (s, c) = sin_cos(x);
@@ -822,6 +825,8 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
                     );
                     assert_eq!(lane, (s.to_bits(), c.to_bits()), "lane {i} of {x}");
                 }
+                let lane = (lanes8.0.extract(i).to_bits(), lanes8.1.extract(i).to_bits());
+                assert_eq!(lane, (s.to_bits(), c.to_bits()), "lane {i} of eight, {x}");
                 let (s, c) = sin_cos(x32[i]);
                 let lane = (
                     lanes32.0.extract(i).to_bits(),
@@ -873,6 +878,8 @@ fn the_kernels_sines_and_cosines_are_the_librarys_within_two_eps() {
         assert!(s.is_nan() && c.is_nan(), "{x}: {s} {c}");
         let (s, c) = sin_cos(WideF64x4::from([0.5, x, 0.5, 0.5]));
         assert!(s.extract(1).is_nan() && c.extract(1).is_nan() && s.extract(0) == 0.5f64.sin());
+        let (s, c) = sin_cos(WideF64x8::from([0.5, 0.5, 0.5, 0.5, 0.5, x, 0.5, 0.5]));
+        assert!(s.extract(5).is_nan() && c.extract(5).is_nan() && s.extract(7) == sin_cos(0.5).0);
     }
     for x in [
         f32::NAN,
