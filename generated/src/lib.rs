@@ -35,7 +35,8 @@
 /// SIMD lanes for the batched kernels: 4 × f64 and 8 × f32 (simba's types over `wide`; without
 /// AVX enabled at compile time, `WideF64x4` is two 128-bit SSE2 registers), and 8 × f64
 /// (`dtilde-lanes`' type over `wide`'s eight f64: one AVX-512 register where the target has
-/// AVX-512, as with `-C target-cpu=native` on such a machine, and otherwise two `WideF64x4`).
+/// AVX-512, as with `-C target-cpu=native` on such a machine, and otherwise two halves of
+/// `wide`'s four f64).
 pub use dtilde_lanes::WideF64x8;
 pub use simba::simd::{WideF32x8, WideF64x4};
 

@@ -1,5 +1,6 @@
 //! The sines and cosines of a kernel's angles, by one function of the kernel's scalar `T`, so that
-//! a lane of simba's `WideF64x4` computes what the f64 kernel computes, bit for bit.
+//! a lane of simba's `WideF64x4` (or of `dtilde-lanes`' `WideF64x8`) computes what the f64 kernel
+//! computes, bit for bit.
 //!
 //! `T::simd_sin` is the library's `sin` for f64 and `wide`'s polynomial for its lanes, so the two
 //! kernels differed in the last bits, and the library's sine and cosine were, at about 9 ns the
