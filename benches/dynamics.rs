@@ -134,14 +134,15 @@ macro_rules! case {
                     .chunks_exact(8)
                     .map(|c| k::$state::from_lanes(c).expect("eight states"))
                     .collect();
-                let structs8 = structs.clone();
+                let structs = std::rc::Rc::new(structs);
+                let structs8 = std::rc::Rc::clone(&structs);
                 Batched {
                     batch: Box::new(move |out: &mut [V]| {
-                        k::$batch::<WideF64x4>(black_box(&structs), out)
+                        k::$batch::<WideF64x4>(black_box(&structs[..]), out)
                             .expect("as many outputs as states")
                     }),
                     batch8: Box::new(move |out: &mut [V]| {
-                        k::$batch::<WideF64x8>(black_box(&structs8), out)
+                        k::$batch::<WideF64x8>(black_box(&structs8[..]), out)
                             .expect("as many outputs as states")
                     }),
                     lanes: Box::new(move |out: &mut [W]| {

@@ -41,49 +41,43 @@ macro_rules! check {
         for (s, want) in states.iter().zip(&scalar) {
             assert_eq!(s.eval(), *want, "{} {}: state eval", $eq, $mode);
         }
-        let mut out = vec![Vector3::repeat(f64::NAN); STATES];
-        k::$batch::<WideF64x4>(&states, &mut out).unwrap();
-        assert_eq!(out, scalar, "{} {}: WideF64x4", $eq, $mode);
-        // States kept in lanes: each lane of the kernel on them is the kernel on its state, and
-        // each lane reads back as the state put there.
-        for (c, want) in states.chunks_exact(4).zip(scalar.chunks_exact(4)) {
-            let lanes = k::$state::<WideF64x4>::from_lanes(c).unwrap();
-            let out = lanes.eval();
-            for (i, (s, w)) in c.iter().zip(want).enumerate() {
-                assert_eq!(lanes.lane(i), Some(*s), "{} {}: lane {i}", $eq, $mode);
-                assert_eq!(
-                    SimdValue::extract(&out, i),
-                    *w,
-                    "{} {}: lane {i}",
-                    $eq,
-                    $mode
-                );
-            }
-            assert_eq!(lanes.lane(4), None);
-            assert_eq!(k::$state::<WideF64x4>::from_lanes(&c[..3]), None);
+        // On lanes of four and of eight f64, through the batch API and kept in lanes: each lane
+        // of the kernel on them is the kernel on its state, and each lane reads back as the
+        // state put there; a slice of another length is no group of lanes.
+        macro_rules! on_lanes {
+            ($lanes:ty, $n:literal) => {{
+                let mut out = vec![Vector3::repeat(f64::NAN); STATES];
+                k::$batch::<$lanes>(&states, &mut out).unwrap();
+                assert_eq!(out, scalar, "{} {}: {}", $eq, $mode, stringify!($lanes));
+                for (c, want) in states.chunks_exact($n).zip(scalar.chunks_exact($n)) {
+                    let lanes = k::$state::<$lanes>::from_lanes(c).unwrap();
+                    let out = lanes.eval();
+                    for (i, (s, w)) in c.iter().zip(want).enumerate() {
+                        assert_eq!(
+                            lanes.lane(i),
+                            Some(*s),
+                            "{} {}: lane {i} of {}",
+                            $eq,
+                            $mode,
+                            $n
+                        );
+                        assert_eq!(
+                            SimdValue::extract(&out, i),
+                            *w,
+                            "{} {}: lane {i} of {}",
+                            $eq,
+                            $mode,
+                            $n
+                        );
+                    }
+                    assert_eq!(lanes.lane($n), None);
+                    assert_eq!(k::$state::<$lanes>::from_lanes(&c[..$n - 1]), None);
+                }
+                assert_eq!(k::$state::<$lanes>::from_lanes(&states[..$n + 1]), None);
+            }};
         }
-        assert_eq!(k::$state::<WideF64x4>::from_lanes(&states[..5]), None);
-        // Eight f64 a lane, through the batch API and kept in lanes.
-        let mut out = vec![Vector3::repeat(f64::NAN); STATES];
-        k::$batch::<WideF64x8>(&states, &mut out).unwrap();
-        assert_eq!(out, scalar, "{} {}: WideF64x8", $eq, $mode);
-        for (c, want) in states.chunks_exact(8).zip(scalar.chunks_exact(8)) {
-            let lanes = k::$state::<WideF64x8>::from_lanes(c).unwrap();
-            let out = lanes.eval();
-            for (i, (s, w)) in c.iter().zip(want).enumerate() {
-                assert_eq!(lanes.lane(i), Some(*s), "{} {}: lane {i} of 8", $eq, $mode);
-                assert_eq!(
-                    SimdValue::extract(&out, i),
-                    *w,
-                    "{} {}: lane {i} of 8",
-                    $eq,
-                    $mode
-                );
-            }
-            assert_eq!(lanes.lane(8), None);
-            assert_eq!(k::$state::<WideF64x8>::from_lanes(&c[..7]), None);
-        }
-        assert_eq!(k::$state::<WideF64x8>::from_lanes(&states[..9]), None);
+        on_lanes!(WideF64x4, 4);
+        on_lanes!(WideF64x8, 8);
         // One lane: the state itself.
         let one = k::$state::<f64>::from_lanes(&states[..1]).unwrap();
         assert_eq!(

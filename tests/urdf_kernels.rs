@@ -638,28 +638,24 @@ macro_rules! batched_of {
                         }
                         assert_eq!($m::$batch::<WideF64x4>(&js[..0], &mut out[..0]), Ok(()));
 
-                        // States kept in lanes: lane i of the kernel on them is the kernel on
-                        // state i, and reads back as that state.
-                        for (c, w) in js.chunks_exact(4).zip(want.chunks_exact(4)) {
-                            let lanes = $m::JointState::<WideF64x4>::from_lanes(c).unwrap();
-                            let value = $m::$kernel(&lanes);
-                            for i in 0..4 {
-                                assert_eq!(lanes.lane(i), Some(c[i]));
-                                assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
-                            }
-                            assert_eq!(lanes.lane(4), None);
-                            assert_eq!($m::JointState::<WideF64x4>::from_lanes(&c[1..]), None);
+                        // States kept in lanes of four and of eight: lane i of the kernel on
+                        // them is the kernel on state i, and reads back as that state.
+                        macro_rules! kept {
+                            ($lanes:ty, $n:literal) => {
+                                for (c, w) in js.chunks_exact($n).zip(want.chunks_exact($n)) {
+                                    let lanes = $m::JointState::<$lanes>::from_lanes(c).unwrap();
+                                    let value = $m::$kernel(&lanes);
+                                    for i in 0..$n {
+                                        assert_eq!(lanes.lane(i), Some(c[i]));
+                                        assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
+                                    }
+                                    assert_eq!(lanes.lane($n), None);
+                                    assert_eq!($m::JointState::<$lanes>::from_lanes(&c[1..]), None);
+                                }
+                            };
                         }
-                        for (c, w) in js.chunks_exact(8).zip(want.chunks_exact(8)) {
-                            let lanes = $m::JointState::<WideF64x8>::from_lanes(c).unwrap();
-                            let value = $m::$kernel(&lanes);
-                            for i in 0..8 {
-                                assert_eq!(lanes.lane(i), Some(c[i]));
-                                assert_eq!(nalgebra::SimdValue::extract(&value, i), w[i]);
-                            }
-                            assert_eq!(lanes.lane(8), None);
-                            assert_eq!($m::JointState::<WideF64x8>::from_lanes(&c[1..]), None);
-                        }
+                        kept!(WideF64x4, 4);
+                        kept!(WideF64x8, 8);
                     }};
                 }
                 check_kernel!(tau_general, tau_general_batch);

@@ -5,8 +5,8 @@
 //! two 256-bit halves elsewhere. simba's own lane types (`WideF64x4`, `WideF32x8`) stop at four
 //! f64; its `AutoF64x8`, an `[f64; 8]` whose operations the compiler is left to vectorise, is
 //! vectorised in some kernels and not in others (`docs/performance-history.md`, "Eight f64
-//! lanes"). Every operation a kernel does here is one of `wide`'s vector operations, as on
-//! `WideF64x4`.
+//! lanes, on a Zen 5"). Every operation a kernel does here is one of `wide`'s vector
+//! operations, as on `WideF64x4`.
 //!
 //! The type implements simba's `SimdRealField` and what it needs, so every kernel of dtilde,
 //! generic over `T: SimdRealField + Copy`, takes it:
