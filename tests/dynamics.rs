@@ -629,9 +629,10 @@ fn batched_lane_by_lane() {
     let clouds = clouds(25, false);
     macro_rules! check {
         ($eq:literal, $state:ident, $batch:ident) => {
-            check!($eq, $state, $batch, Vector3::zeros())
+            check!($eq, $state, $batch, Vector3::repeat(f64::NAN))
         };
-        ($eq:literal, $state:ident, $batch:ident, $zero:expr) => {{
+        // Every output starts as NaN, so that one the batch leaves unwritten fails.
+        ($eq:literal, $state:ident, $batch:ident, $unwritten:expr) => {{
             let states: Vec<k::$state<f64>> = clouds
                 .iter()
                 .take(10)
@@ -640,12 +641,12 @@ fn batched_lane_by_lane() {
                     k::$state::from_inputs(&v, &m, &t).expect("the kernel's inputs")
                 })
                 .collect();
-            let mut out = vec![$zero; states.len()];
+            let mut out = vec![$unwritten; states.len()];
             k::$batch::<k::WideF64x4>(&states, &mut out).unwrap();
             for (s, o) in states.iter().zip(&out) {
                 assert_eq!(*o, s.eval(), "{}", $eq);
             }
-            let mut out = vec![$zero; states.len()];
+            let mut out = vec![$unwritten; states.len()];
             k::$batch::<k::WideF64x8>(&states, &mut out).unwrap();
             for (s, o) in states.iter().zip(&out) {
                 assert_eq!(*o, s.eval(), "{}: WideF64x8", $eq);
@@ -659,12 +660,12 @@ fn batched_lane_by_lane() {
         "inertia_O",
         InertiaOGeneralState,
         inertia_o_general_batch,
-        Matrix3::zeros()
+        Matrix3::repeat(f64::NAN)
     );
     check!(
         "d0_inertia_O",
         D0InertiaOGeneralState,
         d0_inertia_o_general_batch,
-        Matrix3::zeros()
+        Matrix3::repeat(f64::NAN)
     );
 }
