@@ -662,12 +662,11 @@ gravity [0, 0, -9.81] in W;
     }
 }
 
-/// Rejections the engine does not yet make as it should (reported; un-ignore when fixed): two
-/// joints of one name are reported as a clash of the generated `q_k` or `w_k`, at a position in the
-/// generated text (40:8 in a model of 9 lines) or at the joint keyword, not as a duplicate
-/// joint at its name; an equation `tau_J` of the user's clashes with the generated one at a
-/// position in the generated text; a second `gravity` is silently ignored; `0x10` and `0b1` are
-/// read as 16 and 1, though a number is a decimal literal.
+/// Names a jointed model gives itself, gravity and numbers: a second joint of one name is an
+/// error at that name (not a clash of the generated `q_k` or `w_k` at a position in the generated
+/// text); an equation `tau_J` of the user's, which the model generates itself, is one at the
+/// user's name; a second `gravity` is one (not ignored); `0x10` and `0b1` are not read as 16 and
+/// 1, because a number is a decimal literal.
 #[test]
 #[rustfmt::skip]
 fn jointed_names_gravity_and_numbers_are_checked() {

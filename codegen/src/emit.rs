@@ -338,8 +338,9 @@ fn dispatch_arm(k: &Kernel<'_>) -> TokenStream {
 /// A kernel of a model that cannot be emitted: why, and where its equation is declared.
 #[derive(Debug, Clone)]
 pub struct EquationError {
-    /// The span of the equation's name in the model.
-    pub span: Span,
+    /// The span of the equation's name in the model; `None` for a jointed model's kernels, whose
+    /// joint-space quantities no equation of the model declares.
+    pub span: Option<Span>,
     /// Why its kernel cannot be emitted.
     pub error: KernelError,
 }
@@ -349,10 +350,8 @@ pub struct EquationError {
 pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, EquationError> {
     if model.joints.is_some() {
         // A jointed model's kernels are its joint-space quantities, over its joint coordinates.
-        return crate::joints::joint_kernels(model).map_err(|error| EquationError {
-            span: proc_macro2::Span::call_site(),
-            error,
-        });
+        return crate::joints::joint_kernels(model)
+            .map_err(|error| EquationError { span: None, error });
     }
     let mut items = Vec::new();
     let mut table = Vec::new();
@@ -364,12 +363,12 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
         let derivations = model
             .derive_modes(&eq.name, &modes)
             .map_err(|e| EquationError {
-                span: eq.span,
+                span: Some(eq.span),
                 error: KernelError(e.to_string()),
             })?;
         for d in derivations {
             let k = Kernel::from_derivation(model, d).map_err(|error| EquationError {
-                span: eq.span,
+                span: Some(eq.span),
                 error,
             })?;
             items.push(function(&k, &k.name, Options::OPTIMISED, &k.doc()));

@@ -86,7 +86,10 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
         Source::Inline(tokens) => {
             let model = Model::parse_tokens(tokens).map_err(|e| e.to_syn())?;
             // A kernel that cannot be emitted is an error at its equation's name.
-            model_kernels(&model, false).map_err(|e| syn::Error::new(e.span, e.error.to_string()))
+            model_kernels(&model, false).map_err(|e| {
+                let span = e.span.unwrap_or_else(proc_macro2::Span::call_site);
+                syn::Error::new(span, e.error.to_string())
+            })
         }
         Source::File { path, naive, urdf } => {
             let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
@@ -101,6 +104,7 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
                     ),
                 )
             })?;
+            let imported = urdf.is_some();
             let text = match urdf {
                 None => text,
                 Some((base, span)) => {
@@ -111,10 +115,16 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
                     })?
                 }
             };
-            let model = Model::parse(&text)
-                .map_err(|e| syn::Error::new(path.span(), format!("{}:{e}", path.value())))?;
-            let kernels = model_kernels(&model, naive)
-                .map_err(|e| syn::Error::new(path.span(), e.error.to_string()))?;
+            // An error in the file is reported at the path, as `path:line:column: message`; in
+            // a URDF's, at the line and column of the model that `dtilde import` writes of it.
+            let at_path = |found: String| {
+                let message = located_error(&text, naive).unwrap_or(found);
+                let whose = if imported { " imported, its model" } else { "" };
+                syn::Error::new(path.span(), format!("{}{whose}:{message}", path.value()))
+            };
+            let model = Model::parse(&text).map_err(|e| at_path(e.to_string()))?;
+            let kernels =
+                model_kernels(&model, naive).map_err(|e| at_path(format!(" {}", e.error)))?;
             // Depending on the file makes a change to it rebuild the kernels.
             let full = full.to_string_lossy().into_owned();
             Ok(quote! {
@@ -122,5 +132,34 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
                 #kernels
             })
         }
+    }
+}
+
+/// A model file's error as `line:column: message`, its line and column those of the file.
+///
+/// Inside a proc macro, a text parsed into tokens takes the compiler's lexer, which gives every
+/// token the call site's span: an error's line and column would be those of the `kernels!`
+/// invocation. So the macro's own parse and emission find the error, and this finds it again
+/// with proc-macro2's own lexer (`fallback::force`), whose spans are the text's lines and columns.
+/// Nothing it makes outlives the call but the message. `None` if it finds no error there.
+fn located_error(text: &str, naive: bool) -> Option<String> {
+    /// Back to the compiler's tokens when dropped, on every path out.
+    struct Fallback;
+    impl Drop for Fallback {
+        fn drop(&mut self) {
+            proc_macro2::fallback::unforce();
+        }
+    }
+    proc_macro2::fallback::force();
+    let _fallback = Fallback;
+    match Model::parse(text) {
+        Err(e) => Some(e.to_string()),
+        Ok(model) => model_kernels(&model, naive).err().map(|e| match e.span {
+            Some(span) => {
+                let at = span.start();
+                format!("{}:{}: {}", at.line, at.column + 1, e.error)
+            }
+            None => format!(" {}", e.error),
+        }),
     }
 }

@@ -6,9 +6,10 @@
 //! spin of the wrong kind, a `sum` over bodies that is malformed or nested, a tensor used
 //! directly, ...) and fails to compile with exactly one error, ours, whose span points at the
 //! offending token of the model, or for a sum that no body's tensors reduce (found only when its
-//! equation is derived) at the equation's name; the expected output is the `.stderr` file next to
-//! it. Nothing else in those files can fail: they only
-//! invoke the macro and never use a kernel.
+//! equation is derived) at the equation's name; for a model file (`tests/ui/models/`, reached by
+//! a path relative to trybuild's project in the target directory), at the path, with the line and
+//! column in the file. The expected output is the `.stderr` file next to it. Nothing else in
+//! those files can fail: they only invoke the macro and never use a kernel.
 //!
 //! They live in this crate, not in the root package, because trybuild compiles them in a project
 //! with the dependencies of the crate under test: here that is only the engine and codegen, not
