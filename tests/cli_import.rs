@@ -5,7 +5,8 @@
 //! `dtilde_symbolic::urdf::model_text` writes (planar by default) and nothing on standard error;
 //! a malformed file, a URDF the writer rejects, a missing file and an unknown `--base` each end
 //! with exit status 2, nothing on standard output and one line on standard error that names the
-//! problem, and no panic; so do a link whose mass is negative or whose inertia is not finite,
+//! problem, and no panic; so do a link whose mass is negative or whose inertia is not finite or
+//! is one no body has (principal moments that break the triangle inequality),
 //! and `dtilde --model FILE eval tau` on a model with an error of the joints language; and
 //! `emit tau --naive --counts` counts the naive form, while `emit tau --naive` is an error.
 
@@ -139,9 +140,8 @@ fn unknown_base_exits_2() {
 }
 
 /// A URDF's inertia is six numbers, so it is symmetric by construction; what the importer checks
-/// of a link's physics is that its numbers are finite and its mass is not negative. (It does not
-/// check that the inertia is positive definite or meets the triangle inequality: such a link is
-/// imported as given.)
+/// of a link's physics is that its numbers are finite, its mass is not negative, and its
+/// principal moments meet the triangle inequality (the importer's unit tests try the bound).
 #[test]
 fn unphysical_link_exits_2_naming_the_link() {
     let link = |name: &str, mass: &str, ixx: &str| {
@@ -166,6 +166,12 @@ fn unphysical_link_exits_2_naming_the_link() {
     assert_bad_input(
         &dtilde(&["import", nan.path()]),
         &["link `arm`", "not finite"],
+    );
+    // ixx = 3 > iyy + izz = 2: no body has it.
+    let unphysical = TempFile::new("triangle.urdf", &robot(link("arm", "1", "3")));
+    assert_bad_input(
+        &dtilde(&["import", unphysical.path()]),
+        &["link `arm`", "1.0, 1.0 and 3.0", "triangle inequality"],
     );
 }
 

@@ -31,6 +31,11 @@
 //! after the point and 38 before it: `1e-40`, `1e308` or `1.2345678901234567e-23` cannot) is an
 //! error naming the link or joint and the number, not a model that does not parse.
 //!
+//! A link's inertial is checked for physics too: its numbers are finite, its mass is not
+//! negative, and its inertia is one that a distribution of mass has (its principal moments meet
+//! the triangle inequality, within 1e-9 of their sum, which makes them nonnegative too: with a
+//! negative one M(q) may not be positive definite); the error names the link and its moments.
+//!
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
 
@@ -547,6 +552,7 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
         // Massless: none of its inertial is written.
         return Ok(());
     }
+    physical_inertia(&name, i)?;
     let t = &i.inertia;
     let written = [
         ("mass", i.mass.value),
@@ -558,6 +564,53 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
     .chain([("inertia iyz", t.iyz), ("inertia izz", t.izz)])
     .chain(i.origin.xyz.0.map(|x| ("inertial origin xyz", x)));
     held(&format!("link `{name}`"), written)
+}
+
+/// The most a link's principal moments may break the triangle inequality, as a fraction of their
+/// sum: the rounding of an inertia computed in floating point (about 1e-16), not the rounding of
+/// a number printed to a few digits.
+const TRIANGLE_TOLERANCE: f64 = 1e-9;
+
+/// A link's inertia is one that a distribution of mass has: its principal moments (about its
+/// centre of mass) meet the triangle inequality, the largest at most the sum of the other two,
+/// which also makes each of them nonnegative. A point mass (all zero) and a thin rod (one moment
+/// zero, the others equal) are on the bound. Past it no body has the tensor; with a negative
+/// moment, the kinetic energy of a turning link, and so M(q), can be negative too.
+fn physical_inertia(name: &str, inertial: &urdf_rs::Inertial) -> Result<(), UrdfError> {
+    let t = &inertial.inertia;
+    let tensor = nalgebra::Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
+    let mut moments: [f64; 3] = tensor.symmetric_eigenvalues().into();
+    moments.sort_by(f64::total_cmp);
+    let [a, b, c] = moments;
+    let sum = a.abs() + b.abs() + c.abs();
+    let tolerance = TRIANGLE_TOLERANCE * sum;
+    if c - (a + b) <= tolerance {
+        return Ok(());
+    }
+    // As the turned inertias are written (15 significant digits, zero below 1e-12 of the
+    // largest), so that an eigenvalue's last bits do not show.
+    let shown = |x: f64| number(tidy(x, sum));
+    let negative = if a < -tolerance {
+        format!(
+            ", and {} is negative, so that M(q) may not be positive definite",
+            shown(a)
+        )
+    } else {
+        String::new()
+    };
+    Err(UrdfError::new(format!(
+        "link `{name}`: its inertia is not one that a body has: its principal moments {}, {} and \
+         {} break the triangle inequality ({} is more than {} + {}){negative}; correct it in the \
+         URDF",
+        shown(a),
+        shown(b),
+        shown(c),
+        shown(c),
+        shown(a),
+        shown(b)
+    )))
 }
 
 /// An error unless the model language reads each of the named numbers exactly: it reads a
@@ -1217,6 +1270,84 @@ mod tests {
              iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>",
         );
         assert_names(&error(&text), &["`a`", "negative"]);
+    }
+
+    /// An inertia whose principal moments break the triangle inequality (so that no distribution
+    /// of mass has it) is an error naming the link and its moments, and a negative one;
+    /// one on the bound, a point mass or a thin rod, and one turned by an rpy, are imported.
+    #[test]
+    fn rejects_an_inertia_no_body_has() {
+        let robot = |inertia: &str, rpy: &str| {
+            urdf(&format!(
+                "{}<link name=\"b\"><inertial><origin rpy=\"{rpy}\"/><mass value=\"2\"/>\
+                 <inertia {inertia}/></inertial></link><joint name=\"j\" type=\"revolute\">\
+                 <parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/></joint>",
+                link("a")
+            ))
+        };
+        let zero_products = |d: [&str; 3]| {
+            format!(
+                "ixx=\"{}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"",
+                d[0], d[1], d[2]
+            )
+        };
+        // 3 > 1 + 1; a negative moment; a disc's moments printed to four digits (0.02083 >
+        // 0.01041 + 0.01041); and a tensor whose diagonal meets the inequality but whose
+        // principal moments (0, 0.5 and 4, the product of inertia ixy = 2 turning the first two)
+        // do not.
+        let unphysical = [
+            (
+                zero_products(["1", "1", "3"]),
+                "1.0, 1.0 and 3.0",
+                "(3.0 is more than 1.0 + 1.0)",
+            ),
+            (
+                zero_products(["1", "-0.5", "1"]),
+                "-0.5, 1.0 and 1.0",
+                "(1.0 is more than -0.5 + 1.0)",
+            ),
+            (
+                zero_products(["0.01041", "0.01041", "0.02083"]),
+                "0.02083",
+                "0.01041 + 0.01041",
+            ),
+            (
+                "ixx=\"2\" ixy=\"2\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"0.5\"".to_owned(),
+                "0.0, 0.5 and 4.0",
+                "(4.0 is more than 0.0 + 0.5)",
+            ),
+        ];
+        for (inertia, moments, inequality) in unphysical {
+            for rpy in ["0 0 0", "0.3 -0.2 1.1"] {
+                let message = error(&robot(&inertia, rpy));
+                assert_names(
+                    &message,
+                    &[
+                        "link `b`",
+                        moments,
+                        "triangle inequality",
+                        inequality,
+                        "the URDF",
+                    ],
+                );
+            }
+        }
+        let physical = [
+            zero_products(["0", "0", "0"]),
+            zero_products(["1", "1", "0"]),
+            zero_products(["0.0104", "0.0104", "0.0208"]),
+            zero_products(["1", "1", "2"]),
+            "ixx=\"2\" ixy=\"0.3\" ixz=\"-0.2\" iyy=\"1.5\" iyz=\"0.1\" izz=\"1\"".to_owned(),
+        ];
+        for inertia in physical {
+            for rpy in ["0 0 0", "0.3 -0.2 1.1"] {
+                let text = robot(&inertia, rpy);
+                assert!(
+                    model_text(&text, Base::Planar).is_ok(),
+                    "{inertia}, rpy {rpy}"
+                );
+            }
+        }
     }
 
     /// A number the model language cannot read exactly is an error naming it, not a model that
