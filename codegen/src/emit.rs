@@ -358,6 +358,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
     let mut arms = Vec::new();
     let mut tensor_arms = Vec::new();
     let modes: Vec<&str> = model.modes.iter().map(|m| m.name.as_str()).collect();
+    let mut names = crate::names::Names::new();
     for eq in &model.equations {
         // Every mode's kernel from one expansion of the equation.
         let derivations = model
@@ -368,6 +369,10 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
             })?;
         for d in derivations {
             let k = Kernel::from_derivation(model, d).map_err(|error| EquationError {
+                span: Some(eq.span),
+                error,
+            })?;
+            names.take(&k, naive).map_err(|error| EquationError {
                 span: Some(eq.span),
                 error,
             })?;

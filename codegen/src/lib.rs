@@ -5,7 +5,7 @@
 //! term, or factored; or the equation by its structure, [`structured`], where that is smaller),
 //! then scalar operations ([`scalar`]: component-level CSE and folding), then
 //! tokens ([`emit`]), with each kernel's state struct ([`state`]) and its batched form over a
-//! slice of states ([`batch`]). Every stage is judged by its operation count ([`OpCount`]),
+//! slice of states ([`batch`]), none of their names taken twice ([`names`]). Every stage is judged by its operation count ([`OpCount`]),
 //! reported in the emitted rustdoc.
 #![warn(missing_docs)]
 
@@ -14,6 +14,7 @@ pub mod emit;
 pub mod expand;
 pub mod joints;
 pub mod kernel;
+pub mod names;
 pub mod scalar;
 pub mod state;
 pub mod structured;
