@@ -341,6 +341,8 @@ pub struct EquationError {
     /// The span of the equation's name in the model; `None` for a jointed model's kernels, whose
     /// joint-space quantities no equation of the model declares.
     pub span: Option<Span>,
+    /// The equation's name; `None` as `span` is.
+    pub equation: Option<String>,
     /// Why its kernel cannot be emitted.
     pub error: KernelError,
 }
@@ -350,8 +352,11 @@ pub struct EquationError {
 pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, EquationError> {
     if model.joints.is_some() {
         // A jointed model's kernels are its joint-space quantities, over its joint coordinates.
-        return crate::joints::joint_kernels(model)
-            .map_err(|error| EquationError { span: None, error });
+        return crate::joints::joint_kernels(model).map_err(|error| EquationError {
+            span: None,
+            equation: None,
+            error,
+        });
     }
     let mut items = Vec::new();
     let mut table = Vec::new();
@@ -360,22 +365,18 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
     let modes: Vec<&str> = model.modes.iter().map(|m| m.name.as_str()).collect();
     let mut names = crate::names::Names::new();
     for eq in &model.equations {
+        let at_equation = |error| EquationError {
+            span: Some(eq.span),
+            equation: Some(eq.name.clone()),
+            error,
+        };
         // Every mode's kernel from one expansion of the equation.
         let derivations = model
             .derive_modes(&eq.name, &modes)
-            .map_err(|e| EquationError {
-                span: Some(eq.span),
-                error: KernelError(e.to_string()),
-            })?;
+            .map_err(|e| at_equation(KernelError(e.to_string())))?;
         for d in derivations {
-            let k = Kernel::from_derivation(model, d).map_err(|error| EquationError {
-                span: Some(eq.span),
-                error,
-            })?;
-            names.take(&k, naive).map_err(|error| EquationError {
-                span: Some(eq.span),
-                error,
-            })?;
+            let k = Kernel::from_derivation(model, d).map_err(at_equation)?;
+            names.take_kernel(&k, naive).map_err(at_equation)?;
             items.push(function(&k, &k.name, Options::OPTIMISED, &k.doc()));
             items.push(crate::state::state(&k));
             items.push(crate::batch::batch(&k));

@@ -4,7 +4,7 @@
 //! `kernels! { frame A; ... }` with the model inline.
 
 use crate::emit::model_kernels;
-use dtilde_symbolic::Model;
+use dtilde_symbolic::{Model, ModelError};
 use proc_macro2::TokenStream;
 use quote::quote;
 use syn::parse::{Parse, ParseStream};
@@ -84,10 +84,16 @@ pub fn expand(input: TokenStream) -> TokenStream {
 fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
     match syn::parse2::<Source>(input)? {
         Source::Inline(tokens) => {
+            // The model's first token: where an error of no equation (a jointed model's kernels)
+            // is reported, in the model rather than at the macro's call site.
+            let first = tokens.clone().into_iter().next().map(|t| t.span());
             let model = Model::parse_tokens(tokens).map_err(|e| e.to_syn())?;
             // A kernel that cannot be emitted is an error at its equation's name.
             model_kernels(&model, false).map_err(|e| {
-                let span = e.span.unwrap_or_else(proc_macro2::Span::call_site);
+                let span = e
+                    .span
+                    .or(first)
+                    .unwrap_or_else(proc_macro2::Span::call_site);
                 syn::Error::new(span, e.error.to_string())
             })
         }
@@ -117,14 +123,27 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
             };
             // An error in the file is reported at the path, as `path:line:column: message`; in
             // a URDF's, at the line and column of the model that `dtilde import` writes of it.
-            let at_path = |found: String| {
-                let message = located_error(&text, naive).unwrap_or(found);
+            let at_path = |at: Option<(usize, usize)>, message: &str| {
                 let whose = if imported { " imported, its model" } else { "" };
-                syn::Error::new(path.span(), format!("{}{whose}:{message}", path.value()))
+                let at = at.map_or(String::new(), |(line, column)| format!("{line}:{column}:"));
+                syn::Error::new(
+                    path.span(),
+                    format!("{}{whose}:{at} {message}", path.value()),
+                )
             };
-            let model = Model::parse(&text).map_err(|e| at_path(e.to_string()))?;
-            let kernels =
-                model_kernels(&model, naive).map_err(|e| at_path(format!(" {}", e.error)))?;
+            let model = Model::parse(&text)
+                .map_err(|e| at_path(located(&text, |m| parse_error_at(m, &e)), &e.message))?;
+            let kernels = model_kernels(&model, naive).map_err(|e| {
+                let at = e.equation.as_deref().and_then(|name| {
+                    located(&text, |model| {
+                        let model = model.ok()?;
+                        let eq = model.equations.iter().find(|q| q.name == name)?;
+                        let start = eq.span.start();
+                        Some((start.line, start.column + 1))
+                    })
+                });
+                at_path(at, &e.error.to_string())
+            })?;
             // Depending on the file makes a change to it rebuild the kernels.
             let full = full.to_string_lossy().into_owned();
             Ok(quote! {
@@ -135,14 +154,16 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
     }
 }
 
-/// A model file's error as `line:column: message`, its line and column those of the file.
+/// `f` of the model of `text` parsed on proc-macro2's own lexer, whose spans are the text's lines
+/// and columns: an error's position in a model file.
 ///
 /// Inside a proc macro, a text parsed into tokens takes the compiler's lexer, which gives every
 /// token the call site's span: an error's line and column would be those of the `kernels!`
-/// invocation. So the macro's own parse and emission find the error, and this finds it again
-/// with proc-macro2's own lexer (`fallback::force`), whose spans are the text's lines and columns.
-/// Nothing it makes outlives the call but the message. `None` if it finds no error there.
-fn located_error(text: &str, naive: bool) -> Option<String> {
+/// invocation. So the macro's own parse and emission find the error, and this parses the text
+/// again with the fallback lexer (`fallback::force`, a switch of the whole process, undone on
+/// every path out) to find where it is. Nothing of that parse leaves but what `f` returns (and
+/// the text, in proc-macro2's map of its sources). It runs only once an error has been found.
+fn located<R>(text: &str, f: impl FnOnce(Result<Model, ModelError>) -> Option<R>) -> Option<R> {
     /// Back to the compiler's tokens when dropped, on every path out.
     struct Fallback;
     impl Drop for Fallback {
@@ -152,14 +173,15 @@ fn located_error(text: &str, naive: bool) -> Option<String> {
     }
     proc_macro2::fallback::force();
     let _fallback = Fallback;
-    match Model::parse(text) {
-        Err(e) => Some(e.to_string()),
-        Ok(model) => model_kernels(&model, naive).err().map(|e| match e.span {
-            Some(span) => {
-                let at = span.start();
-                format!("{}:{}: {}", at.line, at.column + 1, e.error)
-            }
-            None => format!(" {}", e.error),
-        }),
+    f(Model::parse(text))
+}
+
+/// The line and column of `found`, the compiler's parse's error, in the fallback parse's `again`:
+/// only if that is the same error, since the two lexers differ (the compiler's normalises
+/// identifiers to NFC, so `pé` written two ways is one name to it and two to the other).
+fn parse_error_at(again: Result<Model, ModelError>, found: &ModelError) -> Option<(usize, usize)> {
+    match again {
+        Err(e) if e.message == found.message => Some(e.line_column()),
+        _ => None,
     }
 }

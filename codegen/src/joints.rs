@@ -505,6 +505,10 @@ fn joint_kernels_of(
     };
     inputs.sort_by_key(|(n, _)| rank(n));
     let dof = joints.entries.len();
+    let mut names = crate::names::Names::jointed();
+    for k in kernels.iter().filter(|k| keep(k)) {
+        names.take_joint_kernel(k)?;
+    }
     let functions: Vec<TokenStream> = kernels
         .iter()
         .filter(|k| keep(k))

@@ -2,8 +2,15 @@
 //! defines itself, cannot be one name: an equation `a_b` in a mode `c` and an equation `a` in a
 //! mode `b_c` are both `a_b_c`, and without this check the compiler reports each item defined
 //! twice (the kernel, its batched form, its state struct and each of the struct's derives) at the
-//! macro's call site instead of one error at the equation.
+//! macro's call site instead of one error at the equation. A jointed model's kernels are
+//! `tau_MODE`, `bias_MODE` and `mass_matrix`, each with its `_batch`: modes `x` and `x_batch`
+//! would define `tau_x_batch` twice.
+//!
+//! Functions and constants share one namespace, types and modules another; a kernel's function,
+//! batched form, companion and naive form are in the first, its state struct in the second. The
+//! items below are the macro's own that a kernel's names could meet.
 
+use crate::joints::JointKernel;
 use crate::kernel::{Kernel, KernelError};
 use std::collections::HashMap;
 
@@ -16,7 +23,14 @@ const OWN_ITEMS: &[(&str, &str)] = &[
     ("eval", "the dispatch by name"),
     ("eval_tensor", "the tensor kernels' dispatch by name"),
     ("LengthMismatch", "the batched forms' error"),
-    ("__dtilde_lanes", "the batched forms' helpers"),
+];
+
+/// The items a jointed model's `kernels!` defines beside its kernels.
+const OWN_JOINT_ITEMS: &[(&str, &str)] = &[
+    ("DOF", "the number of coordinates"),
+    ("COORDINATES", "the coordinates' names"),
+    ("JointState", "the jointed kernels' state"),
+    ("LengthMismatch", "the batched forms' error"),
 ];
 
 /// The names taken so far, each with what it names.
@@ -24,16 +38,19 @@ pub struct Names {
     taken: HashMap<String, String>,
 }
 
-impl Default for Names {
-    fn default() -> Self {
-        Names::new()
-    }
-}
-
 impl Names {
-    /// The names of `kernels!`'s own items, taken.
+    /// The names of the items `kernels!` defines for a model of equations, taken.
     pub fn new() -> Names {
-        let taken = OWN_ITEMS
+        Names::with(OWN_ITEMS)
+    }
+
+    /// The names of the items `kernels!` defines for a jointed model, taken.
+    pub fn jointed() -> Names {
+        Names::with(OWN_JOINT_ITEMS)
+    }
+
+    fn with(own: &[(&str, &str)]) -> Names {
+        let taken = own
             .iter()
             .map(|(name, what)| {
                 (
@@ -48,7 +65,7 @@ impl Names {
     /// Takes the names of every item `k` defines (itself, its batched form, its state struct, its
     /// companion where its mode truncates, its naive form with `naive`); an error naming the
     /// first that is taken, and by what.
-    pub fn take(&mut self, k: &Kernel<'_>, naive: bool) -> Result<(), KernelError> {
+    pub fn take_kernel(&mut self, k: &Kernel<'_>, naive: bool) -> Result<(), KernelError> {
         let mut items = vec![
             (k.name.clone(), "kernel"),
             (format!("{}_batch", k.name), "batched form"),
@@ -63,16 +80,132 @@ impl Names {
         if naive {
             items.push((format!("{}_naive", k.name), "naive form"));
         }
-        let whose = |what: &str| format!("the {what} of `{}` in mode `{}`", k.equation, k.mode);
+        let whose = format!("of `{}` in mode `{}`", k.equation, k.mode);
+        self.take(items, &whose, "the equation or the mode")
+    }
+
+    /// Takes the names of a jointed kernel and its batched form.
+    pub fn take_joint_kernel(&mut self, k: &JointKernel<'_>) -> Result<(), KernelError> {
+        let items = vec![
+            (k.name.clone(), "kernel"),
+            (format!("{}_batch", k.name), "batched form"),
+        ];
+        let whose = format!("of `{}` in mode `{}`", k.quantity, k.mode);
+        self.take(items, &whose, "the mode")
+    }
+
+    fn take(
+        &mut self,
+        items: Vec<(String, &str)>,
+        whose: &str,
+        rename: &str,
+    ) -> Result<(), KernelError> {
         for (name, what) in items {
+            let this = format!("the {what} {whose}");
             if let Some(other) = self.taken.get(&name) {
                 return Err(KernelError(format!(
-                    "`{name}`, {}, is already {other}: rename the equation or the mode",
-                    whose(what)
+                    "`{name}`, {this}, is already {other}: rename {rename}"
                 )));
             }
-            self.taken.insert(name, whose(what));
+            self.taken.insert(name, this);
         }
         Ok(())
+    }
+}
+
+impl Default for Names {
+    fn default() -> Self {
+        Names::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dtilde_symbolic::Model;
+
+    /// Every kernel of `text`'s model through one `Names`: the first error, if any.
+    fn first_clash(text: &str, naive: bool) -> Option<String> {
+        let model = Model::parse(text).unwrap_or_else(|e| panic!("{e}"));
+        let modes: Vec<&str> = model.modes.iter().map(|m| m.name.as_str()).collect();
+        let mut names = Names::new();
+        for eq in &model.equations {
+            for d in model.derive_modes(&eq.name, &modes).unwrap() {
+                let k = Kernel::from_derivation(&model, d).unwrap();
+                if let Err(e) = names.take_kernel(&k, naive) {
+                    return Some(e.0);
+                }
+            }
+        }
+        None
+    }
+
+    const HEADER: &str = "frame A;\nframe B in A turns W;\nvector p fixed in B;\n";
+
+    #[test]
+    fn distinct_names_pass() {
+        let text =
+            format!("{HEADER}mode still {{ zero W; }}\nderive a = dd[A](p);\nderive b = dd[A](p);");
+        assert_eq!(first_clash(&text, true), None);
+    }
+
+    #[test]
+    fn kernels_of_one_name_clash() {
+        let text = format!(
+            "{HEADER}mode b_c {{ zero W; }}\nmode c {{ zero W; }}\nderive a = dd[A](p);\nderive a_b = dd[A](p);"
+        );
+        let e = first_clash(&text, false).expect("a clash");
+        assert!(e.starts_with("`a_b_c`, the kernel of `a_b` in mode `c`, is already the kernel of `a` in mode `b_c`"), "{e}");
+    }
+
+    #[test]
+    fn a_state_struct_of_one_name_clashes() {
+        // `a__b_general` and `a_b_general` are distinct functions but both `ABGeneralState`.
+        let text = format!("{HEADER}derive a_b = dd[A](p);\nderive a__b = dd[A](p);");
+        let e = first_clash(&text, false).expect("a clash");
+        assert!(
+            e.starts_with("`ABGeneralState`, the state struct of `a__b` in mode `general`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_batched_form_a_companion_or_a_naive_form_can_clash() {
+        let batch = format!(
+            "{HEADER}mode c {{ zero W; }}\nmode c_batch {{ zero W; }}\nderive a = dd[A](p);"
+        );
+        let e = first_clash(&batch, false).expect("a clash");
+        assert!(
+            e.contains("`a_c_batch`") && e.contains("the batched form of `a` in mode `c`"),
+            "{e}"
+        );
+        let naive = format!(
+            "{HEADER}mode c {{ zero W; }}\nmode c_naive {{ zero W; }}\nderive a = dd[A](p);"
+        );
+        assert_eq!(first_clash(&naive, false), None);
+        let e = first_clash(&naive, true).expect("a clash");
+        assert!(
+            e.contains("`a_c_naive`") && e.contains("the naive form of `a` in mode `c`"),
+            "{e}"
+        );
+        let companion = format!(
+            "{HEADER}mode slow {{ small W degree 1; }}\nmode slow_with_neglected {{ zero W; }}\nderive a = dd[A](p);"
+        );
+        let e = first_clash(&companion, false).expect("a clash");
+        assert!(
+            e.contains("`a_slow_with_neglected`")
+                && e.contains("the companion of `a` in mode `slow`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_own_item_clashes() {
+        let text = format!("{HEADER}mode tensor {{ zero W; }}\nderive eval = dd[A](p);");
+        let e = first_clash(&text, false).expect("a clash");
+        assert!(
+            e.contains("the tensor kernels' dispatch by name, which `kernels!` defines"),
+            "{e}"
+        );
     }
 }

@@ -6,9 +6,9 @@
 //! spin of the wrong kind, a `sum` over bodies that is malformed or nested, a tensor used
 //! directly, ...) and fails to compile with exactly one error, ours, whose span points at the
 //! offending token of the model, or for a sum that no body's tensors reduce (found only when its
-//! equation is derived) at the equation's name; for a model file (`tests/ui/models/`, reached by
-//! a path relative to trybuild's project in the target directory), at the path, with the line and
-//! column in the file. The expected output is the `.stderr` file next to it. Nothing else in
+//! equation is derived) at the equation's name; for a model file (`tests/ui/files/`, each model
+//! in `tests/ui/files/models/`, reached by a path relative to trybuild's project in the target
+//! directory), at the path, with the line and column in the file. The expected output is the `.stderr` file next to it. Nothing else in
 //! those files can fail: they only invoke the macro and never use a kernel.
 //!
 //! They live in this crate, not in the root package, because trybuild compiles them in a project
@@ -20,5 +20,25 @@
 
 #[test]
 fn model_errors_are_reported_at_their_tokens() {
-    trybuild::TestCases::new().compile_fail("tests/ui/*.rs");
+    let cases = trybuild::TestCases::new();
+    cases.compile_fail("tests/ui/*.rs");
+    // The model files' cases name their files by paths relative to trybuild's project, which is
+    // `target/tests/trybuild/dtilde-macros` in this workspace's own target directory (the default,
+    // and CI's): from another target directory those paths lead elsewhere.
+    if in_the_workspace_target() {
+        cases.compile_fail("tests/ui/files/*.rs");
+    } else {
+        eprintln!(
+            "note: the cases of tests/ui/files/ run only from this workspace's target directory"
+        );
+    }
+}
+
+/// Whether this test runs from this workspace's own `target/`.
+fn in_the_workspace_target() -> bool {
+    let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target");
+    match (std::env::current_exe(), target.canonicalize()) {
+        (Ok(exe), Ok(target)) => exe.starts_with(target),
+        _ => false,
+    }
 }

@@ -33,8 +33,9 @@
 //!
 //! A link's inertial is checked for physics too: its numbers are finite, its mass is not
 //! negative, and its inertia is one that a distribution of mass has (its principal moments meet
-//! the triangle inequality, within 1e-9 of their sum, which makes them nonnegative too: with a
-//! negative one M(q) may not be positive definite); the error names the link and its moments.
+//! the triangle inequality, within 1e-3 of their sum, twice the rounding of numbers written to
+//! four digits; which makes them nonnegative too, within as much: with a negative one M(q) may
+//! not be positive definite); the error names the link and its moments.
 //!
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
@@ -552,7 +553,6 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
         // Massless: none of its inertial is written.
         return Ok(());
     }
-    physical_inertia(&name, i)?;
     let t = &i.inertia;
     let written = [
         ("mass", i.mass.value),
@@ -563,13 +563,20 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
     .chain([("inertia ixz", t.ixz), ("inertia iyy", t.iyy)])
     .chain([("inertia iyz", t.iyz), ("inertia izz", t.izz)])
     .chain(i.origin.xyz.0.map(|x| ("inertial origin xyz", x)));
-    held(&format!("link `{name}`"), written)
+    held(&format!("link `{name}`"), written)?;
+    // After `held`, which bounds each number below 1e38, so that the moments' sum is finite.
+    physical_inertia(&name, i)
 }
 
 /// The most a link's principal moments may break the triangle inequality, as a fraction of their
-/// sum: the rounding of an inertia computed in floating point (about 1e-16), not the rounding of
-/// a number printed to a few digits.
-const TRIANGLE_TOLERANCE: f64 = 1e-9;
+/// sum: twice what rounding each of the URDF's numbers to four significant digits can do (5e-4;
+/// a disc's 0.0104, 0.0104 and 0.0208 written as 0.01041, 0.01041 and 0.02083 is 2.4e-4 past),
+/// where a wrong axis, a typo or a slip of units is far past it (1, 1 and 3: 0.2).
+const TRIANGLE_TOLERANCE: f64 = 1e-3;
+
+/// The sweeps the eigenvalue iteration may take before the inertia is an error: a 3×3 tensor
+/// takes a handful.
+const EIGEN_SWEEPS: usize = 1000;
 
 /// A link's inertia is one that a distribution of mass has: its principal moments (about its
 /// centre of mass) meet the triangle inequality, the largest at most the sum of the other two,
@@ -581,7 +588,13 @@ fn physical_inertia(name: &str, inertial: &urdf_rs::Inertial) -> Result<(), Urdf
     let tensor = nalgebra::Matrix3::new(
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
-    let mut moments: [f64; 3] = tensor.symmetric_eigenvalues().into();
+    let Some(eigen) = tensor.try_symmetric_eigen(f64::EPSILON, EIGEN_SWEEPS) else {
+        return Err(UrdfError::new(format!(
+            "link `{name}`: the principal moments of its inertia were not found in \
+             {EIGEN_SWEEPS} sweeps"
+        )));
+    };
+    let mut moments: [f64; 3] = eigen.eigenvalues.into();
     moments.sort_by(f64::total_cmp);
     let [a, b, c] = moments;
     let sum = a.abs() + b.abs() + c.abs();
@@ -590,7 +603,7 @@ fn physical_inertia(name: &str, inertial: &urdf_rs::Inertial) -> Result<(), Urdf
         return Ok(());
     }
     // As the turned inertias are written (15 significant digits, zero below 1e-12 of the
-    // largest), so that an eigenvalue's last bits do not show.
+    // moments' sum), so that an eigenvalue's last bits do not show.
     let shown = |x: f64| number(tidy(x, sum));
     let negative = if a < -tolerance {
         format!(
@@ -1291,8 +1304,8 @@ mod tests {
                 d[0], d[1], d[2]
             )
         };
-        // 3 > 1 + 1; a negative moment; a disc's moments printed to four digits (0.02083 >
-        // 0.01041 + 0.01041); and a tensor whose diagonal meets the inequality but whose
+        // 3 > 1 + 1; a negative moment; 2.01 > 1 + 1, 2.5e-3 of the sum past the bound (1e-3);
+        // and a tensor whose diagonal meets the inequality but whose
         // principal moments (0, 0.5 and 4, the product of inertia ixy = 2 turning the first two)
         // do not.
         let unphysical = [
@@ -1304,12 +1317,12 @@ mod tests {
             (
                 zero_products(["1", "-0.5", "1"]),
                 "-0.5, 1.0 and 1.0",
-                "(1.0 is more than -0.5 + 1.0)",
+                "-0.5 is negative, so that M(q)",
             ),
             (
-                zero_products(["0.01041", "0.01041", "0.02083"]),
-                "0.02083",
-                "0.01041 + 0.01041",
+                zero_products(["1", "1", "2.01"]),
+                "1.0, 1.0 and 2.01",
+                "(2.01 is more than 1.0 + 1.0)",
             ),
             (
                 "ixx=\"2\" ixy=\"2\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"0.5\"".to_owned(),
@@ -1336,6 +1349,9 @@ mod tests {
             zero_products(["0", "0", "0"]),
             zero_products(["1", "1", "0"]),
             zero_products(["0.0104", "0.0104", "0.0208"]),
+            // Rounded past the bound by 2.4e-4 and by 2.5e-4 of the sum: within the tolerance.
+            zero_products(["0.01041", "0.01041", "0.02083"]),
+            zero_products(["1", "1", "2.001"]),
             zero_products(["1", "1", "2"]),
             "ixx=\"2\" ixy=\"0.3\" ixz=\"-0.2\" iyy=\"1.5\" iyz=\"0.1\" izz=\"1\"".to_owned(),
         ];
