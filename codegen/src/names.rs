@@ -140,6 +140,14 @@ mod tests {
         None
     }
 
+    /// The first clash of `text`'s kernels names each of `words`.
+    fn assert_clash(text: &str, naive: bool, words: &[&str]) {
+        let e = first_clash(text, naive).unwrap_or_else(|| panic!("no clash in\n{text}"));
+        for w in words {
+            assert!(e.contains(w), "`{e}` does not name {w}");
+        }
+    }
+
     const HEADER: &str = "frame A;\nframe B in A turns W;\nvector p fixed in B;\n";
 
     #[test]
@@ -152,21 +160,20 @@ mod tests {
     #[test]
     fn kernels_of_one_name_clash() {
         let text = format!(
-            "{HEADER}mode b_c {{ zero W; }}\nmode c {{ zero W; }}\nderive a = dd[A](p);\nderive a_b = dd[A](p);"
+            "{HEADER}mode b_c {{ zero W; }}\nmode c {{ zero W; }}\nderive a = dd[A](p);\n\
+             derive a_b = dd[A](p);"
         );
-        let e = first_clash(&text, false).expect("a clash");
-        assert!(e.starts_with("`a_b_c`, the kernel of `a_b` in mode `c`, is already the kernel of `a` in mode `b_c`"), "{e}");
+        let first = "`a_b_c`, the kernel of `a_b` in mode `c`, is already the kernel of `a` in \
+                     mode `b_c`: rename the equation or the mode";
+        assert_clash(&text, false, &[first]);
     }
 
     #[test]
     fn a_state_struct_of_one_name_clashes() {
         // `a__b_general` and `a_b_general` are distinct functions but both `ABGeneralState`.
         let text = format!("{HEADER}derive a_b = dd[A](p);\nderive a__b = dd[A](p);");
-        let e = first_clash(&text, false).expect("a clash");
-        assert!(
-            e.starts_with("`ABGeneralState`, the state struct of `a__b` in mode `general`"),
-            "{e}"
-        );
+        let words = ["`ABGeneralState`, the state struct of `a__b` in mode `general`"];
+        assert_clash(&text, false, &words);
     }
 
     #[test]
@@ -174,38 +181,35 @@ mod tests {
         let batch = format!(
             "{HEADER}mode c {{ zero W; }}\nmode c_batch {{ zero W; }}\nderive a = dd[A](p);"
         );
-        let e = first_clash(&batch, false).expect("a clash");
-        assert!(
-            e.contains("`a_c_batch`") && e.contains("the batched form of `a` in mode `c`"),
-            "{e}"
+        assert_clash(
+            &batch,
+            false,
+            &["`a_c_batch`", "the batched form of `a` in mode `c`"],
         );
         let naive = format!(
             "{HEADER}mode c {{ zero W; }}\nmode c_naive {{ zero W; }}\nderive a = dd[A](p);"
         );
         assert_eq!(first_clash(&naive, false), None);
-        let e = first_clash(&naive, true).expect("a clash");
-        assert!(
-            e.contains("`a_c_naive`") && e.contains("the naive form of `a` in mode `c`"),
-            "{e}"
+        assert_clash(
+            &naive,
+            true,
+            &["`a_c_naive`", "the naive form of `a` in mode `c`"],
         );
         let companion = format!(
-            "{HEADER}mode slow {{ small W degree 1; }}\nmode slow_with_neglected {{ zero W; }}\nderive a = dd[A](p);"
+            "{HEADER}mode slow {{ small W degree 1; }}\nmode slow_with_neglected {{ zero W; }}\n\
+             derive a = dd[A](p);"
         );
-        let e = first_clash(&companion, false).expect("a clash");
-        assert!(
-            e.contains("`a_slow_with_neglected`")
-                && e.contains("the companion of `a` in mode `slow`"),
-            "{e}"
-        );
+        let words = [
+            "`a_slow_with_neglected`",
+            "the companion of `a` in mode `slow`",
+        ];
+        assert_clash(&companion, false, &words);
     }
 
     #[test]
     fn an_own_item_clashes() {
         let text = format!("{HEADER}mode tensor {{ zero W; }}\nderive eval = dd[A](p);");
-        let e = first_clash(&text, false).expect("a clash");
-        assert!(
-            e.contains("the tensor kernels' dispatch by name, which `kernels!` defines"),
-            "{e}"
-        );
+        let words = ["the tensor kernels' dispatch by name, which `kernels!` defines"];
+        assert_clash(&text, false, &words);
     }
 }
