@@ -131,12 +131,14 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
                     format!("{}{whose}:{at} {message}", path.value()),
                 )
             };
-            let model = Model::parse(&text)
-                .map_err(|e| at_path(located(&text, |m| parse_error_at(m, &e)), &e.message))?;
+            let model = Model::parse(&text).map_err(|e| match located_parse_error(&text, &e) {
+                Some((at, message)) => at_path(Some(at), &message),
+                None => at_path(None, &e.message),
+            })?;
             let kernels = model_kernels(&model, naive).map_err(|e| {
                 let at = e.equation.as_deref().and_then(|name| {
-                    located(&text, |model| {
-                        let model = model.ok()?;
+                    on_fallback(|| {
+                        let model = Model::parse(&text).ok()?;
                         let eq = model.equations.iter().find(|q| q.name == name)?;
                         let start = eq.span.start();
                         Some((start.line, start.column + 1))
@@ -154,16 +156,16 @@ fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
     }
 }
 
-/// `f` of the model of `text` parsed on proc-macro2's own lexer, whose spans are the text's lines
-/// and columns: an error's position in a model file.
+/// `f` on proc-macro2's own lexer, whose spans are the lines and columns of the text it reads: an
+/// error's position in a model file.
 ///
 /// Inside a proc macro, a text parsed into tokens takes the compiler's lexer, which gives every
 /// token the call site's span: an error's line and column would be those of the `kernels!`
-/// invocation. So the macro's own parse and emission find the error, and this parses the text
+/// invocation. So the macro's own parse and emission find the error, and `f` parses the text
 /// again with the fallback lexer (`fallback::force`, a switch of the whole process, undone on
 /// every path out) to find where it is. Nothing of that parse leaves but what `f` returns (and
 /// the text, in proc-macro2's map of its sources). It runs only once an error has been found.
-fn located<R>(text: &str, f: impl FnOnce(Result<Model, ModelError>) -> Option<R>) -> Option<R> {
+fn on_fallback<R>(f: impl FnOnce() -> R) -> R {
     /// Back to the compiler's tokens when dropped, on every path out.
     struct Fallback;
     impl Drop for Fallback {
@@ -173,15 +175,21 @@ fn located<R>(text: &str, f: impl FnOnce(Result<Model, ModelError>) -> Option<R>
     }
     proc_macro2::fallback::force();
     let _fallback = Fallback;
-    f(Model::parse(text))
+    f()
 }
 
-/// The line and column of `found`, the compiler's parse's error, in the fallback parse's `again`:
-/// only if that is the same error, since the two lexers differ (the compiler's normalises
-/// identifiers to NFC, so `pé` written two ways is one name to it and two to the other).
-fn parse_error_at(again: Result<Model, ModelError>, found: &ModelError) -> Option<(usize, usize)> {
-    match again {
-        Err(e) if e.message == found.message => Some(e.line_column()),
-        _ => None,
-    }
+/// The position and message of `found`, the compiler's parse's error, as the fallback parse finds
+/// it. The message is the same where that parse finds the same error; a text the fallback lexer
+/// cannot read either is a lexical error, which the compiler's lexer names at the call site (its
+/// message read there, not in the file), so the fallback's message is taken. Otherwise `None`:
+/// the two lexers differ (the compiler's normalises identifiers to NFC, so `pé` written two ways
+/// is one name to it and two to the other), and the fallback's error is not the compiler's.
+fn located_parse_error(text: &str, found: &ModelError) -> Option<((usize, usize), String)> {
+    on_fallback(|| {
+        let lexes = text.parse::<TokenStream>().is_ok();
+        match Model::parse(text) {
+            Err(e) if !lexes || e.message == found.message => Some((e.line_column(), e.message)),
+            _ => None,
+        }
+    })
 }

@@ -34,11 +34,29 @@ fn model_errors_are_reported_at_their_tokens() {
     }
 }
 
-/// Whether this test runs from this workspace's own `target/`.
+/// Whether trybuild's project is under this workspace's own `target/`: whether the target
+/// directory cargo reports (`cargo metadata`, as trybuild finds its own) is that one.
 fn in_the_workspace_target() -> bool {
-    let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target");
-    match (std::env::current_exe(), target.canonicalize()) {
-        (Ok(exe), Ok(target)) => exe.starts_with(target),
+    let own = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let Ok(out) = std::process::Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+    else {
+        return false;
+    };
+    let json = String::from_utf8_lossy(&out.stdout);
+    let key = "\"target_directory\":\"";
+    let Some(dir) = json
+        .find(key)
+        .map(|i| &json[i + key.len()..])
+        .and_then(|rest| rest.split('"').next())
+    else {
+        return false;
+    };
+    match (std::path::Path::new(dir).canonicalize(), own.canonicalize()) {
+        (Ok(dir), Ok(own)) => dir == own,
         _ => false,
     }
 }

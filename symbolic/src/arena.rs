@@ -13,6 +13,12 @@ use num_traits::One;
 use std::collections::HashMap;
 use std::rc::Rc;
 
+/// The stack left below which the expander moves on to a new segment: more than one level of it
+/// takes in a debug build (about 7 KiB), with room for what it calls.
+pub(crate) const STACK_RED_ZONE: usize = 256 * 1024;
+/// The size of each segment the expander's stack grows by.
+pub(crate) const STACK_SEGMENT: usize = 4 * 1024 * 1024;
+
 /// An interned expression.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ExprId(u32);
@@ -325,7 +331,12 @@ impl<'a> Expander<'a> {
         if let Some(e) = self.memo.get(&id) {
             return Ok(Rc::clone(e));
         }
-        let out = Rc::new(self.expand_node(id)?);
+        // The expansion recurses once a level of the expression: on a stack grown where it runs
+        // low (`STACK_RED_ZONE`), so that no thread's stack bounds the depth (the model's
+        // `MAX_TREE_DEPTH` does).
+        let out = Rc::new(stacker::maybe_grow(STACK_RED_ZONE, STACK_SEGMENT, || {
+            self.expand_node(id)
+        })?);
         self.memo.insert(id, Rc::clone(&out));
         Ok(out)
     }

@@ -200,7 +200,18 @@ impl<'a> Differentiator<'a> {
             }
         }
         for (v, k) in lim.cross_pair(&[x], w)? {
-            self.cross_outer(rest, &v, mul_q(&c, &Q::from(k as i128))?, sink)?;
+            let c = mul_q(&c, &Q::from(k as i128))?;
+            // One level a letter of `outer`: every sixteenth on a stack grown where it runs low,
+            // as the expander's, which sixteen levels of this stay far inside.
+            if rest.len() % 16 == 0 {
+                stacker::maybe_grow(
+                    crate::arena::STACK_RED_ZONE,
+                    crate::arena::STACK_SEGMENT,
+                    || self.cross_outer(rest, &v, c, sink),
+                )?;
+            } else {
+                self.cross_outer(rest, &v, c, sink)?;
+            }
         }
         Ok(())
     }
