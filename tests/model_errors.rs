@@ -451,6 +451,33 @@ fn deep_lets_stop_at_their_limits() {
     );
 }
 
+/// A chain of `let`s at the depth limit (1200 levels) derives on a thread of 512 KiB, a quarter
+/// of a test thread's: the expander's recursion, a level about 7 KiB in a debug build, grows its
+/// stack on the heap where it runs low, so that the named limit and not a thread's stack is what
+/// stops a derivation.
+#[test]
+fn a_derivation_at_the_depth_limit_needs_no_large_stack() {
+    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\n";
+    let crosses: String = (1..1199)
+        .map(|i| format!("let c{i} = w ^ c{};\n", i - 1))
+        .collect();
+    let text = format!("{header}let c0 = p;\n{crosses}derive e = d[A](c1198);");
+    let terms = std::thread::Builder::new()
+        .stack_size(512 << 10)
+        .spawn(move || {
+            let model = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+            let d = model
+                .derive("e", "general")
+                .unwrap_or_else(|e| panic!("{e}"));
+            d.form().len()
+        })
+        .expect("a thread")
+        .join()
+        .expect("derives");
+    // d/dt of w × (w × ... p) with p moving in B and w its rate: a sum of nested products.
+    assert!(terms > 0);
+}
+
 /// An input atom such as `dAdA_p` names a derivative as surely as `d[A; 2](p)` does, so the order
 /// limit holds for it: an atom above the limit is rejected where it is written, and a derivative
 /// of an atom never runs past the limit (the order of a letter has 8 bits: raised past 255 it
