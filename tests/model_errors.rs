@@ -412,12 +412,18 @@ fn lets_built_on_each_other_stop_at_a_named_depth() {
     stack::with_main_stack(deep_lets_stop_at_their_limits);
 }
 
-fn deep_lets_stop_at_their_limits() {
-    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\ntensor I fixed in B;\n";
-    let crosses: String = (1..2000)
+/// A model whose `e` is the derivative of `c{n - 1}`, `n` crosses of `w` around `p` (`c{i}` is
+/// i + 1 deep), its `let`s from line 5 on.
+fn cross_chain(header: &str, n: usize) -> String {
+    let crosses: String = (1..n)
         .map(|i| format!("let c{i} = w ^ c{};\n", i - 1))
         .collect();
-    let text = format!("{header}let c0 = p;\n{crosses}derive e = d[A](c1999);");
+    format!("{header}let c0 = p;\n{crosses}derive e = d[A](c{});", n - 1)
+}
+
+fn deep_lets_stop_at_their_limits() {
+    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\ntensor I fixed in B;\n";
+    let text = cross_chain(header, 2000);
     // c_i is i + 1 deep: c1200, on line 5 + 1200, is the first past the limit of 1200.
     let tensors: String = (1..300)
         .map(|i| format!("let T{i} = T{} + I;\n", i - 1))
@@ -457,11 +463,10 @@ fn deep_lets_stop_at_their_limits() {
 /// stops a derivation.
 #[test]
 fn a_derivation_at_the_depth_limit_needs_no_large_stack() {
-    let header = "frame A;\nframe B in A turns w;\nvector p moves in B;\n";
-    let crosses: String = (1..1199)
-        .map(|i| format!("let c{i} = w ^ c{};\n", i - 1))
-        .collect();
-    let text = format!("{header}let c0 = p;\n{crosses}derive e = d[A](c1198);");
+    let text = cross_chain(
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\n",
+        1199,
+    );
     let terms = std::thread::Builder::new()
         .stack_size(512 << 10)
         .spawn(move || {
