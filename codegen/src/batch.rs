@@ -71,7 +71,7 @@ fn batched(
     output: TokenStream,
     body: TokenStream,
 ) -> TokenStream {
-    let name = format_ident!("{kernel}_batch");
+    let name = format_ident!("{}", crate::names::batch(&kernel.to_string()));
     let doc = format!(
         "[`{kernel}`] on every state of `states`, `L::LANES` states per call of the kernel on \
          the lanes of `L`, into `out`: `out[i]` is the kernel on `states[i]`{exact}.\n\n\

@@ -279,7 +279,7 @@ pub fn companion(k: &Kernel<'_>) -> TokenStream {
     let body = body(&p, &outs, &k.companion_inputs, k.is_tensor());
     let params = params(&k.companion_inputs);
     let output = k.output_type();
-    let name = format_ident!("{}_with_neglected", k.name);
+    let name = format_ident!("{}", crate::names::companion(&k.name));
     let base = &k.name;
     let doc = format!(
         "[`{base}`] together with the terms its mode neglects: returns `(kept, neglected)`; the \
@@ -390,7 +390,7 @@ pub fn model_kernels(model: &Model, naive: bool) -> Result<TokenStream, Equation
                 );
                 items.push(function(
                     &k,
-                    &format!("{}_naive", k.name),
+                    &crate::names::naive(&k.name),
                     Options::NAIVE,
                     &doc,
                 ));

@@ -14,6 +14,21 @@ use crate::joints::JointKernel;
 use crate::kernel::{Kernel, KernelError};
 use std::collections::HashMap;
 
+/// The name of `kernel`'s batched form (`batch.rs` emits it by this name).
+pub fn batch(kernel: &str) -> String {
+    format!("{kernel}_batch")
+}
+
+/// The name of `kernel`'s companion, its neglected terms beside its value (`emit.rs`).
+pub fn companion(kernel: &str) -> String {
+    format!("{kernel}_with_neglected")
+}
+
+/// The name of `kernel`'s naive term-by-term form (`emit.rs`).
+pub fn naive(kernel: &str) -> String {
+    format!("{kernel}_naive")
+}
+
 /// The items `kernels!` defines beside the kernels, and what each is.
 const OWN_ITEMS: &[(&str, &str)] = &[
     ("OpCount", "the operation counts' type"),
@@ -68,17 +83,17 @@ impl Names {
     pub fn take_kernel(&mut self, k: &Kernel<'_>, naive: bool) -> Result<(), KernelError> {
         let mut items = vec![
             (k.name.clone(), "kernel"),
-            (format!("{}_batch", k.name), "batched form"),
+            (batch(&k.name), "batched form"),
             (
                 crate::state::state_name(&k.name).to_string(),
                 "state struct",
             ),
         ];
         if k.has_companion() {
-            items.push((format!("{}_with_neglected", k.name), "companion"));
+            items.push((companion(&k.name), "companion"));
         }
         if naive {
-            items.push((format!("{}_naive", k.name), "naive form"));
+            items.push((self::naive(&k.name), "naive form"));
         }
         let whose = format!("of `{}` in mode `{}`", k.equation, k.mode);
         self.take(items, &whose, "the equation or the mode")
@@ -86,10 +101,7 @@ impl Names {
 
     /// Takes the names of a jointed kernel and its batched form.
     pub fn take_joint_kernel(&mut self, k: &JointKernel<'_>) -> Result<(), KernelError> {
-        let items = vec![
-            (k.name.clone(), "kernel"),
-            (format!("{}_batch", k.name), "batched form"),
-        ];
+        let items = vec![(k.name.clone(), "kernel"), (batch(&k.name), "batched form")];
         let whose = format!("of `{}` in mode `{}`", k.quantity, k.mode);
         self.take(items, &whose, "the mode")
     }
