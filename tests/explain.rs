@@ -283,3 +283,51 @@ fn eq16_step_by_step() {
     let text = explain(&model, "eq16", "fixed", Format::Unicode).unwrap();
     insta::assert_snapshot!("explain_eq16_fixed_unicode", text);
 }
+
+/// A model of `n` lets after a frame turning with `w`: `c0 = p`, then `let c{i} = {next(i)}`,
+/// and `derive e = {quantity}` of the last.
+fn chain_of_lets(n: usize, next: impl Fn(usize) -> String, quantity: &str) -> Model {
+    let lets: String = (1..n)
+        .map(|i| format!("let c{i} = {};\n", next(i)))
+        .collect();
+    let last = format!("c{}", n - 1);
+    let text = format!(
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\nlet c0 = p;\n{lets}derive e = {};",
+        quantity.replace("LAST", &last)
+    );
+    Model::parse(&text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The steps of an explanation write the whole expression out each time, which the engine never
+/// does: 40 `let`s, each using the one before twice, derive at once (41 canonical terms, shared
+/// in the arena) but written out are a tree of about 2⁴⁰ nodes. `explain` stops at its limit,
+/// counted before the tree is built, where it took all of the machine's memory; the report, which
+/// shows the quantity with each `let` by its name, is written, where it took all of its time.
+#[test]
+fn an_explanation_that_would_blow_up_stops_at_its_limit() {
+    let doubling = chain_of_lets(40, |i| format!("c{0} + w ^ c{0}", i - 1), "LAST");
+    assert_eq!(doubling.derive("e", "general").unwrap().full.len(), 40);
+    let err = steps_of(&doubling, "e", "general").unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "explanation limit exceeded: its steps would write out more than 20000000 nodes of \
+         expression, counted against the work limit (a program raises it with \
+         `Model::with_work_limit`, the command line with `--work-limit`)"
+    );
+    let page = dtilde::cli::report_page(&doubling).unwrap();
+    assert!(page.contains("<section id=\"e\">"), "the report shows e");
+
+    // A chain of 60 nested products: 60 product rules, each step about 60² nodes long. Below
+    // the nodes its steps write, the derivation alone still finishes.
+    let nested = chain_of_lets(60, |i| format!("w ^ c{}", i - 1), "d[A](LAST)");
+    let lowered = nested.clone().with_work_limit(100_000);
+    assert!(lowered.derive("e", "general").is_ok());
+    let err = steps_of(&lowered, "e", "general").unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("explanation limit exceeded: its steps would write out more than 100000"),
+        "{err}"
+    );
+    let steps = steps_of(&nested, "e", "general").unwrap();
+    assert!(steps.steps.len() > 60, "{} steps", steps.steps.len());
+}

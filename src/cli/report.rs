@@ -103,7 +103,7 @@ pub fn page(model: &Model) -> Result<String, CliError> {
         let quantity = if audit::has_mass_sum(model, eq.expr) {
             format!("<mtext>{}</mtext>", escape(&audit::written(model, eq.expr)))
         } else {
-            Tree::from_arena(model, eq.expr).render(&r, false)
+            Tree::from_arena_shown(model, eq.expr).render(&r, false)
         };
         let _ = writeln!(
             body,
@@ -323,7 +323,7 @@ fn finding(model: &Model, r: &Renderer<'_>, f: &Finding) -> String {
 /// MathML, so that the page still wraps between them.
 fn printed_items(model: &Model, r: &Renderer<'_>, id: ExprId) -> Vec<String> {
     if !untreed(model, id, true) {
-        return Tree::from_arena(model, id).render_items(r);
+        return Tree::from_arena_shown(model, id).render_items(r);
     }
     let mut items = Vec::new();
     summands(model, id, true, &mut items);
@@ -334,7 +334,7 @@ fn printed_items(model: &Model, r: &Renderer<'_>, id: ExprId) -> Vec<String> {
             let body = if untreed(model, item, false) {
                 format!("<mtext>{}</mtext>", escape(&audit::written(model, item)))
             } else {
-                let t = Tree::from_arena(model, item);
+                let t = Tree::from_arena_shown(model, item);
                 t.render(r, matches!(t, Tree::Sum(_)))
             };
             if i == 0 {

@@ -136,6 +136,28 @@ impl Arena {
         self.depths[id.0 as usize]
     }
 
+    /// The distinct expressions under `id`, itself included, each once, in the order a walk
+    /// from the first operand meets them. An expression is a DAG: a `let` that the next uses
+    /// twice is one node reached two ways, so a walk that visits every path is exponential in a
+    /// chain of such `let`s, where this visits each node once.
+    pub fn under(&self, id: ExprId) -> Vec<ExprId> {
+        let mut seen = std::collections::HashSet::new();
+        let (mut out, mut stack) = (Vec::new(), vec![id]);
+        while let Some(next) = stack.pop() {
+            if seen.insert(next) {
+                out.push(next);
+                let children: Vec<ExprId> = self.node(next).children().collect();
+                stack.extend(children.into_iter().rev());
+            }
+        }
+        out
+    }
+
+    /// Whether `pred` holds for `id` or an expression under it (each visited once, [`Arena::under`]).
+    pub fn any(&self, id: ExprId, pred: impl Fn(&Node) -> bool) -> bool {
+        self.under(id).into_iter().any(|i| pred(self.node(i)))
+    }
+
     /// The number of distinct nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()

@@ -18,7 +18,7 @@ use crate::poly::{Term, VPoly, Q};
 use crate::render::{Format, Renderer};
 use crate::symbols::{FrameId, Letter};
 use num_traits::{One, Signed, Zero};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 
 /// What the audit says of a printed form.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -311,77 +311,52 @@ fn common_differences(model: &Model, findings: &mut [Finding]) -> Result<(), Err
 /// Whether an expression sums over the elements of a body, or applies a tensor, anywhere: what
 /// the trees of `explain` do not hold.
 pub fn has_mass_sum(model: &Model, id: ExprId) -> bool {
-    match model.arena.node(id) {
-        Node::MassSum { .. } | Node::Recip(_) | Node::Apply { .. } => true,
-        Node::Sum(items) => items.iter().any(|&i| has_mass_sum(model, i)),
-        Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
-            has_mass_sum(model, *a) || has_mass_sum(model, *b)
-        }
-        Node::Deriv { expr, .. } => has_mass_sum(model, *expr),
-        Node::Letter(_) | Node::Scalar(_) | Node::Const(_) => false,
-    }
+    model.arena.any(id, |n| {
+        matches!(
+            n,
+            Node::MassSum { .. } | Node::Recip(_) | Node::Apply { .. }
+        )
+    })
 }
 
 /// The atoms an expression writes, sorted, each once.
 fn letters(model: &Model, id: ExprId, out: &mut Vec<Letter>) {
-    match model.arena.node(id) {
-        Node::Letter(l) => {
+    for i in model.arena.under(id) {
+        if let Node::Letter(l) = model.arena.node(i) {
             if let Err(at) = out.binary_search(l) {
                 out.insert(at, *l);
             }
         }
-        Node::Sum(items) => items.iter().for_each(|&i| letters(model, i, out)),
-        Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
-            letters(model, *a, out);
-            letters(model, *b, out);
-        }
-        Node::Deriv { expr, .. } => letters(model, *expr, out),
-        Node::MassSum { summand, .. } => letters(model, *summand, out),
-        Node::Apply { arg, .. } => letters(model, *arg, out),
-        Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
     }
 }
 
 /// The outermost d̃ₖ(…) of a product in an expression (a cross, dot or scalar product inside the
 /// derivative), in the order written, each once.
 pub fn unexpanded(model: &Model, id: ExprId) -> Vec<ExprId> {
-    fn walk(model: &Model, id: ExprId, out: &mut Vec<ExprId>) {
+    // `seen`: a node walked once gives nothing new a second time (a `let` used twice).
+    fn walk(model: &Model, id: ExprId, seen: &mut HashSet<ExprId>, out: &mut Vec<ExprId>) {
+        if !seen.insert(id) {
+            return;
+        }
         match model.arena.node(id) {
-            Node::Deriv { expr, .. } => {
-                if has_product(model, *expr) {
-                    if !out.contains(&id) {
-                        out.push(id);
-                    }
-                } else {
-                    walk(model, *expr, out);
-                }
+            Node::Deriv { expr, .. } if has_product(model, *expr) => out.push(id),
+            node => {
+                let children: Vec<ExprId> = node.children().collect();
+                children.into_iter().for_each(|c| walk(model, c, seen, out));
             }
-            Node::Sum(items) => items.iter().for_each(|&i| walk(model, i, out)),
-            Node::Mul(a, b) | Node::Cross(a, b) | Node::Dot(a, b) => {
-                walk(model, *a, out);
-                walk(model, *b, out);
-            }
-            Node::MassSum { summand, .. } => walk(model, *summand, out),
-            Node::Apply { arg, .. } => walk(model, *arg, out),
-            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => {}
         }
     }
+    /// A cross, dot or scalar product (a constant multiple is none), a sum over a body or a
+    /// tensor applied, anywhere in the expression.
     fn has_product(model: &Model, id: ExprId) -> bool {
-        match model.arena.node(id) {
-            Node::Cross(..) | Node::Dot(..) => true,
-            // A constant multiple is no product to differentiate.
-            Node::Mul(s, x) => {
-                !matches!(model.arena.node(*s), Node::Const(_)) || has_product(model, *x)
-            }
-            Node::Sum(items) => items.iter().any(|&i| has_product(model, i)),
-            Node::Deriv { expr, .. } => has_product(model, *expr),
-            Node::MassSum { .. } => true,
-            Node::Apply { .. } => true,
-            Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => false,
-        }
+        model.arena.any(id, |n| match n {
+            Node::Cross(..) | Node::Dot(..) | Node::MassSum { .. } | Node::Apply { .. } => true,
+            Node::Mul(s, _) => !matches!(model.arena.node(*s), Node::Const(_)),
+            _ => false,
+        })
     }
     let mut out = Vec::new();
-    walk(model, id, &mut out);
+    walk(model, id, &mut HashSet::new(), &mut out);
     out
 }
 

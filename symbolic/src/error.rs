@@ -73,6 +73,14 @@ pub enum DeriveError {
         /// The limit in force.
         limit: u64,
     },
+    /// The steps of an explanation would write out more of the expression than the work limit
+    /// allows: a step gives the whole expression, so a chain of n nested products takes n steps of
+    /// about n² nodes each, and a `let` used twice in the next is written out twice.
+    #[error("explanation limit exceeded: its steps would write out more than {limit} nodes of expression, counted against the work limit (a program raises it with `Model::with_work_limit`, the command line with `--work-limit`)")]
+    ExplanationLimit {
+        /// The limit in force.
+        limit: u64,
+    },
     /// A coefficient outgrew exact 128-bit rational arithmetic.
     #[error("coefficient overflow: a rational coefficient outgrew 128 bits")]
     Overflow,

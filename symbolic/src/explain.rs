@@ -19,6 +19,7 @@ pub use tree::Tree;
 
 use crate::arena::Kind;
 use crate::bodies::MomentRule;
+use crate::error::DeriveError;
 use crate::mode::Truncation;
 use crate::model::{Derivation, Error, Model};
 use crate::poly::{VPoly, Q};
@@ -155,16 +156,53 @@ enum Class {
     Transport(u32, FrameId, FrameId),
 }
 
-/// Derives `equation` under `mode` step by step.
+/// The nodes of expression an explanation's steps write out, against a limit (the model's work
+/// limit): every step gives the whole expression, so the steps of a derivation that the engine
+/// finishes at once can be far larger than its result (n steps of n² nodes for a chain of n
+/// nested products, 2ⁿ nodes for n `let`s each using the one before twice).
+pub(crate) struct Budget {
+    limit: u64,
+    spent: u64,
+}
+
+impl Budget {
+    fn new(limit: u64) -> Self {
+        Budget { limit, spent: 0 }
+    }
+
+    /// Spends `nodes`, or stops at the limit (spending exactly the whole budget is allowed).
+    pub(crate) fn spend(&mut self, nodes: u64) -> Result<(), DeriveError> {
+        self.spent = self.spent.saturating_add(nodes);
+        if self.spent > self.limit {
+            return Err(DeriveError::ExplanationLimit { limit: self.limit });
+        }
+        Ok(())
+    }
+
+    /// A step that writes out `t`, spent from the budget.
+    pub(crate) fn step(&mut self, rule: Rule, t: &Tree) -> Result<Step, DeriveError> {
+        self.spend(t.size())?;
+        Ok(Step {
+            rule,
+            form: Form::Tree(t.clone()),
+        })
+    }
+}
+
+/// Derives `equation` under `mode` step by step. Stops with [`DeriveError::ExplanationLimit`]
+/// where the steps would write out more nodes of expression than the model's work limit.
 pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation, Error> {
     // First, so that a derivation past the engine's limits is reported before any rewriting.
     let derived = model.derive(equation, mode)?;
     let eq = model.equation(equation)?;
     let m = model.mode(mode)?;
+    let mut budget = Budget::new(model.limits.work_limit);
+    // The first tree holds every `let` written out; it is counted before it is built.
+    budget.spend(Tree::written_size(model, eq.expr))?;
     let mut steps = if crate::audit::has_mass_sum(model, eq.expr) {
-        sums::steps(model, eq, &derived)?
+        sums::steps(model, eq, &derived, &mut budget)?
     } else {
-        derivatives(model, eq, &derived)
+        derivatives(model, eq, &derived, &mut budget)?
     };
     if let Some(joints) = &model.joints {
         // The steps end at the expansion in the joint letters; one more writes them in joint
@@ -197,46 +235,58 @@ pub fn explain(model: &Model, equation: &str, mode: &str) -> Result<Explanation,
 }
 
 /// The steps of a quantity without sums over bodies, up to the collected terms.
-fn derivatives(model: &Model, eq: &crate::model::Equation, derived: &Derivation) -> Vec<Step> {
+fn derivatives(
+    model: &Model,
+    eq: &crate::model::Equation,
+    derived: &Derivation,
+    budget: &mut Budget,
+) -> Result<Vec<Step>, DeriveError> {
     let mut steps = Vec::new();
     let mut t = Tree::from_arena(model, eq.expr);
     steps.push(Step {
         rule: Rule::Quantity,
         form: Form::Tree(t.clone()),
     });
-    let push = |steps: &mut Vec<Step>, rule, next: Tree, t: &mut Tree| {
+    // A step at most doubles the tree (the product rule copies each factor once), so a tree is
+    // counted when its step is pushed, after it is built.
+    let push = |steps: &mut Vec<Step>, budget: &mut Budget, rule, next: Tree, t: &mut Tree| {
         *t = next;
-        steps.push(Step {
-            rule,
-            form: Form::Tree(t.clone()),
-        });
+        steps.push(budget.step(rule, t)?);
+        Ok::<_, DeriveError>(())
     };
 
     let mut written = Vec::new();
     let next = write_out(&t, &mut written).tidy(model);
     if !written.is_empty() {
-        push(&mut steps, Rule::Composites(written), next, &mut t);
+        push(&mut steps, budget, Rule::Composites(written), next, &mut t)?;
     }
     while t.has_derivative() {
         let class = least_class(model, &t).expect("every ready derivative has a rule");
         let mut hits = Hits::default();
         let next = rewrite(model, &t, class, &mut hits).tidy(model);
-        push(&mut steps, hits.rule(class, model), next, &mut t);
+        push(&mut steps, budget, hits.rule(class, model), next, &mut t)?;
     }
+    // Multiplying out can be exponential in the tree (a product of sums of sums), so its size
+    // is counted before it is built, and the step is not counted again.
+    budget.spend(tree::monomials_size(&t).1)?;
     let next = tree::sum(tree::monomials(&t), t.kind()).tidy(model);
     if next != t {
-        push(&mut steps, Rule::Distribute, next, &mut t);
+        t = next;
+        steps.push(Step {
+            rule: Rule::Distribute,
+            form: Form::Tree(t.clone()),
+        });
     }
     let mut squares = Vec::new();
     let next = drop_self_crosses(&t, &mut squares).tidy(model);
     if !squares.is_empty() {
-        push(&mut steps, Rule::SelfCross(squares), next, &mut t);
+        push(&mut steps, budget, Rule::SelfCross(squares), next, &mut t)?;
     }
     steps.push(Step {
         rule: Rule::Collect,
         form: Form::Canonical(derived.full.clone()),
     });
-    steps
+    Ok(steps)
 }
 
 /// The mode's steps after the derived form: its zeroes substituted, its truncation.

@@ -4,7 +4,7 @@
 //! [`bodies::split`] (never a second computation of it), and the bodies' parts added.
 
 use super::describe::{equation, var};
-use super::{Form, Rule, Step, Tree};
+use super::{Budget, Form, Rule, Step, Tree};
 use crate::arena::{Expanded, Kind};
 use crate::bodies::{self, MomentRule, Split};
 use crate::error::DeriveError;
@@ -20,6 +20,7 @@ pub(super) fn steps(
     model: &Model,
     eq: &Equation,
     derived: &Derivation,
+    budget: &mut Budget,
 ) -> Result<Vec<Step>, Error> {
     let mut steps = Vec::new();
     // A tensor's lowering writes the element's offset from the point itself: no `j` to name.
@@ -38,10 +39,8 @@ pub(super) fn steps(
     });
     let mut push = |rule, next: Tree, t: &mut Tree| {
         *t = next;
-        steps.push(Step {
-            rule,
-            form: Form::Tree(t.clone()),
-        });
+        steps.push(budget.step(rule, t)?);
+        Ok::<_, DeriveError>(())
     };
 
     let mut centres = Vec::new();
@@ -51,7 +50,7 @@ pub(super) fn steps(
         .map(|(b, def)| (b, def.tidy(model)))
         .collect::<Vec<_>>();
     if !centres.is_empty() {
-        push(Rule::Element(centres), next, &mut t);
+        push(Rule::Element(centres), next, &mut t)?;
     }
     let next = t.map_sums(&mut |body, summand| match summand.expand(model)? {
         Expanded::Vector(v) => Ok(Tree::MassSum {
@@ -60,7 +59,7 @@ pub(super) fn steps(
         }),
         Expanded::Scalar(_) => unreachable!("a summand is a vector"),
     })?;
-    push(Rule::Expand, next, &mut t);
+    push(Rule::Expand, next, &mut t)?;
 
     let split = |body: u32, summand: &Tree| -> Result<Split, DeriveError> {
         let Tree::Poly(p) = summand else {
@@ -85,7 +84,7 @@ pub(super) fn steps(
             .collect();
         Ok(Tree::Parts(parts))
     })?;
-    push(Rule::Degrees, next, &mut t);
+    push(Rule::Degrees, next, &mut t)?;
 
     // Degrees 0 and 1: the body's mass at its centre, and Σ m r = 0.
     let (mut zeroth, mut first) = (false, false);
@@ -106,7 +105,7 @@ pub(super) fn steps(
         })
     })?;
     let next = drop_zero_parts(&next);
-    push(Rule::LowDegrees { zeroth, first }, next, &mut t);
+    push(Rule::LowDegrees { zeroth, first }, next, &mut t)?;
 
     // Degree 2: the second moments.
     let mut rules: Vec<MomentRule> = Vec::new();
@@ -123,12 +122,12 @@ pub(super) fn steps(
     })?;
     if any {
         rules.sort();
-        push(Rule::Moments(rules), drop_zero_parts(&next), &mut t);
+        push(Rule::Moments(rules), drop_zero_parts(&next), &mut t)?;
     }
 
     let next = merge_parts(&t, &model.limits.fresh())?;
     if next != t {
-        push(Rule::BodyParts, next, &mut t);
+        push(Rule::BodyParts, next, &mut t)?;
     }
     let mut frames = Vec::new();
     derivative_frames(&t, &mut frames);

@@ -67,7 +67,36 @@ impl Tree {
     /// The tree of an arena expression, as the model writes it: composites named, nested sums
     /// flattened, constant factors written as coefficients.
     pub fn from_arena(model: &Model, id: ExprId) -> Tree {
-        convert(&model.arena, &composite_names(model), id, true).tidy(model)
+        convert(&model.arena, &composite_names(model), id, true, false).tidy(model)
+    }
+
+    /// The tree of an arena expression for showing it as the model writes it: each composite by
+    /// its name only, its definition not converted (a step that writes composites out needs
+    /// [`Tree::from_arena`]). Its size is that of the expression's own text, where
+    /// [`Tree::from_arena`]'s is that of the expression with every `let` written out, which a
+    /// `let` used twice in the next doubles.
+    pub fn from_arena_shown(model: &Model, id: ExprId) -> Tree {
+        convert(&model.arena, &composite_names(model), id, true, true).tidy(model)
+    }
+
+    /// The number of nodes of [`Tree::from_arena`] of `id`, without building it (at most
+    /// `u64::MAX`): each arena node counted once for every path to it, as the tree holds it.
+    pub(crate) fn written_size(model: &Model, id: ExprId) -> u64 {
+        let names = composite_names(model);
+        let mut memo = HashMap::new();
+        written_size(&model.arena, &names, id, true, &mut memo)
+    }
+
+    /// The number of nodes, a sum's items and a canonical form's terms among them (at most
+    /// `u64::MAX`).
+    pub fn size(&self) -> u64 {
+        let own = match self {
+            Tree::Poly(p) => p.len() as u64,
+            _ => 1,
+        };
+        self.children()
+            .into_iter()
+            .fold(own, |n, c| n.saturating_add(c.size()))
     }
 
     /// The tree of an arena expression with sums over bodies, as the model writes it; with
@@ -88,7 +117,7 @@ impl Tree {
                 names.insert(p, "j");
             }
         }
-        convert(&model.arena, &names, id, true).tidy(model)
+        convert(&model.arena, &names, id, true, false).tidy(model)
     }
 
     /// Whether the tree is a vector or a scalar.
@@ -316,9 +345,19 @@ fn composite_names(model: &Model) -> HashMap<ExprId, &str> {
         .collect()
 }
 
-/// An arena node as a tree; `top` keeps the equation itself from being named as a composite.
-fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) -> Tree {
-    let sub = |i: ExprId| Box::new(convert(arena, names, i, false));
+/// An arena node as a tree; `top` keeps the equation itself from being named as a composite;
+/// `shown` leaves a composite's definition out (zero), for a tree that is only rendered.
+fn convert(
+    arena: &Arena,
+    names: &HashMap<ExprId, &str>,
+    id: ExprId,
+    top: bool,
+    shown: bool,
+) -> Tree {
+    if let (Some(name), false, true) = (names.get(&id), top, shown) {
+        return Tree::Composite(name.to_string(), Box::new(Tree::Zero(arena.kind(id))));
+    }
+    let sub = |i: ExprId| Box::new(convert(arena, names, i, false, shown));
     let tree = match arena.node(id) {
         Node::Letter(l) => Tree::Letter(*l),
         Node::Scalar(s) => Tree::Scalar(*s),
@@ -346,6 +385,35 @@ fn convert(arena: &Arena, names: &HashMap<ExprId, &str>, id: ExprId, top: bool) 
         Some(name) if !top => Tree::Composite(name.to_string(), Box::new(tree)),
         _ => tree,
     }
+}
+
+/// The number of nodes [`convert`] makes of `id` (saturating), memoized by arena node.
+fn written_size(
+    arena: &Arena,
+    names: &HashMap<ExprId, &str>,
+    id: ExprId,
+    top: bool,
+    memo: &mut HashMap<ExprId, u64>,
+) -> u64 {
+    let named = !top && names.contains_key(&id);
+    if let Some(&n) = memo.get(&id) {
+        return n.saturating_add(named as u64);
+    }
+    let mut sub = |i: ExprId| written_size(arena, names, i, false, memo);
+    let n = match arena.node(id) {
+        Node::Letter(_) | Node::Scalar(_) | Node::Const(_) | Node::Recip(_) => 1,
+        Node::Sum(items) => items.iter().fold(1u64, |n, &i| n.saturating_add(sub(i))),
+        Node::Mul(s, x) => match arena.node(*s) {
+            Node::Const(_) => 1u64.saturating_add(sub(*x)),
+            _ => 1u64.saturating_add(sub(*s)).saturating_add(sub(*x)),
+        },
+        Node::Cross(a, b) | Node::Dot(a, b) => 1u64.saturating_add(sub(*a)).saturating_add(sub(*b)),
+        Node::Deriv { expr: x, .. }
+        | Node::Apply { arg: x, .. }
+        | Node::MassSum { summand: x, .. } => 1u64.saturating_add(sub(*x)),
+    };
+    memo.insert(id, n);
+    n.saturating_add(named as u64)
 }
 
 fn expand(
@@ -426,6 +494,31 @@ pub fn sum(items: Vec<(Q, Tree)>, kind: Kind) -> Tree {
         Tree::Zero(kind)
     } else {
         Tree::Sum(items)
+    }
+}
+
+/// How many products [`monomials`] gives of `t`, and their nodes in all, without building them
+/// (saturating: the count of a product of sums is the product of their counts).
+pub(crate) fn monomials_size(t: &Tree) -> (u64, u64) {
+    let pairs = |a: &Tree, b: &Tree| {
+        let ((ca, na), (cb, nb)) = (monomials_size(a), monomials_size(b));
+        let count = ca.saturating_mul(cb);
+        let nodes = na
+            .saturating_mul(cb)
+            .saturating_add(nb.saturating_mul(ca))
+            .saturating_add(count);
+        (count, nodes)
+    };
+    match t {
+        Tree::Zero(_) => (0, 0),
+        Tree::Composite(_, def) => monomials_size(def),
+        Tree::Sum(items) => items.iter().fold((0, 0), |(c, n), (_, x)| {
+            let (cx, nx) = monomials_size(x);
+            (c.saturating_add(cx), n.saturating_add(nx))
+        }),
+        Tree::Mul(a, b) | Tree::Cross(a, b) | Tree::Dot(a, b) => pairs(a, b),
+        Tree::Const(q) if q.is_zero() => (0, 0),
+        other => (1, other.size()),
     }
 }
 
