@@ -642,14 +642,16 @@ pub fn emit(
         } else {
             dtilde_codegen::Options::OPTIMISED
         };
-        let (tokens, c) = dtilde_codegen::joints::joint_kernel(model, equation, mode, options)
-            .map_err(CliError::new)?;
         if counts {
+            let c = dtilde_codegen::joints::joint_kernel_count(model, equation, mode, options)
+                .map_err(CliError::new)?;
             return Ok(format!(
                 "{}\n",
                 serde_json::json!({"mul": c.mul, "add": c.add, "neg": c.neg, "trig": c.trig})
             ));
         }
+        let (tokens, _) = dtilde_codegen::joints::joint_kernel(model, equation, mode, options)
+            .map_err(CliError::new)?;
         return dtilde_codegen::pretty(tokens).map_err(CliError::new);
     }
     use dtilde_codegen::{emit, Kernel, Options};

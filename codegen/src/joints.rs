@@ -443,7 +443,14 @@ fn field_name(input: &str) -> String {
 /// The kernels of a jointed model: its state struct, `tau_MODE` and `bias_MODE` for every mode,
 /// and `mass_matrix`.
 pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
-    joint_kernels_of(model, |_| true)
+    joint_kernels_of(model, kernel_forms_by_mode(model)?, |_| true)
+}
+
+/// [`kernel_forms`] of every mode, in the model's order, each equation expanded once for all.
+fn kernel_forms_by_mode(model: &Model) -> Result<Vec<JointForms>, KernelError> {
+    model
+        .joint_forms_by_mode()
+        .map_err(|e| KernelError(e.to_string()))
 }
 
 /// The state struct and the one kernel of `quantity` under `mode` (`dtilde emit tau`), and its
@@ -456,28 +463,61 @@ pub fn joint_kernel(
     options: Options,
 ) -> Result<(TokenStream, OpCount), KernelError> {
     model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
+    let every = kernel_forms_by_mode(model)?;
+    let (name, count) = kernel_count(model, quantity, mode, options, &every)?;
+    Ok((joint_kernels_of(model, every, |k| k.name == name)?, count))
+}
+
+/// The operation count of the one kernel of `quantity` under `mode`, as [`joint_kernel`] gives
+/// it, without writing the kernels (`dtilde emit tau --counts`).
+pub fn joint_kernel_count(
+    model: &Model,
+    quantity: &str,
+    mode: &str,
+    options: Options,
+) -> Result<OpCount, KernelError> {
+    model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
+    let forms = kernel_forms(model, mode)?;
+    Ok(kernel_count(model, quantity, mode, options, &[forms])?.1)
+}
+
+/// The kernel's name and its count under `options`, from the forms of `mode` among `every`.
+fn kernel_count(
+    model: &Model,
+    quantity: &str,
+    mode: &str,
+    options: Options,
+    every: &[JointForms],
+) -> Result<(String, OpCount), KernelError> {
+    model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
     let name = if quantity == "mass_matrix" {
         "mass_matrix".to_owned()
     } else {
         format!("{quantity}_{mode}")
     };
-    let forms = kernel_forms(model, mode)?;
+    let forms = every
+        .iter()
+        .find(|f| f.mode == mode)
+        .cloned()
+        .ok_or_else(|| KernelError(format!("unknown mode `{mode}`")))?;
     let count = JointKernel::of_forms(model, forms, true)
         .into_iter()
         .find(|k| k.name == name)
         .map(|k| k.count(options))
         .ok_or_else(|| KernelError(format!("no joint-space quantity `{quantity}`")))?;
-    Ok((joint_kernels_of(model, |k| k.name == name)?, count))
+    Ok((name, count))
 }
 
+/// The kernels of `every` mode's forms (in the model's order, the first giving the mass matrix)
+/// that `keep` keeps, with the state struct of every input any of them reads.
 fn joint_kernels_of(
     model: &Model,
+    every: Vec<JointForms>,
     keep: impl Fn(&JointKernel<'_>) -> bool,
 ) -> Result<TokenStream, KernelError> {
     let joints = model.joints().map_err(|e| KernelError(e.to_string()))?;
     let mut kernels = Vec::new();
-    for (i, mode) in model.modes.iter().enumerate() {
-        let forms = kernel_forms(model, &mode.name)?;
+    for (i, forms) in every.into_iter().enumerate() {
         kernels.extend(JointKernel::of_forms(model, forms, i == 0));
     }
     // Every input any kernel reads, in the order of the first kernel that reads it.
@@ -671,6 +711,33 @@ mod tests {
     use dtilde_symbolic::poly::Limits;
     use dtilde_symbolic::urdf::{model_text, Base};
     use dtilde_symbolic::Model;
+
+    /// Every mode's forms from one expansion of each equation are each mode's own forms: by the
+    /// joint letters where the mode can be said of them, in joint coordinates where it cannot (a
+    /// planar base's x rate zeroed without its y).
+    #[test]
+    fn the_forms_of_every_mode_at_once_are_each_modes_own() {
+        let urdf = include_str!("../../tests/fixtures/urdf/arm7.urdf");
+        let text = format!(
+            "{}\nmode partial {{ small qd_joint2 degree 2; }}\nmode sideways {{ zero qd_base_x; }}\n",
+            model_text(urdf, Base::Planar).unwrap()
+        );
+        let model = Model::parse(&text).unwrap();
+        let every = model.joint_forms_by_mode().unwrap();
+        assert_eq!(every.len(), model.modes.len());
+        let mut in_coordinates = Vec::new();
+        for (forms, mode) in every.iter().zip(&model.modes) {
+            if model.joint_letter_forms(&mode.name).unwrap().is_none() {
+                in_coordinates.push(mode.name.as_str());
+            }
+            let alone = kernel_forms(&model, &mode.name).unwrap();
+            assert_eq!(forms.mode, mode.name);
+            assert!(forms.tau == alone.tau, "{}: tau", mode.name);
+            assert!(forms.bias == alone.bias, "{}: bias", mode.name);
+            assert!(forms.mass_matrix == alone.mass_matrix, "{}: M", mode.name);
+        }
+        assert_eq!(in_coordinates, ["sideways"]);
+    }
 
     /// The structured `tau` and `bias` of the 7-joint arm on every base, expanded back from their
     /// DAGs, are their joint-letter forms exactly, entry by entry; and `tau_general` is emitted

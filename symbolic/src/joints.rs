@@ -1084,6 +1084,35 @@ impl JointForms {
     }
 }
 
+/// Each joint equation's expansion (`raw`) and that expansion in joint coordinates (`full`,
+/// what [`Model::derive`] applies a mode to), each computed the first time a mode asks for it:
+/// neither depends on the mode, so [`Model::joint_forms_by_mode`] expands each equation once
+/// where a mode at a time expanded it once a mode (and once more for the mass matrix).
+#[derive(Default)]
+struct JointExpansions {
+    raw: BTreeMap<String, VPoly>,
+    full: BTreeMap<String, VPoly>,
+}
+
+impl JointExpansions {
+    fn raw(&mut self, model: &Model, eq: &str) -> Result<&VPoly, Error> {
+        if !self.raw.contains_key(eq) {
+            let expanded = model.expand(model.equation(eq)?.expr)?;
+            self.raw.insert(eq.to_owned(), expanded);
+        }
+        Ok(&self.raw[eq])
+    }
+
+    fn full(&mut self, model: &Model, eq: &str) -> Result<&VPoly, Error> {
+        if !self.full.contains_key(eq) {
+            let raw = self.raw(model, eq)?.clone();
+            let full = model.joints()?.substitute(&raw, model)?;
+            self.full.insert(eq.to_owned(), full);
+        }
+        Ok(&self.full[eq])
+    }
+}
+
 impl Model {
     /// The joint tables of a jointed model; an error for a model without joints.
     pub fn joints(&self) -> Result<&Joints, Error> {
@@ -1101,12 +1130,39 @@ impl Model {
 
     /// `tau`, `mass_matrix` and `bias` under `mode`, from one expansion of each entry's equation.
     pub fn joint_forms(&self, mode: &str) -> Result<JointForms, Error> {
+        self.joint_forms_with(mode, &mut JointExpansions::default())
+    }
+
+    /// `tau`, `mass_matrix` and `bias` of every mode, in the model's order, as the kernels take
+    /// them: for each mode [`Model::joint_letter_forms`] where the mode can be said of the joint
+    /// letters, else [`Model::joint_forms`]. Each equation is expanded once for all the modes
+    /// (the expansion, and its substitution into joint coordinates, do not depend on the mode).
+    pub fn joint_forms_by_mode(&self) -> Result<Vec<JointForms>, Error> {
+        let mut expansions = JointExpansions::default();
+        self.modes
+            .iter()
+            .map(
+                |m| match self.joint_letter_forms_with(&m.name, &mut expansions)? {
+                    Some(forms) => Ok(forms),
+                    None => self.joint_forms_with(&m.name, &mut expansions),
+                },
+            )
+            .collect()
+    }
+
+    fn joint_forms_with(
+        &self,
+        mode: &str,
+        expansions: &mut JointExpansions,
+    ) -> Result<JointForms, Error> {
         let joints = self.joints()?;
+        let m = self.mode(mode)?;
         let mut derived: BTreeMap<&str, VPoly> = BTreeMap::new();
         for e in &joints.entries {
             if let Some(eq) = &e.equation {
                 if !derived.contains_key(eq.as_str()) {
-                    derived.insert(eq, self.derive(eq, mode)?.form().clone());
+                    // `derive(eq, mode)`'s form: the mode applied to the full expansion.
+                    derived.insert(eq, m.apply(expansions.full(self, eq)?).kept);
                 }
             }
         }
@@ -1129,9 +1185,10 @@ impl Model {
         let general: Vec<VPoly> = if mode == "general" {
             tau.iter().map(|(_, f)| f.clone()).collect()
         } else {
+            let general_mode = self.mode("general")?;
             let mut general: BTreeMap<&str, VPoly> = BTreeMap::new();
             for eq in derived.keys() {
-                general.insert(eq, self.derive(eq, "general")?.form().clone());
+                general.insert(eq, general_mode.apply(expansions.full(self, eq)?).kept);
             }
             joints
                 .entries
@@ -1289,6 +1346,14 @@ impl Model {
     /// angular velocities are still the sums the expansion collected. `None` where the mode
     /// cannot be said of the letters ([`Joints::letter_mode`]).
     pub fn joint_letter_forms(&self, mode: &str) -> Result<Option<JointForms>, Error> {
+        self.joint_letter_forms_with(mode, &mut JointExpansions::default())
+    }
+
+    fn joint_letter_forms_with(
+        &self,
+        mode: &str,
+        expansions: &mut JointExpansions,
+    ) -> Result<Option<JointForms>, Error> {
         let joints = self.joints()?;
         let m = self.mode(mode)?;
         let (Some(letter_mode), Some(general)) =
@@ -1300,7 +1365,7 @@ impl Model {
         for e in &joints.entries {
             if let Some(eq) = &e.equation {
                 if !raw.contains_key(eq.as_str()) {
-                    raw.insert(eq, self.expand(self.equation(eq)?.expr)?);
+                    raw.insert(eq, expansions.raw(self, eq)?.clone());
                 }
             }
         }
