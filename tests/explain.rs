@@ -284,7 +284,7 @@ fn eq16_step_by_step() {
     insta::assert_snapshot!("explain_eq16_fixed_unicode", text);
 }
 
-/// A model of `n` lets after a frame turning with `w`: `c0 = p`, then `let c{i} = {next(i)}`,
+/// A model of `n` lets after a frame turning with `w` (p and q move in it): `c0 = p`, then `let c{i} = {next(i)}`,
 /// and `derive e = {quantity}` of the last.
 fn chain_of_lets(n: usize, next: impl Fn(usize) -> String, quantity: &str) -> Model {
     let lets: String = (1..n)
@@ -292,14 +292,24 @@ fn chain_of_lets(n: usize, next: impl Fn(usize) -> String, quantity: &str) -> Mo
         .collect();
     let last = format!("c{}", n - 1);
     let text = format!(
-        "frame A;\nframe B in A turns w;\nvector p moves in B;\nlet c0 = p;\n{lets}derive e = {};",
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\nvector q moves in B;\nlet c0 = p;\n{lets}derive e = {};",
         quantity.replace("LAST", &last)
     );
     Model::parse(&text).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Whether `err` is the explanation's limit, with the message that says how to raise it.
+fn is_explanation_limit(err: &impl std::fmt::Display) -> bool {
+    let err = err.to_string();
+    err.starts_with("explanation limit exceeded: its steps would write out more than ")
+        && err.ends_with(
+            "nodes of expression, counted against the work limit (a program raises it with \
+             `Model::with_work_limit`, the command line with `--work-limit`)",
+        )
+}
+
 /// The steps of an explanation write the whole expression out each time, which the engine never
-/// does: 40 `let`s, each using the one before twice, derive at once (41 canonical terms, shared
+/// does: 40 `let`s, each using the one before twice, derive at once (40 canonical terms, shared
 /// in the arena) but written out are a tree of about 2⁴⁰ nodes. `explain` stops at its limit,
 /// counted before the tree is built, where it took all of the machine's memory; the report, which
 /// shows the quantity with each `let` by its name, is written, where it took all of its time.
@@ -308,14 +318,34 @@ fn an_explanation_that_would_blow_up_stops_at_its_limit() {
     let doubling = chain_of_lets(40, |i| format!("c{0} + w ^ c{0}", i - 1), "LAST");
     assert_eq!(doubling.derive("e", "general").unwrap().full.len(), 40);
     let err = steps_of(&doubling, "e", "general").unwrap_err();
-    assert_eq!(
-        err.to_string(),
-        "explanation limit exceeded: its steps would write out more than 20000000 nodes of \
-         expression, counted against the work limit (a program raises it with \
-         `Model::with_work_limit`, the command line with `--work-limit`)"
-    );
+    assert!(is_explanation_limit(&err), "{err}");
     let page = dtilde::cli::report_page(&doubling).unwrap();
     assert!(page.contains("<section id=\"e\">"), "the report shows e");
+
+    // Each `let` used once, but as a product of a sum of three: one canonical term (w × … × p,
+    // the q's cancel) and 3⁴⁰ products multiplied out, counted before they are built.
+    let tripling = chain_of_lets(40, |i| format!("(w + q - q) ^ c{}", i - 1), "LAST");
+    assert_eq!(tripling.derive("e", "general").unwrap().full.len(), 1);
+    let err = steps_of(&tripling, "e", "general").unwrap_err();
+    assert!(is_explanation_limit(&err), "{err}");
+
+    // 300 `let`s in a chain: the step that writes them out holds each definition with the
+    // `let`s in it by name (it held each inside the next, 45,000 nodes for these 300).
+    let chain = chain_of_lets(300, |i| format!("w ^ c{}", i - 1), "LAST");
+    let steps = steps_of(&chain, "e", "general").unwrap();
+    let Rule::Composites(definitions) = &steps.steps[1].rule else {
+        panic!(
+            "the second step writes the lets out: {:?}",
+            steps.steps[1].rule
+        )
+    };
+    assert_eq!(definitions.len(), 299);
+    // c0 = p, the others w × c: a cross product, a letter, and the composite with its
+    // placeholder.
+    for (name, d) in definitions {
+        let size = if name == "c0" { 1 } else { 4 };
+        assert_eq!(d.size(), size, "{name}");
+    }
 
     // A chain of 60 nested products: 60 product rules, each step about 60² nodes long. Below
     // the nodes its steps write, the derivation alone still finishes.
@@ -323,11 +353,22 @@ fn an_explanation_that_would_blow_up_stops_at_its_limit() {
     let lowered = nested.clone().with_work_limit(100_000);
     assert!(lowered.derive("e", "general").is_ok());
     let err = steps_of(&lowered, "e", "general").unwrap_err();
-    assert!(
-        err.to_string()
-            .starts_with("explanation limit exceeded: its steps would write out more than 100000"),
-        "{err}"
-    );
+    assert!(is_explanation_limit(&err), "{err}");
+    assert!(err.to_string().contains(" 100000 nodes "), "{err}");
     let steps = steps_of(&nested, "e", "general").unwrap();
     assert!(steps.steps.len() > 60, "{} steps", steps.steps.len());
+}
+
+/// A scalar `let` inside a sum over a body is a scalar: the steps took it for a vector, and the
+/// explanation panicked on a sum of a scalar and a dot product.
+#[test]
+fn a_scalar_let_is_explained_as_a_scalar() {
+    let model = Model::parse(
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\nvector c fixed in B;\n\
+         scalar m;\ntensor I fixed in B;\nbody K in B { mass m; at c; inertia I; }\n\
+         let s = dot(p, w);\nderive e = sum j in (K) { m_j * ((s + dot(w, w)) * j) };",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let text = explain(&model, "e", "general", Format::Unicode).unwrap();
+    assert!(text.contains("= m (w · w) c + m (w · p) c"), "{text}");
 }

@@ -258,6 +258,8 @@ fn derivatives(
     let mut written = Vec::new();
     let next = write_out(&t, &mut written).tidy(model);
     if !written.is_empty() {
+        let definitions = written.iter().map(|(_, d)| d.size());
+        budget.spend(definitions.fold(0, u64::saturating_add))?;
         push(&mut steps, budget, Rule::Composites(written), next, &mut t)?;
     }
     while t.has_derivative() {
@@ -266,9 +268,10 @@ fn derivatives(
         let next = rewrite(model, &t, class, &mut hits).tidy(model);
         push(&mut steps, budget, hits.rule(class, model), next, &mut t)?;
     }
-    // Multiplying out can be exponential in the tree (a product of sums of sums), so its size
-    // is counted before it is built, and the step is not counted again.
-    budget.spend(tree::monomials_size(&t).1)?;
+    // Multiplying out can be exponential in the tree (a product of sums of sums), and builds
+    // each product once for every product node above it: what it builds is counted before it
+    // is built (the step's tree among it, one node more for its sum), and not counted again.
+    budget.spend(tree::monomials_size(&t).2.saturating_add(1))?;
     let next = tree::sum(tree::monomials(&t), t.kind()).tidy(model);
     if next != t {
         t = next;
@@ -334,12 +337,14 @@ fn mode_steps(m: &crate::mode::Mode, derived: &Derivation, steps: &mut Vec<Step>
     }
 }
 
-/// Every composite replaced by its definition, the names recorded in the order met.
+/// Every composite replaced by its definition, the names recorded in the order met, each with
+/// its definition as the step shows it (the composites in it by name: written out in full, a
+/// chain of `let`s would hold each definition inside the next).
 fn write_out(t: &Tree, names: &mut Vec<(String, Tree)>) -> Tree {
     match t {
         Tree::Composite(name, def) => {
             if !names.iter().any(|(n, _)| n == name) {
-                names.push((name.clone(), (**def).clone()));
+                names.push((name.clone(), def.shown()));
             }
             write_out(def, names)
         }

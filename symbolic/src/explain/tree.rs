@@ -87,6 +87,17 @@ impl Tree {
         written_size(&model.arena, &names, id, true, &mut memo)
     }
 
+    /// The tree with every composite in it by its name only, its definition left out (zero of
+    /// its kind), as [`Tree::from_arena_shown`] converts them: for a tree that is only rendered.
+    pub fn shown(&self) -> Tree {
+        match self {
+            Tree::Composite(name, def) => {
+                Tree::Composite(name.clone(), Box::new(Tree::Zero(def.kind())))
+            }
+            other => other.map_children(&mut |c| c.shown()),
+        }
+    }
+
     /// The number of nodes, a sum's items and a canonical form's terms among them (at most
     /// `u64::MAX`).
     pub fn size(&self) -> u64 {
@@ -124,8 +135,8 @@ impl Tree {
     pub fn kind(&self) -> Kind {
         match self {
             Tree::Zero(k) => *k,
+            Tree::Composite(_, def) => def.kind(),
             Tree::Letter(_)
-            | Tree::Composite(..)
             | Tree::Cross(..)
             | Tree::Apply(..)
             | Tree::MassSum { .. }
@@ -497,28 +508,35 @@ pub fn sum(items: Vec<(Q, Tree)>, kind: Kind) -> Tree {
     }
 }
 
-/// How many products [`monomials`] gives of `t`, and their nodes in all, without building them
-/// (saturating: the count of a product of sums is the product of their counts).
-pub(crate) fn monomials_size(t: &Tree) -> (u64, u64) {
+/// How many products [`monomials`] gives of `t`, their nodes in all, and the nodes it builds
+/// on the way, without building any (saturating). The count of a product of sums is the product
+/// of their counts; each product node builds its products from its operands' (so a product
+/// nested n deep builds each of its monomials n times, in ever longer prefixes), which is the
+/// work that bounds multiplying out. The sum that [`sum`] makes of them is one node more.
+pub(crate) fn monomials_size(t: &Tree) -> (u64, u64, u64) {
     let pairs = |a: &Tree, b: &Tree| {
-        let ((ca, na), (cb, nb)) = (monomials_size(a), monomials_size(b));
+        let ((ca, na, wa), (cb, nb, wb)) = (monomials_size(a), monomials_size(b));
         let count = ca.saturating_mul(cb);
         let nodes = na
             .saturating_mul(cb)
             .saturating_add(nb.saturating_mul(ca))
             .saturating_add(count);
-        (count, nodes)
+        (count, nodes, wa.saturating_add(wb).saturating_add(nodes))
     };
     match t {
-        Tree::Zero(_) => (0, 0),
+        Tree::Zero(_) => (0, 0, 0),
         Tree::Composite(_, def) => monomials_size(def),
-        Tree::Sum(items) => items.iter().fold((0, 0), |(c, n), (_, x)| {
-            let (cx, nx) = monomials_size(x);
-            (c.saturating_add(cx), n.saturating_add(nx))
+        Tree::Sum(items) => items.iter().fold((0, 0, 0), |(c, n, w), (_, x)| {
+            let (cx, nx, wx) = monomials_size(x);
+            (
+                c.saturating_add(cx),
+                n.saturating_add(nx),
+                w.saturating_add(wx),
+            )
         }),
         Tree::Mul(a, b) | Tree::Cross(a, b) | Tree::Dot(a, b) => pairs(a, b),
-        Tree::Const(q) if q.is_zero() => (0, 0),
-        other => (1, other.size()),
+        Tree::Const(q) if q.is_zero() => (0, 0, 0),
+        other => (1, other.size(), other.size()),
     }
 }
 
@@ -526,8 +544,11 @@ pub(crate) fn monomials_size(t: &Tree) -> (u64, u64) {
 pub fn monomials(t: &Tree) -> Vec<(Q, Tree)> {
     let pairs = |a: &Tree, b: &Tree, make: fn(Box<Tree>, Box<Tree>) -> Tree| {
         let mut out = Vec::new();
+        // Once, not once for each monomial of `a`: in a right-nested product that would cost
+        // the depth once more at every level.
+        let right = monomials(b);
         for (qa, ma) in monomials(a) {
-            for (qb, mb) in monomials(b) {
+            for (qb, mb) in &right {
                 // A constant factor of a product is a coefficient.
                 let (q, m) = match ma {
                     Tree::Const(c) => (qa * qb * c, mb.clone()),
