@@ -265,7 +265,8 @@ fn scalar_components(s: &crate::poly::SPoly) -> CPoly {
     })
 }
 
-/// Whether two canonical forms are exactly equal, component by component.
+/// Whether two canonical forms are exactly equal, component by component. Two equal canonical
+/// forms are (at once: the components of a long word cost about its length to the fourth).
 pub fn equivalent(a: &VPoly, b: &VPoly) -> bool {
-    components(a) == components(b)
+    a == b || components(a) == components(b)
 }
