@@ -266,7 +266,8 @@ fn scalar_components(s: &crate::poly::SPoly) -> CPoly {
 }
 
 /// Whether two canonical forms are exactly equal, component by component. Two equal canonical
-/// forms are (at once: the components of a long word cost about its length to the fourth).
+/// forms are equivalent without computing their components (those of a long word cost about
+/// its length to the fourth).
 pub fn equivalent(a: &VPoly, b: &VPoly) -> bool {
     a == b || components(a) == components(b)
 }
