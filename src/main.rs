@@ -25,8 +25,20 @@ fn main() -> ExitCode {
     };
     match dtilde::cli::run(&args) {
         Ok(out) => {
-            print!("{out}");
-            ExitCode::SUCCESS
+            // Not `print!`, which panics when standard output is closed (`dtilde show … | head`):
+            // a reader that has read enough is no error of ours.
+            use std::io::Write;
+            let mut stdout = std::io::stdout().lock();
+            match stdout
+                .write_all(out.as_bytes())
+                .and_then(|()| stdout.flush())
+            {
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    eprintln!("dtilde: cannot write the output: {e}");
+                    ExitCode::from(2)
+                }
+                _ => ExitCode::SUCCESS,
+            }
         }
         Err(e) => {
             eprintln!("dtilde: {e}");

@@ -1068,3 +1068,26 @@ fn derivation_limits_are_options_of_the_command_line() {
     assert_eq!(raised.code, Some(0), "{raised:?}");
     assert_eq!(raised.stdout, show.stdout);
 }
+
+/// A reader that stops early (`dtilde show eq24 | head`) closes the pipe: the binary ends with
+/// success and says nothing, where `print!` panicked with a backtrace on standard error.
+#[test]
+fn a_closed_standard_output_is_no_error() {
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dtilde"))
+        .args(["show", "eq24", "--mode", "general"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    let mut stdout = child.stdout.take().expect("standard output is piped");
+    // The form is 260 KiB, more than a pipe holds, so the write is under way when it closes.
+    let mut first = [0u8; 16];
+    stdout.read_exact(&mut first).expect("the first bytes");
+    drop(stdout);
+    let out = child.wait_with_output().expect("the binary ends");
+    let stderr = String::from_utf8(out.stderr).expect("standard error is UTF-8");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert_eq!(stderr, "");
+}

@@ -477,11 +477,21 @@ pub fn joint_kernel_count(
     options: Options,
 ) -> Result<OpCount, KernelError> {
     model.mode(mode).map_err(|e| KernelError(e.to_string()))?;
-    let forms = kernel_forms(model, mode)?;
+    let forms = kernel_forms(model, counted_mode(model, quantity, mode))?;
     Ok(kernel_count(model, quantity, mode, options, &[forms])?.1)
 }
 
-/// The kernel's name and its count under `options`, from the forms of `mode` among `every`.
+/// The mode whose forms the kernel of `quantity` under `mode` is written from: `mode`'s, and for
+/// the mass matrix, the same in every mode, the first mode's, as [`joint_kernels`] writes it.
+fn counted_mode<'a>(model: &'a Model, quantity: &str, mode: &'a str) -> &'a str {
+    match model.modes.first() {
+        Some(first) if quantity == "mass_matrix" => &first.name,
+        _ => mode,
+    }
+}
+
+/// The kernel's name and its count under `options`, from the forms among `every` that it is
+/// written from ([`counted_mode`]).
 fn kernel_count(
     model: &Model,
     quantity: &str,
@@ -495,11 +505,12 @@ fn kernel_count(
     } else {
         format!("{quantity}_{mode}")
     };
+    let counted = counted_mode(model, quantity, mode);
     let forms = every
         .iter()
-        .find(|f| f.mode == mode)
+        .find(|f| f.mode == counted)
         .cloned()
-        .ok_or_else(|| KernelError(format!("unknown mode `{mode}`")))?;
+        .ok_or_else(|| KernelError(format!("unknown mode `{counted}`")))?;
     let count = JointKernel::of_forms(model, forms, true)
         .into_iter()
         .find(|k| k.name == name)
@@ -737,6 +748,23 @@ mod tests {
             assert!(forms.mass_matrix == alone.mass_matrix, "{}: M", mode.name);
         }
         assert_eq!(in_coordinates, ["sideways"]);
+
+        // `emit --counts` counts the kernel `emit` writes: the mass matrix, the same in every
+        // mode, from the first mode's forms (here by the letters, not sideways' coordinates).
+        for quantity in ["mass_matrix", "tau"] {
+            let counted =
+                super::joint_kernel_count(&model, quantity, "sideways", Options::OPTIMISED)
+                    .unwrap();
+            let (_, written) =
+                super::joint_kernel(&model, quantity, "sideways", Options::OPTIMISED).unwrap();
+            assert_eq!(counted, written, "{quantity}");
+        }
+        let general =
+            super::joint_kernel_count(&model, "mass_matrix", "general", Options::OPTIMISED);
+        assert_eq!(
+            super::joint_kernel_count(&model, "mass_matrix", "sideways", Options::OPTIMISED),
+            general
+        );
     }
 
     /// The structured `tau` and `bias` of the 7-joint arm on every base, expanded back from their

@@ -170,11 +170,7 @@ fn joint_space(model: &Model, r: &Renderer<'_>) -> Result<String, CliError> {
          matrix is read off the coefficients of the accelerations, the bias is tau with every \
          acceleration zero.</p>\n<table>\n<tr><th>entry</th><th>projection</th>",
     );
-    let forms: Vec<_> = model
-        .modes
-        .iter()
-        .map(|m| model.joint_forms(&m.name).map_err(CliError::new))
-        .collect::<Result<_, _>>()?;
+    let forms = model.joint_forms_of_every_mode().map_err(CliError::new)?;
     for m in &model.modes {
         let _ = write!(
             out,

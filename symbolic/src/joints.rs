@@ -1150,6 +1150,16 @@ impl Model {
             .collect()
     }
 
+    /// [`Model::joint_forms`] of every mode, in the model's order, each equation expanded and
+    /// substituted once for all of them.
+    pub fn joint_forms_of_every_mode(&self) -> Result<Vec<JointForms>, Error> {
+        let mut expansions = JointExpansions::default();
+        self.modes
+            .iter()
+            .map(|m| self.joint_forms_with(&m.name, &mut expansions))
+            .collect()
+    }
+
     fn joint_forms_with(
         &self,
         mode: &str,
