@@ -749,8 +749,10 @@ mod tests {
         }
         assert_eq!(in_coordinates, ["sideways"]);
 
-        // `emit --counts` counts the kernel `emit` writes: the mass matrix, the same in every
-        // mode, from the first mode's forms (here by the letters, not sideways' coordinates).
+        // `emit --counts` (which builds no kernel) counts what `emit` counts: the mass matrix,
+        // the same in every mode, from the first mode's forms. (On this arm the letters' and
+        // sideways' coordinates give the mass matrix as many operations, so these equalities
+        // would hold with sideways' forms too: they check the two paths agree, not the choice.)
         for quantity in ["mass_matrix", "tau"] {
             let counted =
                 super::joint_kernel_count(&model, quantity, "sideways", Options::OPTIMISED)

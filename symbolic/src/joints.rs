@@ -1138,25 +1138,29 @@ impl Model {
     /// letters, else [`Model::joint_forms`]. Each equation is expanded once for all the modes
     /// (the expansion, and its substitution into joint coordinates, do not depend on the mode).
     pub fn joint_forms_by_mode(&self) -> Result<Vec<JointForms>, Error> {
-        let mut expansions = JointExpansions::default();
-        self.modes
-            .iter()
-            .map(
-                |m| match self.joint_letter_forms_with(&m.name, &mut expansions)? {
-                    Some(forms) => Ok(forms),
-                    None => self.joint_forms_with(&m.name, &mut expansions),
-                },
-            )
-            .collect()
+        self.every_mode(|m, expansions| {
+            match self.joint_letter_forms_with(&m.name, expansions)? {
+                Some(forms) => Ok(forms),
+                None => self.joint_forms_with(&m.name, expansions),
+            }
+        })
     }
 
     /// [`Model::joint_forms`] of every mode, in the model's order, each equation expanded and
     /// substituted once for all of them.
     pub fn joint_forms_of_every_mode(&self) -> Result<Vec<JointForms>, Error> {
+        self.every_mode(|m, expansions| self.joint_forms_with(&m.name, expansions))
+    }
+
+    /// `forms` of every mode, in the model's order, sharing one [`JointExpansions`].
+    fn every_mode(
+        &self,
+        mut forms: impl FnMut(&Mode, &mut JointExpansions) -> Result<JointForms, Error>,
+    ) -> Result<Vec<JointForms>, Error> {
         let mut expansions = JointExpansions::default();
         self.modes
             .iter()
-            .map(|m| self.joint_forms_with(&m.name, &mut expansions))
+            .map(|m| forms(m, &mut expansions))
             .collect()
     }
 

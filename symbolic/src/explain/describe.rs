@@ -10,7 +10,7 @@ use num_traits::One;
 
 /// A placeholder vector (`a`, `x`) in the notation of the renderer.
 pub(super) fn var(name: &str) -> Tree {
-    Tree::Composite(name.into(), Box::new(Tree::Zero(Kind::Vector)))
+    Tree::named(name, Kind::Vector)
 }
 
 fn d(frame: FrameId, order: u32, x: Tree) -> Tree {

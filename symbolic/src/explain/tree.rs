@@ -87,13 +87,17 @@ impl Tree {
         written_size(&model.arena, &names, id, true, &mut memo)
     }
 
-    /// The tree with every composite in it by its name only, its definition left out (zero of
-    /// its kind), as [`Tree::from_arena_shown`] converts them: for a tree that is only rendered.
+    /// A composite shown by its name only, its definition left out (a zero of its kind): what
+    /// a tree that is only rendered needs of it.
+    pub fn named(name: &str, kind: Kind) -> Tree {
+        Tree::Composite(name.to_owned(), Box::new(Tree::Zero(kind)))
+    }
+
+    /// The tree with every composite in it by its name only ([`Tree::named`]), as
+    /// [`Tree::from_arena_shown`] converts them: for a tree that is only rendered.
     pub fn shown(&self) -> Tree {
         match self {
-            Tree::Composite(name, def) => {
-                Tree::Composite(name.clone(), Box::new(Tree::Zero(def.kind())))
-            }
+            Tree::Composite(name, def) => Tree::named(name, def.kind()),
             other => other.map_children(&mut |c| c.shown()),
         }
     }
@@ -366,7 +370,7 @@ fn convert(
     shown: bool,
 ) -> Tree {
     if let (Some(name), false, true) = (names.get(&id), top, shown) {
-        return Tree::Composite(name.to_string(), Box::new(Tree::Zero(arena.kind(id))));
+        return Tree::named(name, arena.kind(id));
     }
     let sub = |i: ExprId| Box::new(convert(arena, names, i, false, shown));
     let tree = match arena.node(id) {
