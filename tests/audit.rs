@@ -501,3 +501,79 @@ fn printed_forms_are_checked_where_they_are_written() {
         "2 m p"
     );
 }
+
+/// A chain of `n` cross products `w × (w × (… × p))`, derived, and printed with `+ q` so that
+/// the printed and derived forms differ and are compared component by component.
+fn cross_chain_printed(n: usize) -> String {
+    let mut text = String::from(
+        "frame A;\nframe B in A turns w;\nvector p moves in B;\nvector q moves in B;\n",
+    );
+    text.push_str("let c0 = p;\n");
+    for i in 1..n {
+        text.push_str(&format!("let c{i} = w ^ c{};\n", i - 1));
+    }
+    text.push_str(&format!(
+        "derive e = c{last};\nprinted \"(1)\" of e in general = c{last} + q;\n",
+        last = n - 1
+    ));
+    text
+}
+
+#[test]
+fn a_comparison_that_would_blow_up_stops_at_its_limit() {
+    use dtilde::symbolic::{DeriveError, Error};
+    // The derivation of a 60-deep chain is cheap; comparing its components is not (each has
+    // about n² monomials, about n⁴ pairs multiplied in all), and took 0.04 s at 40 links, 12 s
+    // at 160, 37 s at 200, with no limit.
+    let model = Model::parse(&cross_chain_printed(60))
+        .unwrap()
+        .with_work_limit(50_000);
+    model
+        .derive("e", "general")
+        .expect("the derivation is within the limit");
+    match audit_labelled(&model, |_| true) {
+        Err(Error::Derive(DeriveError::ComparisonLimit { limit: 50_000 })) => {}
+        other => panic!("expected the comparison limit, got {other:?}"),
+    }
+    // Within the default limit the same audit finds the excess q.
+    let model = Model::parse(&cross_chain_printed(60)).unwrap();
+    let findings = audit_labelled(&model, |_| true).unwrap();
+    assert_eq!(findings[0].verdict, Verdict::Differs);
+    let c = findings[0].comparison.as_ref().unwrap();
+    assert_eq!(terms(&model, &c.extra), ["q"]);
+    // And the command line names the limit and how to raise it.
+    let path = scratch("cross_chain_60.dtl", &cross_chain_printed(60));
+    let (code, stderr) = status(&[
+        "--model",
+        path.to_str().unwrap(),
+        "--work-limit",
+        "50000",
+        "audit",
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(
+        stderr.starts_with("dtilde: comparison limit exceeded") && stderr.contains("--work-limit"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn components_past_128_bits_are_an_error_not_a_wrong_verdict() {
+    use dtilde::symbolic::{DeriveError, Error};
+    // Each canonical coefficient is 2¹²⁶; the components of (p · q) w and (w · q) p share the
+    // monomial p₀ q₀ w₀, whose coefficient 2¹²⁷ no i128 holds. The derived and printed forms
+    // differ, so the audit compares components: that addition overflowed (a panic in a debug
+    // build, a wrapped coefficient in a release build).
+    let text = "frame A;\nframe B in A turns w;\nvector p moves in B;\nvector q moves in B;\n\
+        let k = 4611686018427387904 * (4611686018427387904 * (4 * (dot(p, q) * w)));\n\
+        let h = 4611686018427387904 * (4611686018427387904 * (4 * (dot(w, q) * p)));\n\
+        derive e = k + h;\nprinted \"(1)\" of e in general = h;\n";
+    let model = Model::parse(text).unwrap();
+    model
+        .derive("e", "general")
+        .expect("the canonical form holds");
+    match audit_labelled(&model, |_| true) {
+        Err(Error::Derive(DeriveError::Overflow)) => {}
+        other => panic!("expected an overflow, got {other:?}"),
+    }
+}

@@ -41,7 +41,7 @@ fn every_kernel_costs_no_more_than_its_hand_derived_form() {
         let hand = model.equation(&format!("hand_{eq}_{mode}")).unwrap();
         let expanded = model.expand(hand.expr).unwrap();
         assert!(
-            equiv::equivalent(&expanded, &k.kept),
+            equiv::equivalent(&expanded, &k.kept, &model.limits.fresh()).unwrap(),
             "hand_{eq}_{mode} is not the derived form"
         );
         let h = written_count(&model, hand.expr).unwrap();

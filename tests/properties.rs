@@ -730,7 +730,7 @@ fn exact_equivalence_agrees_with_the_canonical_form() {
             let (model, id, form) = fx.expand(&x);
             let as_written = equiv::expr_components(&model, id).expect("no derivatives to expand");
             prop_assert!(
-                as_written == equiv::components(&form),
+                as_written == equiv::components(&form, &Limits::default()).unwrap(),
                 "derive bug = {};\ncanonical {}",
                 fx.source(&x),
                 fx.render(&form)
@@ -741,7 +741,7 @@ fn exact_equivalence_agrees_with_the_canonical_form() {
             if !close(&vx.vector(), &vy.vector(), bx.max(by)) {
                 different.set(different.get() + 1);
                 prop_assert!(
-                    !equiv::equivalent(&form, &other),
+                    !equiv::equivalent(&form, &other, &Limits::default()).unwrap(),
                     "judged equivalent, but of different value:\nderive x = {};\nderive y = {};",
                     fx.source(&x),
                     fx.source(&y)

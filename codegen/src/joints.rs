@@ -799,7 +799,9 @@ mod tests {
                         // another way (the parallel-axis terms, Jacobi's identity).
                         let back = dag.expand(*root, &lim).unwrap();
                         assert!(
-                            &back == form || dtilde_symbolic::equiv::equivalent(&back, form),
+                            &back == form
+                                || dtilde_symbolic::equiv::equivalent(&back, form, &lim.fresh())
+                                    .unwrap(),
                             "{}",
                             k.name
                         );

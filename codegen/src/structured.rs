@@ -450,7 +450,9 @@ mod tests {
                     // letters (Jacobi's among them), so a lowering may expand to another
                     // polynomial of the same vector: compared then component by component.
                     assert!(
-                        back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
+                        back == k.kept
+                            || dtilde_symbolic::equiv::equivalent(&back, &k.kept, &lim.fresh())
+                                .unwrap(),
                         "{eq} {mode} {g:?} {how} flat: {} body by body: {per_body}",
                         flat.is_some()
                     );
@@ -613,7 +615,9 @@ mod tests {
                 // word of the canonical basis for the same vector (Jacobi's identity on four
                 // letters): compared then component by component.
                 assert!(
-                    back == k.kept || dtilde_symbolic::equiv::equivalent(&back, &k.kept),
+                    back == k.kept
+                        || dtilde_symbolic::equiv::equivalent(&back, &k.kept, &lim.fresh())
+                            .unwrap(),
                     "{eq} {mode}"
                 );
                 if k.is_structured() {

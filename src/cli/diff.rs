@@ -9,11 +9,11 @@
 //! still decided by components ([`dtilde_symbolic::equiv`]).
 
 use super::CliError;
-use dtilde_symbolic::poly::{SFactor, SPoly, Term};
+use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Term};
 use dtilde_symbolic::symbols::{
     Frame, FrameId, Letter, ScalarId, TensorId, TensorLetter, TensorSym, VectorId, VectorSym,
 };
-use dtilde_symbolic::{equiv, tensor, Format, Model, Renderer, VPoly, Q};
+use dtilde_symbolic::{equiv, tensor, DeriveError, Format, Model, Renderer, VPoly, Q};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -82,7 +82,8 @@ pub fn diff(
                 continue;
             }
             forms += 1;
-            let block = block(&r, a.as_ref(), b.as_ref());
+            let limits = new.limits.fresh();
+            let block = block(&r, a.as_ref(), b.as_ref(), &limits).map_err(CliError::new)?;
             changed += usize::from(!block.starts_with("unchanged"));
             out.push_str(&format!("{eq} [{m}]: {block}"));
         }
@@ -114,16 +115,21 @@ fn form(model: &Model, eq: &str, mode: &str) -> Result<Option<VPoly>, CliError> 
 
 /// One equation × mode: its summary, then a line per term that appears (+), vanishes (-) or
 /// changes coefficient (~).
-fn block(r: &Renderer, old: Option<&VPoly>, new: Option<&VPoly>) -> String {
+fn block(
+    r: &Renderer,
+    old: Option<&VPoly>,
+    new: Option<&VPoly>,
+    limits: &Limits,
+) -> Result<String, DeriveError> {
     let empty = VPoly::zero();
     let (a, b) = (old.unwrap_or(&empty), new.unwrap_or(&empty));
     match (old, new) {
-        (None, Some(b)) => return lines("only in the new model", '+', b, r),
-        (Some(a), None) => return lines("only in the old model", '-', a, r),
+        (None, Some(b)) => return Ok(lines("only in the new model", '+', b, r)),
+        (Some(a), None) => return Ok(lines("only in the old model", '-', a, r)),
         _ => {}
     }
-    if equiv::equivalent(a, b) {
-        return format!("unchanged, {}\n", terms(b.len()));
+    if equiv::equivalent(a, b, limits)? {
+        return Ok(format!("unchanged, {}\n", terms(b.len())));
     }
     let terms: BTreeSet<&Term> = a.terms.keys().chain(b.terms.keys()).collect();
     let (mut appear, mut vanish, mut change) = (Vec::new(), Vec::new(), Vec::new());
@@ -141,7 +147,7 @@ fn block(r: &Renderer, old: Option<&VPoly>, new: Option<&VPoly>) -> String {
     for line in appear.iter().chain(&vanish).chain(&change) {
         out.push_str(line);
     }
-    out
+    Ok(out)
 }
 
 /// The summary line of a block: `2 terms appear, 1 vanishes, 0 change coefficient`.
@@ -276,7 +282,7 @@ impl<'a> Merged<'a> {
         TensorLetter::new(if t.order() == 0 { zero } else { higher }, t.order())
     }
 
-    fn letter(&self, l: Letter) -> Result<VPoly, dtilde_symbolic::DeriveError> {
+    fn letter(&self, l: Letter) -> Result<VPoly, DeriveError> {
         if let Some((t, v)) = l.application() {
             return tensor::apply(self.tensor(t), &self.letter(v)?, &self.old.limits);
         }
@@ -286,7 +292,7 @@ impl<'a> Merged<'a> {
     }
 
     /// An old form, re-canonicalised over the merged letters.
-    fn carry(&self, p: &VPoly) -> Result<VPoly, dtilde_symbolic::DeriveError> {
+    fn carry(&self, p: &VPoly) -> Result<VPoly, DeriveError> {
         let lim = &self.old.limits;
         let mut out = dtilde_symbolic::poly::VSum::default();
         for (t, q) in &p.terms {
@@ -318,7 +324,7 @@ impl<'a> Merged<'a> {
     }
 }
 
-const UNSUPPORTED: dtilde_symbolic::DeriveError = dtilde_symbolic::DeriveError::Unsupported(
+const UNSUPPORTED: DeriveError = DeriveError::Unsupported(
     "diff cannot carry a centre of mass over to the new model: its bodies' first masses clash",
 );
 

@@ -182,7 +182,9 @@ fn compare(model: &Model, expr: ExprId, d: &Derivation, mode: &Mode) -> Result<C
     let printed = model.expand(expr)?;
     let zeroed = zero_assumptions(mode).apply(&printed).kept;
     let derived = d.form();
-    let matches = equiv::equivalent(&zeroed, derived);
+    // One work budget for the comparison's component polynomials.
+    let limits = model.limits.fresh();
+    let matches = equiv::equivalent(&zeroed, derived, &limits)?;
     let mut notes = Vec::new();
     let unexpanded = unexpanded(model, expr);
     if !unexpanded.is_empty() {
@@ -211,12 +213,12 @@ fn compare(model: &Model, expr: ExprId, d: &Derivation, mode: &Mode) -> Result<C
         if assumes(mode) && !missing.is_zero() {
             notes.push(Note::DropsKept(missing.clone()));
         }
-        if assumes(mode) && equiv::equivalent(&printed, &d.full) {
+        if assumes(mode) && equiv::equivalent(&printed, &d.full, &limits)? {
             notes.push(Note::GeneralForm);
         } else if !mode.truncations.is_empty() {
             let mut before = d.applied.kept.clone();
             before.add_scaled(&d.applied.neglected, &Q::one(), &model.limits)?;
-            if equiv::equivalent(&zeroed, &before) {
+            if equiv::equivalent(&zeroed, &before, &limits)? {
                 notes.push(Note::Untruncated);
             }
         }
@@ -284,10 +286,14 @@ fn common_differences(model: &Model, findings: &mut [Finding]) -> Result<(), Err
                     .kept,
             );
         }
-        let same = differences.len() == members.len()
-            && differences
-                .iter()
-                .all(|d| !d.is_zero() && equiv::equivalent(d, &differences[0]));
+        let limits = model.limits.fresh();
+        let mut same = differences.len() == members.len();
+        for d in &differences {
+            if !same {
+                break;
+            }
+            same = !d.is_zero() && equiv::equivalent(d, &differences[0], &limits)?;
+        }
         if !same {
             continue;
         }

@@ -81,6 +81,14 @@ pub enum DeriveError {
         /// The limit in force.
         limit: u64,
     },
+    /// Comparing two forms component by component ([`crate::equiv`]) would multiply more pairs
+    /// of monomials than the work limit allows: the components of a word of n letters have about
+    /// n² monomials each, so that a long word costs about n⁴ pairs.
+    #[error("comparison limit exceeded: comparing two forms component by component would multiply more than {limit} pairs of monomials, counted against the work limit (a program raises it with `Model::with_work_limit`, the command line with `--work-limit`)")]
+    ComparisonLimit {
+        /// The limit in force.
+        limit: u64,
+    },
     /// A coefficient outgrew exact 128-bit rational arithmetic.
     #[error("coefficient overflow: a rational coefficient outgrew 128 bits")]
     Overflow,

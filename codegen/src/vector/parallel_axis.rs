@@ -716,7 +716,9 @@ mod tests {
         let (n, roots) = n.distributed(&roots);
         let want = d.expand(root, &lim).unwrap();
         let back = n.expand(roots[0], &lim).unwrap();
-        assert!(back == want || dtilde_symbolic::equiv::equivalent(&back, &want));
+        assert!(
+            back == want || dtilde_symbolic::equiv::equivalent(&back, &want, &lim.fresh()).unwrap()
+        );
         let sums: Vec<&TensorSum> = n
             .nodes
             .iter()
@@ -833,7 +835,9 @@ mod tests {
         let (n, roots) = n.distributed(&roots);
         let want = d.expand(root, &lim).unwrap();
         let back = n.expand(roots[0], &lim).unwrap();
-        assert!(back == want || dtilde_symbolic::equiv::equivalent(&back, &want));
+        assert!(
+            back == want || dtilde_symbolic::equiv::equivalent(&back, &want, &lim.fresh()).unwrap()
+        );
         same_numbers(&d, root, &n, roots[0], Vec::new());
         // The tensors, one sum on α and one on Ω, and of the products: Ω × (Ω × q), α × q,
         // Ω × (J Ω) and the one product of the masses' sum.
@@ -908,7 +912,9 @@ mod tests {
         // canonical basis (Jacobi's identity on four letters), so compared component by
         // component.
         let want = d.expand(root, &lim).unwrap();
-        let equal = |v: &VPoly| *v == want || dtilde_symbolic::equiv::equivalent(v, &want);
+        let equal = |v: &VPoly| {
+            *v == want || dtilde_symbolic::equiv::equivalent(v, &want, &lim.fresh()).unwrap()
+        };
         assert!(equal(&p.expand(roots[0], &lim).unwrap()));
         let (q, roots) = p.distributed(&roots);
         assert!(equal(&q.expand(roots[0], &lim).unwrap()));
