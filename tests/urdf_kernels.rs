@@ -2,10 +2,13 @@
 //! independent numeric truth `tests/support/joint_truth.rs` (point clouds and jets, no dtilde
 //! crate) and against physics that needs no truth at all:
 //!
-//! - `arm7` on a planar base (10 coordinates) and `paper_robot` on a floating base (6 + 4);
+//! - `arm7` on a planar base (10 coordinates), `paper_robot` on a floating base (6 + 4), and
+//!   `lift` on a planar base (3 + 3: a prismatic joint between two revolute ones, whose slider's
+//!   position enters the lever arms of its own acceleration);
 //! - `tau_general` against the truth's τ, `tau_fixed` against the truth with the manipulator's
 //!   rates and accelerations zero, `tau_limited` against c0 + c1 of the truth's τ(λ) with every
-//!   small rate (the revolute joints' rates, a planar base's yaw rate, a floating base's Ω)
+//!   small rate (the revolute joints' rates, not a prismatic joint's; a planar base's yaw rate,
+//!   a floating base's Ω)
 //!   scaled by λ (read off λ = 0, 1, −1);
 //! - `mass_matrix` against the truth's `mass_matrix_numeric`, symmetric and positive definite,
 //!   `M q̈ + bias_general = tau_general`, and ½ uᵀ M u equal to the truth's kinetic energy;
@@ -23,8 +26,8 @@ mod joint_truth;
 mod stack;
 
 use joint_truth::{
-    fixture, kinetic_energy, mass_matrix_numeric, random_state, rates, skew, tau, Base, Robot,
-    State,
+    fixture, kinetic_energy, mass_matrix_numeric, random_state, rates, skew, tau, Base, JointKind,
+    Robot, State,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, SimdRealField, Vector3};
 use num_dual::Dual64;
@@ -73,6 +76,16 @@ impl<T: nalgebra::Scalar + Copy> GState<T> {
 
 mod arm7 {
     dtilde_macros::kernels!(urdf = "tests/fixtures/urdf/arm7.urdf", base = "planar");
+
+    /// The kernels' state of a generic state.
+    pub fn state<T: nalgebra::Scalar + Copy>(g: &crate::GState<T>) -> JointState<T> {
+        let arr = |v: &[T]| -> [T; DOF] { v.try_into().expect("one entry per coordinate") };
+        JointState::from_coordinates(&arr(&g.q), &arr(&g.qd), &arr(&g.qdd))
+    }
+}
+
+mod lift {
+    dtilde_macros::kernels!(urdf = "tests/fixtures/urdf/lift.urdf", base = "planar");
 
     /// The kernels' state of a generic state.
     pub fn state<T: nalgebra::Scalar + Copy>(g: &crate::GState<T>) -> JointState<T> {
@@ -161,6 +174,7 @@ macro_rules! kernels_of {
 
 kernels_of!(Arm7, arm7, "arm7", Base::Planar);
 kernels_of!(Paper, paper, "paper_robot", Base::Floating);
+kernels_of!(Lift, lift, "lift", Base::Planar);
 
 fn robot<K: Kernels>() -> Robot {
     Robot::from_urdf(&fixture(K::FIXTURE))
@@ -215,16 +229,18 @@ fn manipulator_still(base: Base, s: &State) -> State {
 }
 
 /// The state with every small rate of the mode `limited` scaled by `lambda`: the revolute
-/// joints' rates, and a planar base's yaw rate or a floating base's angular velocity `Ω` (not
-/// its velocity `v`, nor any acceleration).
-fn rates_scaled(base: Base, s: &State, lambda: f64) -> State {
+/// joints' rates (not a prismatic joint's), and a planar base's yaw rate or a floating base's
+/// angular velocity `Ω` (not its velocity `v`, nor any acceleration).
+fn rates_scaled(r: &Robot, base: Base, s: &State, lambda: f64) -> State {
     let mut s = s.clone();
-    let first = match base {
-        Base::Planar => 2,
-        _ => 0,
-    };
-    for x in &mut s.qd[first..] {
-        *x *= lambda;
+    let joints = base_coords(base);
+    if base == Base::Planar {
+        s.qd[2] *= lambda;
+    }
+    for j in r.links.iter().filter_map(|l| l.joint.as_ref()) {
+        if let (Some(c), JointKind::Revolute | JointKind::Continuous) = (j.coord, j.kind) {
+            s.qd[joints + c] *= lambda;
+        }
     }
     if let Some(f) = &mut s.floating {
         f.omega *= lambda;
@@ -317,7 +333,7 @@ fn tau_limited_is_the_truth_to_first_order<K: Kernels>() {
     let mut worst = 0.0_f64;
     let mut c1_max = 0.0_f64;
     for (i, s) in states.iter().enumerate() {
-        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(K::BASE, s, l), None);
+        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(&r, K::BASE, s, l), None);
         let (t0, tp, tm) = (at(0.0), at(1.0), at(-1.0));
         let want: Vec<f64> = (0..t0.len())
             .map(|k| {
@@ -330,7 +346,7 @@ fn tau_limited_is_the_truth_to_first_order<K: Kernels>() {
         worst = worst.max(check(&got, &want, TOL, &format!("tau_limited, state {i}")));
         let bias = K::bias_limited(&f64_state(s));
         let zero = joint_truth::without_accelerations(s);
-        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(K::BASE, &zero, l), None);
+        let at = |l: f64| tau(&r, K::BASE, &rates_scaled(&r, K::BASE, &zero, l), None);
         let (t0, tp, tm) = (at(0.0), at(1.0), at(-1.0));
         let want_bias: Vec<f64> = (0..t0.len())
             .map(|k| t0[k] + (tp[k] - tm[k]) / 2.0)
@@ -568,6 +584,7 @@ macro_rules! tests_of {
 
 tests_of!(arm7_planar, Arm7);
 tests_of!(paper_floating, Paper);
+tests_of!(lift_planar, Lift);
 
 // ---------------------------------------------------------------------------------------------
 // Batched
@@ -672,6 +689,7 @@ macro_rules! batched_of {
 
 batched_of!(arm7_planar_batched, arm7, Arm7);
 batched_of!(paper_floating_batched, paper, Paper);
+batched_of!(lift_planar_batched, lift, Lift);
 
 /// A spherical joint: a body turning freely about the joint's centre, with its orientation and
 /// angular velocity as inputs. Its kernels take `R_s`, `w_s` and `dL_w_s` (the angular

@@ -833,14 +833,40 @@ impl Joints {
     /// The form in joint coordinates: every joint letter replaced by what it is (q̇ a, ...). A
     /// joint letter the table does not hold (a derivative beyond the accelerations) is an error.
     pub fn substitute(&self, form: &VPoly, model: &Model) -> Result<VPoly, Error> {
-        let moving: BTreeSet<VectorId> = self.substitutions.keys().map(|l| l.vector()).collect();
+        self.substitute_in(form, model, true)
+    }
+
+    /// The form with the table's letters replaced and every other letter kept, those of the same
+    /// joints included: a table of one acceleration letter, whose coefficient may hold the
+    /// joint's other letters (a prismatic joint's s_J in the lever arm of its own s̈_J).
+    fn substitute_only(&self, form: &VPoly, model: &Model) -> Result<VPoly, Error> {
+        self.substitute_in(form, model, false)
+    }
+
+    /// [`Joints::substitute`] (`every_joint_letter`: a letter of a joint's vector that the table
+    /// lacks is an error) or [`Joints::substitute_only`].
+    fn substitute_in(
+        &self,
+        form: &VPoly,
+        model: &Model,
+        every_joint_letter: bool,
+    ) -> Result<VPoly, Error> {
+        let joint_vectors: BTreeSet<VectorId> =
+            self.substitutions.keys().map(|l| l.vector()).collect();
+        let moving = |atom: Letter| {
+            if every_joint_letter {
+                joint_vectors.contains(&atom.vector())
+            } else {
+                self.substitutions.contains_key(&atom)
+            }
+        };
         let limits = &model.limits;
         let letter = |l: Letter| -> Result<Option<VPoly>, Error> {
             let (tensor, atom) = match l.application() {
                 Some((t, v)) => (Some(t), v),
                 None => (None, l),
             };
-            if !moving.contains(&atom.vector()) {
+            if !moving(atom) {
                 return Ok(None);
             }
             let Some(p) = self.substitutions.get(&atom) else {
@@ -873,12 +899,12 @@ impl Joints {
             let touched = term
                 .word
                 .iter()
-                .any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
+                .any(|l| moving(l.application().map_or(*l, |(_, v)| v)))
                 || term.scalar.iter().any(|f| {
                     let mut ls = BTreeSet::new();
                     crate::poly::factor_letters(f, &mut ls);
                     ls.iter()
-                        .any(|l| moving.contains(&l.application().map_or(*l, |(_, v)| v).vector()))
+                        .any(|l| moving(l.application().map_or(*l, |(_, v)| v)))
                 });
             if !touched {
                 out.add_term(term, *q, limits)?;
@@ -986,7 +1012,7 @@ impl Joints {
                         .map(|(t, q)| (t.clone(), *q))
                         .collect(),
                 };
-                table.substitute(&only, model)
+                table.substitute_only(&only, model)
             }
         }
     }
@@ -1349,7 +1375,7 @@ impl Joints {
             ..self.clone()
         };
         table.substitutions.insert(*l, per_unit.clone());
-        table.substitute(&only, model)
+        table.substitute_only(&only, model)
     }
 }
 
