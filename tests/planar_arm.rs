@@ -381,3 +381,37 @@ fn the_slow_kernels_keep_the_part_below_degree_two() {
     assert!(c1_acc <= 1e-12 && c2_vel <= 1e-12, "{c1_acc:e} {c2_vel:e}");
     assert!(c2_acc > 1e-3 && c1_vel > 1e-3, "{c2_acc:e} {c1_vel:e}");
 }
+
+/// Inputs named like the kernels' temporaries (`t0`, `t1`, ...): the temporaries take other
+/// names, so each input is read as itself. Before, `let t0: T = …` shadowed the scalar input
+/// `t0`, and the kernel compiled and computed another value.
+mod named_like_temporaries {
+    dtilde_macros::kernels! {
+        frame A;
+        frame B in A turns W;
+        vector p fixed in B;
+        vector t2 fixed in B;
+        scalar t0, t1;
+        derive e = t1 * dd[A](p) + t0 * p + t1 * (W ^ t2);
+    }
+
+    #[test]
+    fn each_input_is_read_as_itself() {
+        use nalgebra::Vector3;
+        let (w, db_w) = (Vector3::new(0.3, -1.2, 0.7), Vector3::new(-0.4, 0.9, 1.1));
+        let (p, t2) = (Vector3::new(1.5, 0.2, -0.8), Vector3::new(-0.6, 1.3, 0.4));
+        let (t0, t1) = (2.5, -1.75);
+        let got: Vector3<f64> = EGeneralState {
+            w,
+            db_w,
+            p,
+            t2,
+            t0,
+            t1,
+        }
+        .eval();
+        // d²p/dt² seen from A for p fixed in B: d̃W × p + W × (W × p).
+        let want = t1 * (db_w.cross(&p) + w.cross(&w.cross(&p))) + t0 * p + t1 * w.cross(&t2);
+        assert!((got - want).norm() <= 1e-12 * want.norm(), "{got} {want}");
+    }
+}

@@ -17,12 +17,59 @@ fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
+/// The names of a program's temporaries, `t0`, `t1`, ... in the order they are written; with
+/// another prefix (`t_0`, `t__0`, ...) where a name the body sees, an input's, has that form, so
+/// that a temporary never shadows an input (`scalar t0, t1;` read as temporaries computed the
+/// wrong value).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Temporaries {
+    prefix: String,
+    index: FxHashMap<SId, usize>,
+}
+
+impl Temporaries {
+    /// Temporaries whose names are none of `taken`.
+    pub(crate) fn avoiding<'a>(taken: impl IntoIterator<Item = &'a str> + Clone) -> Temporaries {
+        let mut prefix = String::from("t");
+        let clashes = |prefix: &str| {
+            taken.clone().into_iter().any(|name| {
+                name.strip_prefix(prefix).is_some_and(|rest| {
+                    !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_digit())
+                })
+            })
+        };
+        while clashes(&prefix) {
+            prefix.push('_');
+        }
+        Temporaries {
+            prefix,
+            index: FxHashMap::default(),
+        }
+    }
+
+    fn contains(&self, id: SId) -> bool {
+        self.index.contains_key(&id)
+    }
+
+    /// Names `id` the next temporary, and returns that name.
+    fn push(&mut self, id: SId) -> Ident {
+        let n = self.index.len();
+        self.index.insert(id, n);
+        format_ident!("{}{}", self.prefix, n)
+    }
+
+    /// The name of a temporary already written.
+    fn name(&self, id: SId) -> Ident {
+        format_ident!("{}{}", self.prefix, self.index[&id])
+    }
+}
+
 /// The expression of one scalar operation; leaves are written in place, others by name.
 fn operand(
     p: &SDag,
     id: SId,
     args: &FxHashMap<InputKind, Ident>,
-    names: &FxHashMap<SId, usize>,
+    names: &Temporaries,
 ) -> TokenStream {
     match &p.ops[id.0 as usize] {
         SOp::Component(l, i) => {
@@ -50,7 +97,7 @@ pub(crate) fn operand_of(
     p: &SDag,
     id: SId,
     args: &FxHashMap<SOp, TokenStream>,
-    names: &FxHashMap<SId, usize>,
+    names: &Temporaries,
 ) -> TokenStream {
     let op = &p.ops[id.0 as usize];
     if let Some(read) = args.get(op) {
@@ -62,7 +109,7 @@ pub(crate) fn operand_of(
             quote!(::nalgebra::convert::<f64, T>(#v))
         }
         _ => {
-            let t = format_ident!("t{}", names[&id]);
+            let t = names.name(id);
             quote!(#t)
         }
     }
@@ -107,22 +154,23 @@ pub(crate) fn arithmetic(op: &SOp, o: impl Fn(&SId) -> TokenStream) -> Option<To
 
 /// One `let` per live operation that computes, in program order, with the products that one
 /// addition reads fused into it ([`fused`]; the helper first, if any is), operands written by
-/// `read`; and the temporaries' numbers, counting only the operations that are written.
+/// `read`; and the temporaries' names (`names`, none written yet), numbered over the operations
+/// that are written.
 pub(crate) fn statements(
     p: &SDag,
     roots: &[SId],
-    read: impl Fn(SId, &FxHashMap<SId, usize>) -> TokenStream,
-) -> (Vec<TokenStream>, FxHashMap<SId, usize>) {
+    mut names: Temporaries,
+    read: impl Fn(SId, &Temporaries) -> TokenStream,
+) -> (Vec<TokenStream>, Temporaries) {
     let live = p.live(roots);
     let fusion = fused::Fusion::plan(p, &live, roots);
-    let mut names: FxHashMap<SId, usize> = FxHashMap::default();
     let mut lets = Vec::new();
     if fusion.fused > 0 {
         lets.push(fused::helper());
     }
     let pairs = sine_cosine_pairs(p, &live);
     for (i, op) in p.ops.iter().enumerate() {
-        if !live[i] || fusion.absorbed[i] || names.contains_key(&SId(i as u32)) {
+        if !live[i] || fusion.absorbed[i] || names.contains(SId(i as u32)) {
             continue;
         }
         let o = |id: &SId| read(*id, &names);
@@ -131,19 +179,14 @@ pub(crate) fn statements(
             // otherwise evaluate the polynomial twice (an optimised one merges the calls).
             let a = o(&angle);
             let lanes = crate::batch::lanes_module();
-            let (s, c) = (names.len(), names.len() + 1);
-            names.insert(sin, s);
-            names.insert(cos, c);
-            let (s, c) = (format_ident!("t{}", s), format_ident!("t{}", c));
+            let (s, c) = (names.push(sin), names.push(cos));
             lets.push(quote!(let (#s, #c): (T, T) = #lanes::sin_cos(#a);));
             continue;
         }
         let Some(e) = fusion.expression(p, i, o).or_else(|| arithmetic(op, o)) else {
             continue;
         };
-        let n = names.len();
-        names.insert(SId(i as u32), n);
-        let t = format_ident!("t{}", n);
+        let t = names.push(SId(i as u32));
         lets.push(quote!(let #t: T = #e;));
     }
     (lets, names)
@@ -176,7 +219,10 @@ fn body(p: &SDag, outs: &[[SId; 3]], inputs: &[Input], tensor: bool) -> TokenStr
     let args: FxHashMap<InputKind, Ident> =
         inputs.iter().map(|i| (i.kind, ident(&i.rust))).collect();
     let roots: Vec<SId> = outs.concat();
-    let (lets, names) = statements(p, &roots, |id, names| operand(p, id, &args, names));
+    let taken = inputs.iter().map(|i| i.rust.as_str());
+    let (lets, names) = statements(p, &roots, Temporaries::avoiding(taken), |id, names| {
+        operand(p, id, &args, names)
+    });
     let vectors: Vec<TokenStream> = if tensor {
         outs.chunks(3)
             .map(|columns| {

@@ -8,7 +8,7 @@
 //! where they are numbers. The forms are then lowered as any kernel's are, their letters bound
 //! to those components, and each entry is its axis · its form.
 
-use crate::emit::{doc_attrs, operand_of, statements};
+use crate::emit::{doc_attrs, operand_of, statements, Temporaries};
 use crate::kernel::{rust_name, KernelError, Options};
 use crate::scalar::{Bound, OpCount, SDag, SId, SOp};
 use crate::vector::VDag;
@@ -366,7 +366,10 @@ impl<'m> JointKernel<'m> {
             };
             args.insert(op.clone(), read);
         }
-        let (lets, names) = statements(&p, &outs, |id, names| operand_of(&p, id, &args, names));
+        // The body sees one name besides its temporaries: `state`.
+        let (lets, names) = statements(&p, &outs, Temporaries::avoiding(["state"]), |id, names| {
+            operand_of(&p, id, &args, names)
+        });
         let values: Vec<TokenStream> = outs
             .iter()
             .map(|o| operand_of(&p, *o, &args, &names))

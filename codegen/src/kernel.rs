@@ -184,6 +184,12 @@ fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError>
             kind: InputKind::Scalar(s),
         });
     }
+    if let Some(i) = out.iter().find(|i| i.rust == "mul_add") {
+        return Err(KernelError(format!(
+            "the input `{}` takes the name of the kernel's fused multiply-add, `mul_add`: rename it",
+            i.name
+        )));
+    }
     let mut seen = std::collections::BTreeMap::new();
     for i in &out {
         if let Some(other) = seen.insert(i.rust.clone(), i.name.clone()) {
