@@ -569,6 +569,8 @@ fn jointed_models_are_rejected_where_they_are_wrong() {
         (jointed!("vector b moves in M;\nframe M in L prismatic k { axis b; }"), "the axis of joint `k` must be a vector fixed in frame M", 7, 33),
         (jointed!("vector z = [0, 0, 0] fixed in M;\nframe M in L revolute k { axis z; }"), "the axis of joint `k` is zero", 7, 32),
         (jointed!("vector z = [0, 0, -0] fixed in M;\nframe M in L prismatic k { axis z; }"), "the axis of joint `k` is zero", 7, 33),
+        (jointed!("vector b = [0, 2, 0] fixed in M;\nframe M in L revolute k { axis b; }"), "the axis of joint `k` is not a unit vector (its length is 2): write it divided by its length", 7, 32),
+        (jointed!("vector b = [0.577, 0.577, 0.577] fixed in M;\nframe M in L prismatic k { axis b; }"), "the axis of joint `k` is not a unit vector (its length is 0.99", 7, 33),
         // Constants.
         (jointed!("tensor I = [[1, 2, 0], [0, 1, 0], [0, 0, 1]] fixed in L;"), "the tensor `I` is not symmetric: entry (1, 2) differs from (2, 1)", 6, 17),
         (jointed!("tensor I = [[1, 0, 0], [0, 1, 0.5], [0, 0.25, 1]] fixed in L;"), "the tensor `I` is not symmetric: entry (2, 3) differs from (3, 2)", 6, 31),

@@ -30,9 +30,13 @@ use crate::model::{Error, Model};
 use crate::poly::{smallvec, SFactor, SPoly, Term, VPoly, Q};
 use crate::symbols::{FrameId, Letter, ScalarId, VectorId};
 use crate::syntax::{Constant, FrameDecl, Item, JointKind, ModelAst, Name, Number};
-use num_traits::{One, Zero};
+use num_traits::{One, ToPrimitive, Zero};
 use proc_macro2::Span;
 use std::collections::{BTreeMap, BTreeSet};
+
+/// How far a constant joint axis's length may be from 1: the rounding of an axis normalised and
+/// written with a dozen digits or more, not an axis of another length.
+const AXIS_TOLERANCE: f64 = 1e-9;
 
 /// The bases a jointed model can have.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -717,6 +721,26 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
                     return Err(error(
                         j.axis.as_ref().unwrap().span,
                         format!("the axis of joint `{}` is zero", j.name),
+                    ));
+                }
+                // The rotation about the axis and the slide along it are q a only for a unit a:
+                // a longer axis turned the frame by no rotation at all.
+                let length = value
+                    .iter()
+                    .map(|x| {
+                        let (n, d) = (x.numer().to_f64(), x.denom().to_f64());
+                        (n.unwrap_or(f64::NAN) / d.unwrap_or(f64::NAN)).powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                if !((length - 1.0).abs() <= AXIS_TOLERANCE) {
+                    return Err(error(
+                        j.axis.as_ref().unwrap().span,
+                        format!(
+                            "the axis of joint `{}` is not a unit vector (its length is {length}): \
+                             write it divided by its length",
+                            j.name
+                        ),
                     ));
                 }
             }
