@@ -254,3 +254,37 @@ fn explain_of_a_joint_space_quantity_names_its_equations() {
         }
     }
 }
+
+#[test]
+fn a_robot_without_coordinates_has_no_kernels_and_says_so() {
+    // A fixed base and only a fixed joint: no coordinates. The kernels' state struct would have
+    // no field and an unused `T` (which does not compile); `emit` says why there is no kernel.
+    let urdf = TempFile::new(
+        "rigid.urdf",
+        r#"<robot name="rigid">
+  <link name="base"/>
+  <link name="tool"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="weld" type="fixed"><parent link="base"/><child link="tool"/></joint>
+</robot>"#,
+    );
+    let import = dtilde(&["import", urdf.path(), "--base", "fixed"]);
+    assert_eq!(import.code, Some(0), "{import:?}");
+    let model = TempFile::new("rigid.dtl", &import.stdout);
+    for quantity in ["tau", "bias", "mass_matrix"] {
+        for counts in [&[][..], &["--counts"][..]] {
+            let mut args = vec!["--model", model.path(), "emit", quantity];
+            args.extend_from_slice(counts);
+            assert_bad_input(&dtilde(&args), &["no coordinates", "fixed base"]);
+        }
+    }
+    // The same robot on a planar base has the base's three.
+    let import = dtilde(&["import", urdf.path(), "--base", "planar"]);
+    let model = TempFile::new("rigid_planar.dtl", &import.stdout);
+    let emit = dtilde(&["--model", model.path(), "emit", "tau"]);
+    assert_eq!(emit.code, Some(0), "{emit:?}");
+    assert!(
+        emit.stdout.contains("pub const DOF: usize = 3usize;"),
+        "{}",
+        emit.stdout
+    );
+}

@@ -432,10 +432,24 @@ impl<'m> JointKernel<'m> {
 /// axis), else in joint coordinates.
 pub fn kernel_forms(model: &Model, mode: &str) -> Result<JointForms, KernelError> {
     let error = |e: dtilde_symbolic::Error| KernelError(e.to_string());
-    match model.joint_letter_forms(mode).map_err(error)? {
-        Some(forms) => Ok(forms),
-        None => model.joint_forms(mode).map_err(error),
+    let forms = match model.joint_letter_forms(mode).map_err(error)? {
+        Some(forms) => forms,
+        None => model.joint_forms(mode).map_err(error)?,
+    };
+    with_coordinates(forms)
+}
+
+/// The forms, or an error if the model has no coordinates: a state struct of no field, generic
+/// over an unused `T`, would not compile.
+fn with_coordinates(forms: JointForms) -> Result<JointForms, KernelError> {
+    if forms.tau.is_empty() {
+        return Err(KernelError(
+            "the model has no coordinates (a fixed base and no moving joint): there is no tau, \
+             bias or mass matrix to write a kernel of"
+                .to_owned(),
+        ));
     }
+    Ok(forms)
 }
 
 /// A state field's name: the input's, lowercased as Rust wants.
@@ -453,7 +467,10 @@ pub fn joint_kernels(model: &Model) -> Result<TokenStream, KernelError> {
 fn kernel_forms_by_mode(model: &Model) -> Result<Vec<JointForms>, KernelError> {
     model
         .joint_forms_by_mode()
-        .map_err(|e| KernelError(e.to_string()))
+        .map_err(|e| KernelError(e.to_string()))?
+        .into_iter()
+        .map(with_coordinates)
+        .collect()
 }
 
 /// The state struct and the one kernel of `quantity` under `mode` (`dtilde emit tau`), and its
