@@ -288,3 +288,60 @@ fn a_robot_without_coordinates_has_no_kernels_and_says_so() {
         emit.stdout
     );
 }
+
+#[test]
+fn one_state_file_serves_tau_bias_and_the_mass_matrix() {
+    // As the README's workflow runs it: one JSON state of every coordinate's q, q̇ and q̈. The
+    // mass matrix reads no rate and τ no base position; each leaves those unread, where they
+    // were rejected as unknown inputs. A name of no coordinate is still an error.
+    let import = dtilde(&["import", &fixture("arm7.urdf")]);
+    let model = TempFile::new("arm7_state.dtl", &import.stdout);
+    let mut state = serde_json::Map::new();
+    let coordinates = ["base_x", "base_y", "base_yaw"]
+        .map(String::from)
+        .into_iter()
+        .chain((1..=7).map(|i| format!("joint{i}")));
+    for (k, c) in coordinates.enumerate() {
+        for (prefix, scale) in [("q_", 0.3), ("qd_", -0.2), ("qdd_", 0.5)] {
+            state.insert(format!("{prefix}{c}"), (scale * (k as f64 + 1.0)).into());
+        }
+    }
+    let file = TempFile::new(
+        "arm7_state.json",
+        &serde_json::Value::from(state).to_string(),
+    );
+    let mut values = Vec::new();
+    for quantity in ["tau", "bias", "mass_matrix"] {
+        let run = dtilde(&[
+            "--model",
+            model.path(),
+            "eval",
+            quantity,
+            "--input",
+            file.path(),
+        ]);
+        assert_eq!(run.code, Some(0), "{quantity}: {run:?}");
+        values.push(serde_json::from_str::<serde_json::Value>(&run.stdout).unwrap());
+    }
+    // τ = M q̈ + h on that state.
+    let qdd: Vec<f64> = (0..10).map(|k| 0.5 * (k as f64 + 1.0)).collect();
+    let number = |v: &serde_json::Value| v.as_f64().unwrap();
+    for i in 0..10 {
+        let m_qdd: f64 = (0..10).map(|j| number(&values[2][i][j]) * qdd[j]).sum();
+        let (tau, bias) = (number(&values[0][i]), number(&values[1][i]));
+        assert!(
+            (tau - (m_qdd + bias)).abs() <= 1e-9 * (1.0 + tau.abs()),
+            "{i}: {tau} {m_qdd} {bias}"
+        );
+    }
+    let bogus = TempFile::new("arm7_bogus.json", r#"{"q_joint1": 0.1, "q_joint9": 0.2}"#);
+    let run = dtilde(&[
+        "--model",
+        model.path(),
+        "eval",
+        "mass_matrix",
+        "--input",
+        bogus.path(),
+    ]);
+    assert_bad_input(&run, &["unknown input `q_joint9`"]);
+}

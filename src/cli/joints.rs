@@ -130,6 +130,29 @@ pub fn show(model: &Model, quantity: &str, mode: &str, format: Format) -> Result
     Ok(out)
 }
 
+/// Every input name of the model's state: each scalar coordinate's q, q̇ and q̈, and what the
+/// general mode's τ reads besides (a floating base's rates, the rotations).
+fn state_names(
+    model: &Model,
+    joints: &dtilde_symbolic::joints::Joints,
+) -> Result<std::collections::BTreeSet<String>, CliError> {
+    let mut names: std::collections::BTreeSet<String> = joints
+        .entries
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.acceleration,
+                dtilde_symbolic::joints::Acceleration::Scalar(_)
+            )
+        })
+        .flat_map(|e| dtilde_symbolic::joints::coordinate_names(&e.label))
+        .collect();
+    for (name, _) in input_shapes(model, &forms(model, "general")?, "tau")? {
+        names.insert(name);
+    }
+    Ok(names)
+}
+
 /// `dtilde eval tau`: the quantity on a state given as one JSON object, by the interpreter.
 pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<JointValue, CliError> {
     let joints = model.joints().map_err(CliError::new)?;
@@ -139,11 +162,22 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
     let rotation_refs: Vec<&str> = rotations.iter().map(String::as_str).collect();
     let named = super::parse_inputs_with(text, &rotation_refs)?;
     let expected: Vec<&str> = shapes.iter().map(|(n, _)| n.as_str()).collect();
-    if let Some(name) = named.keys().find(|n| !expected.contains(&n.as_str())) {
-        return Err(CliError(format!(
-            "unknown input `{name}` (this quantity takes: {})",
-            expected.join(", ")
-        )));
+    // One state serves every quantity: a name of the model's state that this quantity does not
+    // read (a rate, for the mass matrix) is left unread; any other name is an error.
+    let unread: Vec<&String> = named
+        .keys()
+        .filter(|n| !expected.contains(&n.as_str()))
+        .collect();
+    if !unread.is_empty() {
+        let state = state_names(model, joints)?;
+        if let Some(name) = unread.into_iter().find(|n| !state.contains(*n)) {
+            let takes = if expected.is_empty() {
+                "this quantity takes no input".to_owned()
+            } else {
+                format!("this quantity takes: {}", expected.join(", "))
+            };
+            return Err(CliError(format!("unknown input `{name}` ({takes})")));
+        }
     }
     for (name, shape) in &shapes {
         let ok = match (named.get(name), shape) {
