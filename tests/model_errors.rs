@@ -255,6 +255,9 @@ fn bodies_and_sums_are_checked() {
     let body = "body P in B { mass m; at p; inertia I; }\n";
     assert_rejections(&[
         (with_bodies!("body P in B { inertia I; }"), "body `P` needs a mass", 9, 26),
+        // A tensor applied to a vector in which a tensor is applied, at the outer tensor's name.
+        (with_bodies!("derive e = I * (I * p);"), "`I` is applied to a vector in which a tensor is applied", 9, 12),
+        (with_bodies!("let v = W ^ (J * p);\nderive e = 2 * (I * v);"), "`I` is applied to a vector in which a tensor is applied", 10, 17),
         (with_bodies!("body P in B { mass m; mass k; }"), "`mass` given twice in body `P`", 9, 23),
         (with_bodies!("body P in B { mass m; colour red; }"), "expected `mass`, `at`, `inertia` or `spin` in body `P`, found `colour`", 9, 23),
         (with_bodies!("body P in B { mass m }"), "expected `;` after `mass ...` in body `P`", 9, 22),

@@ -267,6 +267,21 @@ impl Lowering {
         order: u32,
     ) -> Result<ExprId, ModelError> {
         self.check_order(n, u32::from(t.order()) + order)?;
+        // The canonical form holds a tensor applied to a letter, not to a vector with a tensor
+        // applied in it: said here, at the tensor's name, not when a derivation meets it.
+        if self
+            .arena
+            .any(arg, |node| matches!(node, crate::arena::Node::Apply { .. }))
+        {
+            return Err(ModelError::new(
+                n.span,
+                format!(
+                    "`{}` is applied to a vector in which a tensor is applied (`T (S a)`): the \
+                     canonical form holds a tensor applied to a vector letter only",
+                    n.text
+                ),
+            ));
+        }
         self.arena
             .apply(t, arg)
             .map_err(|k| ModelError::new(n.span, k.0))
