@@ -236,6 +236,34 @@ fn parse_errors_go_the_same_way() {
     ]);
 }
 
+/// A byte order mark, which some editors write at the start of a file, is not part of line 1:
+/// every position is where it is in the same text without it, a tokenizer's error included.
+#[test]
+fn a_byte_order_mark_moves_no_column() {
+    let texts = [
+        "frame A; frame 0 in A turns W; vector p fixed in 0; derive e = q;",
+        "frame A; let x = (a + b;",
+        "frame A;\nderive e = q;",
+    ];
+    for text in texts {
+        let marked = format!("\u{feff}{text}");
+        let (plain, bom) = (parse(text).unwrap_err(), parse(&marked).unwrap_err());
+        assert_eq!(
+            (bom.to_string(), bom.line_column()),
+            (plain.to_string(), plain.line_column()),
+            "{marked:?}"
+        );
+    }
+    assert_eq!(
+        parse("frame A; frame 0 in A turns W; vector p fixed in 0; derive e = q;")
+            .unwrap_err()
+            .line_column(),
+        (1, 64)
+    );
+    let model = parse("\u{feff}frame A;\nvector p moves in A;\nderive e = p;").unwrap();
+    assert_eq!(model.equations.len(), 1);
+}
+
 /// A prelude for the body cases: a turning frame, masses, a fixed and a moving tensor, a fixed,
 /// a moving and an inertial vector, so that the case's own line is line 9.
 macro_rules! with_bodies {

@@ -44,7 +44,11 @@ const AMBIGUOUS_CROSS: &str =
 const DIVISOR: &str = "`/` needs a nonzero integer literal on its right";
 
 /// Parses a model from its source text (a model file). Spans carry line/column.
+///
+/// A byte order mark at the start, which some editors write, is no part of the text: the
+/// tokenizer would count it as the first column of line 1.
 pub fn parse_model(src: &str) -> Result<ModelAst, ModelError> {
+    let src = src.strip_prefix('\u{feff}').unwrap_or(src);
     let tokens = src
         .parse::<TokenStream>()
         .map_err(|error| lex_error(src, &error))?;
