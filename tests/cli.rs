@@ -1091,3 +1091,33 @@ fn a_closed_standard_output_is_no_error() {
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
     assert_eq!(stderr, "");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Texts and messages.
+
+/// A spherical joint between two links: in mode `fixed` nothing moves, and its quantities take
+/// no inputs.
+const SPHERICAL: &str = "frame A;\nframe 0 in A fixed;\n\
+    frame c in 0 spherical s { origin o_s; rpy [0.2, 0, 0]; }\n\
+    vector o_s = [0.1, 0, 0] fixed in 0;\nscalar m_b = 1;\nvector c_b = [0, 0, 0] fixed in 0;\n\
+    tensor I_b = [[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]] fixed in 0;\nscalar m_c = 2;\n\
+    vector c_c = [0.1, 0.2, 0] fixed in c;\n\
+    tensor I_c = [[0.1, 0.01, 0], [0.01, 0.12, 0], [0, 0, 0.13]] fixed in c;\n\
+    body b in 0 { mass m_b; at c_b; inertia I_b; }\n\
+    body c in c { mass m_c; at o_s + c_c; inertia I_c; }\nmode fixed { zero w_s; }\n";
+
+/// An input given to a quantity that takes none is named, and so is the empty list, where the
+/// message listed nothing after "takes:".
+#[test]
+fn an_input_of_a_quantity_that_takes_none_is_named_so() {
+    let run = Subject::from_text(SPHERICAL).run(
+        &["eval", "tau", "--mode", "fixed"],
+        r#"{"R_s": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}"#,
+    );
+    if let Some(problem) = rejection_problem(
+        &run,
+        &["unknown input `R_s`", "this quantity takes no inputs"],
+    ) {
+        panic!("{problem}");
+    }
+}

@@ -148,6 +148,8 @@ fn names_are_checked() {
         ("frame A;\nframe B in A turns w;\nscalar dBdB_p;\nvector p moves in B;", "the scalar `dBdB_p` has the name of the second local derivative of `p`", 3, 8),
         ("frame A;\nframe B in A turns w;\nlet dB_w = 2 * w;", "the composite `dB_w` has the name of the local derivative of `w`", 3, 5),
         ("frame A;\nframe B in A turns w;\ntensor I moves in B;\nvector dB_I fixed in B;", "the vector `dB_I` has the name of the local derivative of `I`", 4, 8),
+        // One angular velocity for two frames: an article that agrees with the word after it.
+        ("frame A;\nframe B in A turns W;\nframe C in B turns W;", "duplicate name: an angular velocity called `W`", 3, 20),
     ]);
 }
 
@@ -199,6 +201,9 @@ fn derivative_orders_are_checked() {
         (with_p_and_k!("derive e = d[A; 7](2 * dd[A](p));"), ABOVE, 4, 24),
         (with_p_and_k!("let v = d[A; 8](d[A](p));"), ABOVE, 4, 17),
         (with_p_and_k!("derive e = d[A; 4294967295](p);"), "derivative of order 4294967295", 4, 12),
+        // Below 1, or beyond what the parser reads, the error gives the range lowering accepts.
+        (with_p_and_k!("derive e = d[A; 0](p);"), "the order of a derivative must be from 1 to 8 (the order limit), found `0`", 4, 17),
+        (with_p_and_k!("derive e = d[A; 4294967296](p);"), "must be from 1 to 8 (the order limit), found `4294967296`", 4, 17),
         (with_p_and_k!("derive e = p / 0;"), "`/` needs a nonzero integer literal", 4, 16),
     ]);
 }

@@ -140,10 +140,12 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
     let named = super::parse_inputs_with(text, &rotation_refs)?;
     let expected: Vec<&str> = shapes.iter().map(|(n, _)| n.as_str()).collect();
     if let Some(name) = named.keys().find(|n| !expected.contains(&n.as_str())) {
-        return Err(CliError(format!(
-            "unknown input `{name}` (this quantity takes: {})",
-            expected.join(", ")
-        )));
+        let takes = if expected.is_empty() {
+            format!("this quantity takes no inputs in mode `{mode}`")
+        } else {
+            format!("this quantity takes: {}", expected.join(", "))
+        };
+        return Err(CliError(format!("unknown input `{name}` ({takes})")));
     }
     for (name, shape) in &shapes {
         let ok = match (named.get(name), shape) {

@@ -454,13 +454,23 @@ struct Lowering {
     tensor_let_depth: usize,
 }
 
+/// The indefinite article of `word`: "an angular velocity", "a vector".
+fn article(word: &str) -> &'static str {
+    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
+}
+
 impl Lowering {
     fn declare(&mut self, name: &Name, what: &'static str) -> Result<(), ModelError> {
         if self.names.contains_key(&name.text) {
             return Err(ModelError::new(
                 name.span,
                 format!(
-                    "duplicate name: a {what} called `{}`, but that name is already declared",
+                    "duplicate name: {} {what} called `{}`, but that name is already declared",
+                    article(what),
                     name.text
                 ),
             ));

@@ -625,7 +625,12 @@ fn small(input: ParseStream, end: End) -> syn::Result<Rule> {
     let message = format!("expected `,` or `degree` after `small {}`", list(&names));
     keyword(input, end, "degree", &message)?;
     let (value, degree_span) = int_literal(input, end, "expected an integer after `degree`")?;
-    let degree = positive(value, degree_span, "the degree")?;
+    let degree = positive(
+        value,
+        degree_span,
+        "the degree",
+        &format!("from 1 to {}", u32::MAX),
+    )?;
     let message = format!(
         "expected `;` after `small {} degree {degree}`",
         list(&names)
@@ -706,17 +711,13 @@ fn int_literal(input: ParseStream, end: End, message: &str) -> syn::Result<(i64,
     }
 }
 
-/// `value` as a count of at least 1 (a degree or an order), `what` naming it for the error.
-fn positive(value: i64, span: Span, what: &str) -> syn::Result<u32> {
+/// `value` as a count of at least 1 (a degree or an order), `what` naming it for the error,
+/// which gives `range`, the counts accepted.
+fn positive(value: i64, span: Span, what: &str, range: &str) -> syn::Result<u32> {
     u32::try_from(value)
         .ok()
         .filter(|&count| count >= 1)
-        .ok_or_else(|| {
-            Error::new(
-                span,
-                format!("{what} must be from 1 to {}, found `{value}`", u32::MAX),
-            )
-        })
+        .ok_or_else(|| Error::new(span, format!("{what} must be {range}, found `{value}`")))
 }
 
 /// Whether the next token is the identifier `keyword`.
@@ -1029,7 +1030,15 @@ fn derivative(
     } else if content.parse::<Option<Token![;]>>()?.is_some() {
         let (value, span) = int_literal(&content, inner, "expected the order of the derivative")?;
         finish(&content, inner, "expected `]` after the order of `d[...]`")?;
-        positive(value, span, "the order of a derivative")?
+        // Lowering rejects an order above the limit; a count the parser cannot hold is above it
+        // too, so both errors give the limit.
+        let limit = crate::poly::Limits::default().order_limit;
+        positive(
+            value,
+            span,
+            "the order of a derivative",
+            &format!("from 1 to {limit} (the order limit)"),
+        )?
     } else {
         finish(
             &content,
@@ -1388,7 +1397,7 @@ derive eq31 = d[A](v0) + d[A; 2](p_CO1 + p_O1j) + 2 * Omega ^ (w1 ^ p_O1M) - m_M
             ("let x = dot(a, b, c);", "expected `)` after the second argument of `dot`, found `,`", 1, 17),
             ("let x = d[](a);", "expected a frame name (an identifier or an integer), found `]`", 1, 11),
             ("let x = d[A B](a);", "expected `;` or `]` after the frame of `d[...]`, found `B`", 1, 13),
-            ("let x = d[A; 0](a);", "the order of a derivative must be from 1 to 4294967295, found `0`", 1, 14),
+            ("let x = d[A; 0](a);", "the order of a derivative must be from 1 to 8 (the order limit), found `0`", 1, 14),
             ("let x = d[A; 2 3](a);", "expected `]` after the order of `d[...]`, found `3`", 1, 16),
             ("let x = d[A;](a);", "expected the order of the derivative, found `]`", 1, 13),
             ("let x = dd[A; 2](a);", "expected `]` after the frame of `dd[...]`, found `;`", 1, 13),
