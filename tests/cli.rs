@@ -1121,3 +1121,14 @@ fn an_input_of_a_quantity_that_takes_none_is_named_so() {
         panic!("{problem}");
     }
 }
+
+/// A mode named by a Rust keyword makes kernels whose names are not the keyword: `e_type`,
+/// `ETypeState`.
+#[test]
+fn emit_in_a_mode_named_by_a_keyword() {
+    let model = "frame A;\nframe B in A turns W;\nvector p fixed in B;\nmode type { zero W; }\n\
+                 derive e = dd[A](p);\n";
+    let out = Subject::from_text(model).ok(&["emit", "e", "--mode", "type"], "");
+    assert!(out.contains("pub fn e_type"), "{out}");
+    assert!(out.contains("pub struct ETypeState"), "{out}");
+}

@@ -150,6 +150,20 @@ pub fn rust_name(name: &str) -> Result<String, KernelError> {
     }
 }
 
+/// The kernel's name, `EQUATION_MODE` lowercased (`eq7_limited`), checked to be a Rust
+/// identifier as a whole: either part alone may be a keyword (mode `type` makes `e_type`, whose
+/// state struct is `ETypeState`), which does not make the kernel's name one.
+fn kernel_name(equation: &str, mode: &str) -> Result<String, KernelError> {
+    let name = format!("{}_{}", equation.to_lowercase(), mode.to_lowercase());
+    match syn::parse_str::<syn::Ident>(&name) {
+        Ok(_) => Ok(name),
+        Err(_) => Err(KernelError(format!(
+            "the kernel of `{equation}` in mode `{mode}` would be `{name}`, which is not a Rust \
+             identifier: rename the equation or the mode"
+        ))),
+    }
+}
+
 fn inputs_of(model: &Model, forms: &[&VPoly]) -> Result<Vec<Input>, KernelError> {
     let mut letters = std::collections::BTreeSet::new();
     let mut tensors = std::collections::BTreeSet::new();
@@ -244,7 +258,7 @@ impl<'m> Kernel<'m> {
         d: dtilde_symbolic::Derivation,
     ) -> Result<Self, KernelError> {
         let (equation, mode) = (d.equation.as_str(), d.mode.as_str());
-        let name = format!("{}_{}", rust_name(equation)?, rust_name(mode)?);
+        let name = kernel_name(equation, mode)?;
         let tensor = model
             .equation(equation)
             .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);

@@ -169,6 +169,23 @@ mod tests {
         assert_eq!(first_clash(&text, true), None);
     }
 
+    /// A keyword is no identifier, but a kernel's names are never the mode's or the equation's
+    /// alone: mode `type` makes the kernel `e_type` and its state struct `ETypeState`.
+    #[test]
+    fn a_keyword_for_a_mode_or_an_equation_makes_valid_names() {
+        let text = format!(
+            "{HEADER}mode type {{ zero W; }}\nmode r#fn {{ zero W; }}\nderive e = dd[A](p);\n\
+             derive r#struct = dd[A](p);"
+        );
+        assert_eq!(first_clash(&text, true), None);
+        let model = Model::parse(&text).unwrap();
+        let k = Kernel::new(&model, "e", "type").unwrap();
+        assert_eq!(k.name, "e_type");
+        assert_eq!(crate::state::state_name(&k.name).to_string(), "ETypeState");
+        let k = Kernel::new(&model, "struct", "fn").unwrap();
+        assert_eq!(k.name, "struct_fn");
+    }
+
     #[test]
     fn kernels_of_one_name_clash() {
         let text = format!(
