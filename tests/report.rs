@@ -83,6 +83,44 @@ fn the_page_is_well_formed_xhtml_with_mathml() {
     assert!(maths > 0);
 }
 
+/// Every `id` of `html`, in order.
+fn ids(html: &str) -> Vec<&str> {
+    html.split(" id=\"")
+        .skip(1)
+        .map(|rest| &rest[..rest.find('"').unwrap()])
+        .collect()
+}
+
+/// An equation may have any name, `plots` or `plot` in mode `inertia` too: the page's own
+/// sections never share an id with an equation's (`plots` was the id of both), and every link
+/// leads to the one element of its id.
+#[test]
+fn no_equation_shares_an_id_with_the_page_s_own_sections() {
+    let model = Model::parse(
+        "frame A;\nframe B in A turns W;\nvector p fixed in B;\nmode inertia { zero W; }\n\
+         derive plots = dd[A](p);\nderive plot = dd[A](p);\n",
+    )
+    .unwrap();
+    let html = report_page(&model).unwrap();
+    let ids = ids(&html);
+    let mut seen = std::collections::BTreeSet::new();
+    for id in &ids {
+        assert!(seen.insert(*id), "id {id:?} is given twice");
+    }
+    let links: Vec<&str> = html
+        .split("href=\"#")
+        .skip(1)
+        .map(|rest| &rest[..rest.find('"').unwrap()])
+        .collect();
+    assert!(links.len() > 2, "{links:?}");
+    for link in links {
+        assert!(seen.contains(link), "#{link} leads nowhere");
+    }
+    for (_, _, id) in sections(&model) {
+        assert!(seen.contains(id.as_str()), "no section {id}");
+    }
+}
+
 #[test]
 fn report_writes_index_html() {
     let dir = std::env::temp_dir().join(format!("dtilde-report-{}", std::process::id()));
@@ -197,8 +235,8 @@ fn the_page_has_two_small_plots() {
     let html = report_page(&Model::paper_printed()).unwrap();
     let svgs = svgs(&html);
     assert_eq!(svgs.len(), 2, "the inertia tensor and the neglected part");
-    assert!(html.contains("<figure id=\"plot-inertia\">"));
-    assert!(html.contains("<figure id=\"plot-neglected\">"));
+    assert!(html.contains("<figure id=\"report.plot-inertia\">"));
+    assert!(html.contains("<figure id=\"report.plot-neglected\">"));
     for (svg, curves) in svgs.iter().zip([6, 3]) {
         assert!(svg.len() < 40_000, "an SVG of {} bytes", svg.len());
         let points: Vec<usize> = svg
@@ -392,7 +430,7 @@ fn chromium_renders_every_equations_mathml_and_the_plots() {
         return;
     };
     // The plots: their SVG elements are in the browser's DOM, as many as the page has.
-    let (ours, theirs) = (section(&html, "plots"), section(&dom, "plots"));
+    let (ours, theirs) = (section(&html, "report.plots"), section(&dom, "report.plots"));
     for element in ["<svg ", "<polyline ", "<text ", "<figcaption>"] {
         assert!(ours.contains(element), "the plots have no {element}");
         assert_eq!(

@@ -10,6 +10,7 @@
 //! A model without the paper's quantities, or whose inputs the example states do not fit, gets a
 //! sentence saying that the plots are left out.
 
+use super::report::{PLOTS, PLOT_INERTIA, PLOT_NEGLECTED};
 use super::CliError;
 use dtilde_symbolic::symbols::{FrameId, Letter, TensorLetter};
 use dtilde_symbolic::{Assignment, Model, VPoly, Value};
@@ -512,7 +513,7 @@ pub fn section(model: &Model) -> Result<String, CliError> {
     let applies = model.equation(INERTIA).is_ok()
         && NEGLECT_EQUATIONS.iter().all(|e| model.equation(e).is_ok())
         && model.modes.iter().any(|m| m.name == NEGLECT_MODE);
-    let mut out = String::from("<section id=\"plots\">\n<h2>plots</h2>\n");
+    let mut out = format!("<section id=\"{PLOTS}\">\n<h2>plots</h2>\n");
     if !applies {
         out.push_str(
             "<p>No plots: they are drawn for the paper's model, its quantities inertia_O, eq16, \
@@ -540,7 +541,7 @@ fn figures(model: &Model) -> Result<String, CliError> {
         .map(|e| Ok((e.to_string(), neglect_ratios(model, e, &lambdas)?)))
         .collect::<Result<_, CliError>>()?;
     let mut out = String::new();
-    out.push_str("<figure id=\"plot-inertia\">\n");
+    out.push_str(&format!("<figure id=\"{PLOT_INERTIA}\">\n"));
     out.push_str(&inertia_svg(&sweep)?);
     let ranges: Vec<String> = COMPONENTS
         .iter()
@@ -565,7 +566,7 @@ fn figures(model: &Model) -> Result<String, CliError> {
             .join(", "),
         ranges.join("; ")
     ));
-    out.push_str("</figure>\n<figure id=\"plot-neglected\">\n");
+    out.push_str(&format!("</figure>\n<figure id=\"{PLOT_NEGLECTED}\">\n"));
     out.push_str(&neglect_svg(&curves)?);
     let values: Vec<String> = curves
         .iter()

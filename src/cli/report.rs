@@ -17,6 +17,19 @@ use std::path::Path;
 
 const MATHML: &str = "http://www.w3.org/1998/Math/MathML";
 
+// The ids of the page's own sections and figures. An equation's section is `EQ` and each of its
+// modes' `EQ-MODE`, of identifiers, which have no `.`: so no equation can take one of these (an
+// equation named `plots` had the plots' id, and `plot` in a mode `inertia` would have had the
+// first figure's).
+/// The section of plots.
+pub(super) const PLOTS: &str = "report.plots";
+/// The figure of the inertia tensor as the arm turns.
+pub(super) const PLOT_INERTIA: &str = "report.plot-inertia";
+/// The figure of what `limited` neglects.
+pub(super) const PLOT_NEGLECTED: &str = "report.plot-neglected";
+/// A jointed model's section of joint-space quantities.
+const JOINT_SPACE: &str = "report.joint-space";
+
 const STYLE: &str = "
 body { font-family: 'DejaVu Sans', sans-serif; margin: 2em auto; max-width: 74em; \
 padding: 0 1.5em; color: #1d1d1f; line-height: 1.45; }
@@ -138,7 +151,7 @@ pub fn page(model: &Model) -> Result<String, CliError> {
     if model.joints.is_some() {
         let _ = writeln!(
             nav,
-            "<li><a href=\"#joint-space\">tau, mass_matrix, bias</a></li>"
+            "<li><a href=\"#{JOINT_SPACE}\">tau, mass_matrix, bias</a></li>"
         );
         body.push_str(&joint_space(model, &r)?);
     }
@@ -155,7 +168,7 @@ pub fn page(model: &Model) -> Result<String, CliError> {
     let plots = super::plots::section(model)?;
     let _ = writeln!(
         out,
-        "<nav>\n<ul>\n<li><a href=\"#plots\">plots</a></li>\n{nav}</ul>\n</nav>\n{plots}{body}</body>\n</html>"
+        "<nav>\n<ul>\n<li><a href=\"#{PLOTS}\">plots</a></li>\n{nav}</ul>\n</nav>\n{plots}{body}</body>\n</html>"
     );
     Ok(out)
 }
@@ -164,8 +177,8 @@ pub fn page(model: &Model) -> Result<String, CliError> {
 /// the equation it projects, with its terms under every mode, and the mass matrix's.
 fn joint_space(model: &Model, r: &Renderer<'_>) -> Result<String, CliError> {
     let joints = model.joints().map_err(CliError::new)?;
-    let mut out = String::from(
-        "<section id=\"joint-space\">\n<h2>tau, mass_matrix, bias: the joint space</h2>\n\
+    let mut out = format!(
+        "<section id=\"{JOINT_SPACE}\">\n<h2>tau, mass_matrix, bias: the joint space</h2>\n\
          <p>Each generalised force is an axis · a derived vector above (its equation); the mass \
          matrix is read off the coefficients of the accelerations, the bias is tau with every \
          acceleration zero.</p>\n<table>\n<tr><th>entry</th><th>projection</th>",
