@@ -305,8 +305,12 @@ pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result
         .equation(equation)
         .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);
     if let Some(probe) = model.symbols.probe.filter(|_| tensor) {
+        let columns = match format {
+            Format::Ascii => "X e1, X e2, X e3",
+            _ => "X e₁, X e₂, X e₃",
+        };
         out.push_str(&format!(
-            "a tensor X, shown as X {0} for any vector {0}: its columns are X e₁, X e₂, X e₃\n",
+            "a tensor X, shown as X {0} for any vector {0}: its columns are {columns}\n",
             r.letter(model.symbols.letter(probe, 0))
         ));
     }

@@ -1132,3 +1132,25 @@ fn emit_in_a_mode_named_by_a_keyword() {
     assert!(out.contains("pub fn e_type"), "{out}");
     assert!(out.contains("pub struct ETypeState"), "{out}");
 }
+
+/// A tensor-valued quantity: the derivative of a tensor fixed in a turning frame.
+const TENSOR_MODEL: &str = "frame A;\nframe 0 in A turns W;\nframe 1 in 0 turns u;\n\
+    vector p moves in 1;\ntensor I fixed in 1;\nderive e = d[A](I);\n";
+
+/// `show --format ascii` prints ASCII only: the line that says what a tensor's form means
+/// (its columns X e1, X e2, X e3), and a jointed model's projections on the joints' axes.
+#[test]
+fn show_in_ascii_is_ascii() {
+    let tensor = Subject::from_text(TENSOR_MODEL);
+    let out = tensor.ok(&["show", "e", "--format", "ascii"], "");
+    assert!(out.contains("its columns are X e1, X e2, X e3"), "{out}");
+    assert!(out.is_ascii(), "{out}");
+    let unicode = tensor.ok(&["show", "e"], "");
+    assert!(unicode.contains("its columns are X e₁, X e₂, X e₃"), "{unicode}");
+    let jointed = Subject::from_text(SPHERICAL);
+    for quantity in ["tau", "bias", "mass_matrix"] {
+        let out = jointed.ok(&["show", quantity, "--format", "ascii"], "");
+        assert!(out.is_ascii(), "{quantity}: {out}");
+        assert!(out.contains("e_x . ("), "{quantity}: {out}");
+    }
+}

@@ -80,14 +80,17 @@ pub fn show(model: &Model, quantity: &str, mode: &str, format: Format) -> Result
     let r = Renderer::new(model, format);
     let title = match quantity {
         "tau" => "the generalised forces: the base's first, then one per moving joint",
+        "bias" if format == Format::Ascii => {
+            "the bias forces h(q, qd): tau with every acceleration zero"
+        }
         "bias" => "the bias forces h(q, q̇): tau with every acceleration zero",
         _ => "the mass matrix M(q): the coefficients of the accelerations in tau (the upper triangle; the lower is its mirror)",
     };
     let mut out = format!("{quantity} [{mode}] {title}\n");
-    let dot = if format == Format::Latex {
-        " \\cdot "
-    } else {
-        " · "
+    let dot = match format {
+        Format::Latex => " \\cdot ",
+        Format::Ascii => " . ",
+        _ => " · ",
     };
     let entry = |out: &mut String, label: String, axis, form: &VPoly| {
         out.push_str(&format!(
