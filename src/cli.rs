@@ -22,7 +22,8 @@ pub use report::{page as report_page, report};
 #[derive(Debug, Parser)]
 #[command(name = "dtilde", version)]
 pub struct Cli {
-    /// A model file to use instead of the paper's model.
+    /// A model file to use instead of the paper's model (not with `diff`, which takes its two
+    /// models as arguments, nor `import`, which writes one).
     #[arg(long, global = true, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// The limits a derivation stops at.
@@ -182,11 +183,49 @@ pub fn load_model(path: Option<&std::path::Path>) -> Result<Model, CliError> {
     }
 }
 
+/// The error of `--model` given to a command that takes no model file.
+fn not_applicable(command: &str, why: &str) -> CliError {
+    CliError(format!("`--model` does not apply to `{command}`: {why}"))
+}
+
 /// Runs one command and returns what it prints.
 pub fn run(cli: &Cli) -> Result<String, CliError> {
+    // The commands that read their models themselves, or none.
+    match &cli.command {
+        Command::Report { out } => return report(cli.model.as_deref(), out, cli.limits),
+        Command::Audit { format, printed } => {
+            return audit::run(
+                cli.model.as_deref(),
+                printed.as_deref(),
+                *format,
+                cli.limits,
+            )
+        }
+        // Read and checked, the file would only fail a command that never uses it.
+        Command::Diff { .. } if cli.model.is_some() => {
+            return Err(not_applicable(
+                "diff",
+                "it takes its two models as arguments",
+            ))
+        }
+        Command::Import { .. } if cli.model.is_some() => {
+            return Err(not_applicable("import", "it reads a URDF file and writes a model"))
+        }
+        Command::Diff {
+            old,
+            new,
+            equation,
+            mode,
+        } => return diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
+        Command::Import { urdf, base } => return import(urdf, base),
+        _ => {}
+    }
     let model = cli.limits.apply(load_model(cli.model.as_deref())?);
     match &cli.command {
-        Command::Report { out } => report(cli.model.as_deref(), out, cli.limits),
+        Command::Report { .. }
+        | Command::Audit { .. }
+        | Command::Diff { .. }
+        | Command::Import { .. } => unreachable!("each has returned above"),
         Command::Explain {
             equation,
             mode,
@@ -247,19 +286,6 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             naive,
             counts,
         } => emit(&model, equation, mode, *naive, *counts),
-        Command::Audit { format, printed } => audit::run(
-            cli.model.as_deref(),
-            printed.as_deref(),
-            *format,
-            cli.limits,
-        ),
-        Command::Diff {
-            old,
-            new,
-            equation,
-            mode,
-        } => diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
-        Command::Import { urdf, base } => import(urdf, base),
     }
 }
 

@@ -1154,3 +1154,29 @@ fn show_in_ascii_is_ascii() {
         assert!(out.contains("e_x . ("), "{quantity}: {out}");
     }
 }
+
+/// `diff` and `import` take their models as arguments: `--model` is an error that says so,
+/// whatever the file holds, where it was read and its errors reported as theirs.
+#[test]
+fn model_is_rejected_by_the_commands_it_does_not_apply_to() {
+    // An empty file, no model at all: what it holds is not what the commands are about.
+    let empty = Subject {
+        model: Model::paper(),
+        file: Some(TempFile::new("empty.dtl", "")),
+    };
+    let cases = [
+        BadInput::new(
+            "diff with --model",
+            &["diff", "symbolic/models/paper.dtl", "symbolic/models/paper.dtl"],
+            "",
+            &["`--model` does not apply to `diff`", "its two models as arguments"],
+        ),
+        BadInput::new(
+            "import with --model",
+            &["import", "tests/fixtures/urdf/arm7.urdf"],
+            "",
+            &["`--model` does not apply to `import`"],
+        ),
+    ];
+    assert_rejected(&empty, &cases);
+}
