@@ -45,7 +45,7 @@ pub enum Command {
     },
     /// The derivation of an equation as numbered steps: each rule and the expression after it.
     Explain {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -58,7 +58,7 @@ pub enum Command {
     List,
     /// An equation fully expanded and simplified under a mode.
     Show {
-        /// The equation (`eq7`, `eq21`, `eq31`).
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -69,7 +69,7 @@ pub enum Command {
     },
     /// The input names the equation's kernel takes under a mode, as a JSON array.
     Inputs {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -77,7 +77,7 @@ pub enum Command {
     },
     /// Evaluates an equation on inputs given as one JSON object.
     Eval {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -85,13 +85,14 @@ pub enum Command {
         /// The JSON file of inputs (standard input without it).
         #[arg(long, value_name = "FILE")]
         input: Option<PathBuf>,
-        /// Evaluate the symbolic form instead of the compiled kernel.
+        /// Evaluate the symbolic form instead of the compiled kernel (compiled kernels exist
+        /// for the paper's model only: a model file needs this).
         #[arg(long)]
         interpret: bool,
     },
     /// The Rust source of an equation's kernel under a mode.
     Emit {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -103,7 +104,8 @@ pub enum Command {
         #[arg(long)]
         counts: bool,
     },
-    /// The paper's printed forms against the derived ones: the verdicts, the differing terms.
+    /// The printed forms (the paper's, or a model file's own) against the derived ones: the
+    /// verdicts, the differing terms.
     Audit {
         /// text, or json: an array of objects (equation, printed, derived, verdict, missing, extra).
         #[arg(long, value_enum, default_value = "text")]

@@ -1180,3 +1180,14 @@ fn model_is_rejected_by_the_commands_it_does_not_apply_to() {
     ];
     assert_rejected(&empty, &cases);
 }
+
+/// The help names no fixed list of equations: every command takes any equation `dtilde list`
+/// names, the paper's or a model file's.
+#[test]
+fn the_help_of_a_command_that_takes_an_equation_names_none_in_particular() {
+    for command in ["show", "explain", "inputs", "eval", "emit"] {
+        let help = Subject::paper().ok(&[command, "--help"], "");
+        assert!(!help.contains("`eq7`, `eq21`, `eq31`"), "{command}: {help}");
+        assert!(help.contains("`dtilde list`"), "{command}: {help}");
+    }
+}
