@@ -364,6 +364,56 @@ fn diff_sees_physics_not_declaration_order() {
     assert!(text.contains(expected), "{text}");
 }
 
+/// An equation that is a vector in one model and a tensor in the other is said to change kind,
+/// one line for each mode, where its terms were listed, the tensor's with the probe u that
+/// shows it (`+ −tr(I) W × u_probe`).
+#[test]
+fn diff_of_an_equation_that_changes_kind() {
+    let header = "frame A;\nframe 0 in A turns W;\nframe 1 in 0 turns u;\nvector p moves in 1;\n";
+    let old = scratch(
+        "kind_vector.dtl",
+        &format!("{header}mode z {{ zero u; }}\nderive e = d[A; 2](p);\n"),
+    );
+    let new = scratch(
+        "kind_tensor.dtl",
+        &format!("{header}tensor I fixed in 1;\nmode y {{ zero W; }}\nderive e = d[A](I);\n"),
+    );
+    let text = cli(&["diff", old.to_str().unwrap(), new.to_str().unwrap()]).unwrap();
+    let body = text.split_once('\n').unwrap().1.split_once('\n').unwrap().1;
+    assert_eq!(
+        body,
+        "e [general]: changes kind, a vector in the old model (8 terms), a tensor in the new \
+         (6 terms)\n\
+         e [z]: changes kind, a vector in the old model (4 terms), a tensor in the new (no mode \
+         `z`)\n\
+         e [y]: changes kind, a vector in the old model (no mode `y`), a tensor in the new \
+         (3 terms)\n\
+         3 of 3 forms changed\n"
+    );
+}
+
+/// A term with a negative coefficient that appears or vanishes is written in parentheses after
+/// its marker, `+ (−2 q)`, not `+ −2 q`, which reads as two signs.
+#[test]
+fn diff_of_a_term_with_a_negative_coefficient() {
+    let header = "frame A;\nvector p, q moves in A;\n";
+    let old = scratch("negative_old.dtl", &format!("{header}derive e = p;\n"));
+    let new = scratch(
+        "negative_new.dtl",
+        &format!("{header}derive e = p - 2 * q + dd[A](q);\n"),
+    );
+    let text = cli(&["diff", old.to_str().unwrap(), new.to_str().unwrap()]).unwrap();
+    assert!(
+        text.ends_with(
+            "e [general]: 2 terms appear, 0 vanish, 0 change coefficient\n  \
+             + (−2 q)\n  + d²q/dt²\n1 of 1 forms changed\n"
+        ),
+        "{text}"
+    );
+    let back = cli(&["diff", new.to_str().unwrap(), old.to_str().unwrap()]).unwrap();
+    assert!(back.contains("  - (−2 q)\n"), "{back}");
+}
+
 /// Runs the binary and returns its exit status and stderr.
 fn status(args: &[&str]) -> (Option<i32>, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_dtilde"))

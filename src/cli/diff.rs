@@ -1,6 +1,8 @@
 //! `dtilde diff OLD NEW [EQ] [--mode M]`: two models compared term by term, per equation × mode,
 //! so that a change to a mechanism reads as a change of physics: the derived terms that appear,
-//! vanish or change coefficient.
+//! vanish or change coefficient. An equation that is a vector in one model and a tensor in the
+//! other changes kind, which is said in one line for each mode: the terms of a vector and of a
+//! tensor's X u have nothing to compare.
 //!
 //! The two models' letters are different integers (a letter is its symbol's declaration index),
 //! so the old form is carried over into the new model's symbols first, by name: a symbol the new
@@ -13,6 +15,7 @@ use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Term};
 use dtilde_symbolic::symbols::{
     Frame, FrameId, Letter, ScalarId, TensorId, TensorLetter, TensorSym, VectorId, VectorSym,
 };
+use dtilde_symbolic::model::Shape;
 use dtilde_symbolic::{equiv, tensor, DeriveError, Format, Model, Renderer, VPoly, Q};
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -72,7 +75,27 @@ pub fn diff(
     let r = Renderer::new(&merged.model, Format::Unicode);
     let (mut out, mut changed, mut forms) = (String::new(), 0, 0);
     for eq in &equations {
+        let kinds = match (kind(old, eq), kind(new, eq)) {
+            (Some(was), Some(is)) if was != is => Some((was, is)),
+            _ => None,
+        };
         for m in &modes {
+            if let Some((was, is)) = kinds {
+                // Terms of a vector against a tensor's X u would compare nothing alike.
+                let (a, b) = (form(old, eq, m)?, form(new, eq, m)?);
+                let side = |p: Option<VPoly>| match p {
+                    Some(p) => terms(p.len()),
+                    None => format!("no mode `{m}`"),
+                };
+                forms += 1;
+                changed += 1;
+                out.push_str(&format!(
+                    "{eq} [{m}]: changes kind, {was} in the old model ({}), {is} in the new ({})\n",
+                    side(a),
+                    side(b)
+                ));
+                continue;
+            }
             let a = form(old, eq, m)?
                 .map(|p| merged.carry(&p))
                 .transpose()
@@ -102,6 +125,14 @@ fn pick(all: &[&str], asked: Option<&str>, what: &str) -> Result<Vec<String>, Cl
             all.join(", ")
         ))),
     }
+}
+
+/// What `eq` is in `model`, `a vector` or `a tensor`, if the model has it.
+fn kind(model: &Model, eq: &str) -> Option<&'static str> {
+    model.equation(eq).ok().map(|e| match e.shape {
+        Shape::Tensor => "a tensor",
+        _ => "a vector",
+    })
 }
 
 /// The derived form of `eq` under `mode`, if the model has both.
@@ -135,8 +166,8 @@ fn block(
     let (mut appear, mut vanish, mut change) = (Vec::new(), Vec::new(), Vec::new());
     for t in terms {
         match (a.terms.get(t), b.terms.get(t)) {
-            (None, Some(q)) => appear.push(format!("  + {}\n", r.term(t, q))),
-            (Some(q), None) => vanish.push(format!("  - {}\n", r.term(t, q))),
+            (None, Some(q)) => appear.push(format!("  + {}\n", marked(r, t, q))),
+            (Some(q), None) => vanish.push(format!("  - {}\n", marked(r, t, q))),
             (Some(p), Some(q)) if p != q => {
                 change.push(format!("  ~ {} (was {})\n", r.term(t, q), r.term(t, p)))
             }
@@ -148,6 +179,17 @@ fn block(
         out.push_str(line);
     }
     Ok(out)
+}
+
+/// A term as it follows a `+` or `-` marker: in parentheses when its coefficient is negative,
+/// `+ (−2 q)`, where `+ −2 q` reads as two signs.
+fn marked(r: &Renderer, t: &Term, q: &Q) -> String {
+    let term = r.term(t, q);
+    if term.starts_with(['−', '-']) {
+        format!("({term})")
+    } else {
+        term
+    }
 }
 
 /// The summary line of a block: `2 terms appear, 1 vanishes, 0 change coefficient`.
@@ -170,7 +212,7 @@ fn terms(n: usize) -> String {
 fn lines(what: &str, sign: char, p: &VPoly, r: &Renderer) -> String {
     let mut out = format!("{what}, {}\n", terms(p.len()));
     for (t, q) in &p.terms {
-        out.push_str(&format!("  {sign} {}\n", r.term(t, q)));
+        out.push_str(&format!("  {sign} {}\n", marked(r, t, q)));
     }
     out
 }
