@@ -211,7 +211,10 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             ))
         }
         Command::Import { .. } if cli.model.is_some() => {
-            return Err(not_applicable("import", "it reads a URDF file and writes a model"))
+            return Err(not_applicable(
+                "import",
+                "it reads a URDF file and writes a model",
+            ))
         }
         Command::Diff {
             old,

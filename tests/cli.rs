@@ -1146,7 +1146,10 @@ fn show_in_ascii_is_ascii() {
     assert!(out.contains("its columns are X e1, X e2, X e3"), "{out}");
     assert!(out.is_ascii(), "{out}");
     let unicode = tensor.ok(&["show", "e"], "");
-    assert!(unicode.contains("its columns are X e₁, X e₂, X e₃"), "{unicode}");
+    assert!(
+        unicode.contains("its columns are X e₁, X e₂, X e₃"),
+        "{unicode}"
+    );
     let jointed = Subject::from_text(SPHERICAL);
     for quantity in ["tau", "bias", "mass_matrix"] {
         let out = jointed.ok(&["show", quantity, "--format", "ascii"], "");
@@ -1167,9 +1170,16 @@ fn model_is_rejected_by_the_commands_it_does_not_apply_to() {
     let cases = [
         BadInput::new(
             "diff with --model",
-            &["diff", "symbolic/models/paper.dtl", "symbolic/models/paper.dtl"],
+            &[
+                "diff",
+                "symbolic/models/paper.dtl",
+                "symbolic/models/paper.dtl",
+            ],
             "",
-            &["`--model` does not apply to `diff`", "its two models as arguments"],
+            &[
+                "`--model` does not apply to `diff`",
+                "its two models as arguments",
+            ],
         ),
         BadInput::new(
             "import with --model",

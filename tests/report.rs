@@ -430,7 +430,10 @@ fn chromium_renders_every_equations_mathml_and_the_plots() {
         return;
     };
     // The plots: their SVG elements are in the browser's DOM, as many as the page has.
-    let (ours, theirs) = (section(&html, "report.plots"), section(&dom, "report.plots"));
+    let (ours, theirs) = (
+        section(&html, "report.plots"),
+        section(&dom, "report.plots"),
+    );
     for element in ["<svg ", "<polyline ", "<text ", "<figcaption>"] {
         assert!(ours.contains(element), "the plots have no {element}");
         assert_eq!(

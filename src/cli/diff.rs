@@ -11,11 +11,11 @@
 //! still decided by components ([`dtilde_symbolic::equiv`]).
 
 use super::CliError;
+use dtilde_symbolic::model::Shape;
 use dtilde_symbolic::poly::{Limits, SFactor, SPoly, Term};
 use dtilde_symbolic::symbols::{
     Frame, FrameId, Letter, ScalarId, TensorId, TensorLetter, TensorSym, VectorId, VectorSym,
 };
-use dtilde_symbolic::model::Shape;
 use dtilde_symbolic::{equiv, tensor, DeriveError, Format, Model, Renderer, VPoly, Q};
 use std::collections::BTreeSet;
 use std::path::Path;
