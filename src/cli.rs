@@ -22,7 +22,8 @@ pub use report::{page as report_page, report};
 #[derive(Debug, Parser)]
 #[command(name = "dtilde", version)]
 pub struct Cli {
-    /// A model file to use instead of the paper's model.
+    /// A model file to use instead of the paper's model (not with `diff`, which takes its two
+    /// models as arguments, nor `import`, which writes one).
     #[arg(long, global = true, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// The limits a derivation stops at.
@@ -44,7 +45,7 @@ pub enum Command {
     },
     /// The derivation of an equation as numbered steps: each rule and the expression after it.
     Explain {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -57,7 +58,7 @@ pub enum Command {
     List,
     /// An equation fully expanded and simplified under a mode.
     Show {
-        /// The equation (`eq7`, `eq21`, `eq31`).
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -68,7 +69,7 @@ pub enum Command {
     },
     /// The input names the equation's kernel takes under a mode, as a JSON array.
     Inputs {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -76,7 +77,7 @@ pub enum Command {
     },
     /// Evaluates an equation on inputs given as one JSON object.
     Eval {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -84,13 +85,14 @@ pub enum Command {
         /// The JSON file of inputs (standard input without it).
         #[arg(long, value_name = "FILE")]
         input: Option<PathBuf>,
-        /// Evaluate the symbolic form instead of the compiled kernel.
+        /// Evaluate the symbolic form instead of the compiled kernel (compiled kernels exist
+        /// for the paper's model only: a model file needs this).
         #[arg(long)]
         interpret: bool,
     },
     /// The Rust source of an equation's kernel under a mode.
     Emit {
-        /// The equation.
+        /// The equation: any that `dtilde list` names.
         equation: String,
         /// The mode.
         #[arg(long, default_value = "general")]
@@ -102,7 +104,8 @@ pub enum Command {
         #[arg(long)]
         counts: bool,
     },
-    /// The paper's printed forms against the derived ones: the verdicts, the differing terms.
+    /// The printed forms (the paper's, or a model file's own) against the derived ones: the
+    /// verdicts, the differing terms.
     Audit {
         /// text, or json: an array of objects (equation, printed, derived, verdict, missing, extra).
         #[arg(long, value_enum, default_value = "text")]
@@ -182,11 +185,52 @@ pub fn load_model(path: Option<&std::path::Path>) -> Result<Model, CliError> {
     }
 }
 
+/// The error of `--model` given to a command that takes no model file.
+fn not_applicable(command: &str, why: &str) -> CliError {
+    CliError(format!("`--model` does not apply to `{command}`: {why}"))
+}
+
 /// Runs one command and returns what it prints.
 pub fn run(cli: &Cli) -> Result<String, CliError> {
+    // The commands that read their models themselves, or none.
+    match &cli.command {
+        Command::Report { out } => return report(cli.model.as_deref(), out, cli.limits),
+        Command::Audit { format, printed } => {
+            return audit::run(
+                cli.model.as_deref(),
+                printed.as_deref(),
+                *format,
+                cli.limits,
+            )
+        }
+        // Read and checked, the file would only fail a command that never uses it.
+        Command::Diff { .. } if cli.model.is_some() => {
+            return Err(not_applicable(
+                "diff",
+                "it takes its two models as arguments",
+            ))
+        }
+        Command::Import { .. } if cli.model.is_some() => {
+            return Err(not_applicable(
+                "import",
+                "it reads a URDF file and writes a model",
+            ))
+        }
+        Command::Diff {
+            old,
+            new,
+            equation,
+            mode,
+        } => return diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
+        Command::Import { urdf, base } => return import(urdf, base),
+        _ => {}
+    }
     let model = cli.limits.apply(load_model(cli.model.as_deref())?);
     match &cli.command {
-        Command::Report { out } => report(cli.model.as_deref(), out, cli.limits),
+        Command::Report { .. }
+        | Command::Audit { .. }
+        | Command::Diff { .. }
+        | Command::Import { .. } => unreachable!("each has returned above"),
         Command::Explain {
             equation,
             mode,
@@ -247,19 +291,6 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             naive,
             counts,
         } => emit(&model, equation, mode, *naive, *counts),
-        Command::Audit { format, printed } => audit::run(
-            cli.model.as_deref(),
-            printed.as_deref(),
-            *format,
-            cli.limits,
-        ),
-        Command::Diff {
-            old,
-            new,
-            equation,
-            mode,
-        } => diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
-        Command::Import { urdf, base } => import(urdf, base),
     }
 }
 
@@ -305,8 +336,12 @@ pub fn show(model: &Model, equation: &str, mode: &str, format: Format) -> Result
         .equation(equation)
         .is_ok_and(|e| e.shape == dtilde_symbolic::model::Shape::Tensor);
     if let Some(probe) = model.symbols.probe.filter(|_| tensor) {
+        let columns = match format {
+            Format::Ascii => "X e1, X e2, X e3",
+            _ => "X e₁, X e₂, X e₃",
+        };
         out.push_str(&format!(
-            "a tensor X, shown as X {0} for any vector {0}: its columns are X e₁, X e₂, X e₃\n",
+            "a tensor X, shown as X {0} for any vector {0}: its columns are {columns}\n",
             r.letter(model.symbols.letter(probe, 0))
         ));
     }

@@ -1091,3 +1091,115 @@ fn a_closed_standard_output_is_no_error() {
     assert!(out.status.success(), "{:?}: {stderr}", out.status);
     assert_eq!(stderr, "");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Texts and messages.
+
+/// A spherical joint between two links: in mode `fixed` nothing moves, and its quantities take
+/// no inputs.
+const SPHERICAL: &str = "frame A;\nframe 0 in A fixed;\n\
+    frame c in 0 spherical s { origin o_s; rpy [0.2, 0, 0]; }\n\
+    vector o_s = [0.1, 0, 0] fixed in 0;\nscalar m_b = 1;\nvector c_b = [0, 0, 0] fixed in 0;\n\
+    tensor I_b = [[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]] fixed in 0;\nscalar m_c = 2;\n\
+    vector c_c = [0.1, 0.2, 0] fixed in c;\n\
+    tensor I_c = [[0.1, 0.01, 0], [0.01, 0.12, 0], [0, 0, 0.13]] fixed in c;\n\
+    body b in 0 { mass m_b; at c_b; inertia I_b; }\n\
+    body c in c { mass m_c; at o_s + c_c; inertia I_c; }\nmode fixed { zero w_s; }\n";
+
+/// An input given to a quantity that takes none is named, and so is the empty list, where the
+/// message listed nothing after "takes:".
+#[test]
+fn an_input_of_a_quantity_that_takes_none_is_named_so() {
+    // `R_s`, of the model's state, is left unread in a mode that reads nothing; a name of no
+    // input is an error that says the quantity takes none.
+    let rotation = r#"{"R_s": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}"#;
+    let subject = Subject::from_text(SPHERICAL);
+    subject.ok(&["eval", "tau", "--mode", "fixed"], rotation);
+    let run = subject.run(&["eval", "tau", "--mode", "fixed"], r#"{"R_t": 1}"#);
+    if let Some(problem) = rejection_problem(
+        &run,
+        &["unknown input `R_t`", "this quantity takes no inputs"],
+    ) {
+        panic!("{problem}");
+    }
+}
+
+/// A mode named by a Rust keyword makes kernels whose names are not the keyword: `e_type`,
+/// `ETypeState`.
+#[test]
+fn emit_in_a_mode_named_by_a_keyword() {
+    let model = "frame A;\nframe B in A turns W;\nvector p fixed in B;\nmode type { zero W; }\n\
+                 derive e = dd[A](p);\n";
+    let out = Subject::from_text(model).ok(&["emit", "e", "--mode", "type"], "");
+    assert!(out.contains("pub fn e_type"), "{out}");
+    assert!(out.contains("pub struct ETypeState"), "{out}");
+}
+
+/// A tensor-valued quantity: the derivative of a tensor fixed in a turning frame.
+const TENSOR_MODEL: &str = "frame A;\nframe 0 in A turns W;\nframe 1 in 0 turns u;\n\
+    vector p moves in 1;\ntensor I fixed in 1;\nderive e = d[A](I);\n";
+
+/// `show --format ascii` prints ASCII only: the line that says what a tensor's form means
+/// (its columns X e1, X e2, X e3), and a jointed model's projections on the joints' axes.
+#[test]
+fn show_in_ascii_is_ascii() {
+    let tensor = Subject::from_text(TENSOR_MODEL);
+    let out = tensor.ok(&["show", "e", "--format", "ascii"], "");
+    assert!(out.contains("its columns are X e1, X e2, X e3"), "{out}");
+    assert!(out.is_ascii(), "{out}");
+    let unicode = tensor.ok(&["show", "e"], "");
+    assert!(
+        unicode.contains("its columns are X e₁, X e₂, X e₃"),
+        "{unicode}"
+    );
+    let jointed = Subject::from_text(SPHERICAL);
+    for quantity in ["tau", "bias", "mass_matrix"] {
+        let out = jointed.ok(&["show", quantity, "--format", "ascii"], "");
+        assert!(out.is_ascii(), "{quantity}: {out}");
+        assert!(out.contains("e_x . ("), "{quantity}: {out}");
+    }
+}
+
+/// `diff` and `import` take their models as arguments: `--model` is an error that says so,
+/// whatever the file holds, where it was read and its errors reported as theirs.
+#[test]
+fn model_is_rejected_by_the_commands_it_does_not_apply_to() {
+    // An empty file, no model at all: what it holds is not what the commands are about.
+    let empty = Subject {
+        model: Model::paper(),
+        file: Some(TempFile::new("empty.dtl", "")),
+    };
+    let cases = [
+        BadInput::new(
+            "diff with --model",
+            &[
+                "diff",
+                "symbolic/models/paper.dtl",
+                "symbolic/models/paper.dtl",
+            ],
+            "",
+            &[
+                "`--model` does not apply to `diff`",
+                "its two models as arguments",
+            ],
+        ),
+        BadInput::new(
+            "import with --model",
+            &["import", "tests/fixtures/urdf/arm7.urdf"],
+            "",
+            &["`--model` does not apply to `import`"],
+        ),
+    ];
+    assert_rejected(&empty, &cases);
+}
+
+/// The help names no fixed list of equations: every command takes any equation `dtilde list`
+/// names, the paper's or a model file's.
+#[test]
+fn the_help_of_a_command_that_takes_an_equation_names_none_in_particular() {
+    for command in ["show", "explain", "inputs", "eval", "emit"] {
+        let help = Subject::paper().ok(&[command, "--help"], "");
+        assert!(!help.contains("`eq7`, `eq21`, `eq31`"), "{command}: {help}");
+        assert!(help.contains("`dtilde list`"), "{command}: {help}");
+    }
+}

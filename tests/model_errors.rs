@@ -148,6 +148,8 @@ fn names_are_checked() {
         ("frame A;\nframe B in A turns w;\nscalar dBdB_p;\nvector p moves in B;", "the scalar `dBdB_p` has the name of the second local derivative of `p`", 3, 8),
         ("frame A;\nframe B in A turns w;\nlet dB_w = 2 * w;", "the composite `dB_w` has the name of the local derivative of `w`", 3, 5),
         ("frame A;\nframe B in A turns w;\ntensor I moves in B;\nvector dB_I fixed in B;", "the vector `dB_I` has the name of the local derivative of `I`", 4, 8),
+        // One angular velocity for two frames: an article that agrees with the word after it.
+        ("frame A;\nframe B in A turns W;\nframe C in B turns W;", "duplicate name: an angular velocity called `W`", 3, 20),
     ]);
 }
 
@@ -199,6 +201,9 @@ fn derivative_orders_are_checked() {
         (with_p_and_k!("derive e = d[A; 7](2 * dd[A](p));"), ABOVE, 4, 24),
         (with_p_and_k!("let v = d[A; 8](d[A](p));"), ABOVE, 4, 17),
         (with_p_and_k!("derive e = d[A; 4294967295](p);"), "derivative of order 4294967295", 4, 12),
+        // Below 1, or beyond what the parser reads, the error gives the range lowering accepts.
+        (with_p_and_k!("derive e = d[A; 0](p);"), "the order of a derivative must be from 1 to 8 (the order limit), found `0`", 4, 17),
+        (with_p_and_k!("derive e = d[A; 4294967296](p);"), "must be from 1 to 8 (the order limit), found `4294967296`", 4, 17),
         (with_p_and_k!("derive e = p / 0;"), "`/` needs a nonzero integer literal", 4, 16),
     ]);
 }
@@ -234,6 +239,34 @@ fn parse_errors_go_the_same_way() {
         (with_p_and_k!("derive e = p ^ p ^ p;"), "ambiguous chain of cross products", 4, 18),
         ("frame A;\nmode m { zero; }", "expected a symbol name after `zero`, found `;`", 2, 14),
     ]);
+}
+
+/// A byte order mark, which some editors write at the start of a file, is not part of line 1:
+/// every position is where it is in the same text without it, a tokenizer's error included.
+#[test]
+fn a_byte_order_mark_moves_no_column() {
+    let texts = [
+        "frame A; frame 0 in A turns W; vector p fixed in 0; derive e = q;",
+        "frame A; let x = (a + b;",
+        "frame A;\nderive e = q;",
+    ];
+    for text in texts {
+        let marked = format!("\u{feff}{text}");
+        let (plain, bom) = (parse(text).unwrap_err(), parse(&marked).unwrap_err());
+        assert_eq!(
+            (bom.to_string(), bom.line_column()),
+            (plain.to_string(), plain.line_column()),
+            "{marked:?}"
+        );
+    }
+    assert_eq!(
+        parse("frame A; frame 0 in A turns W; vector p fixed in 0; derive e = q;")
+            .unwrap_err()
+            .line_column(),
+        (1, 64)
+    );
+    let model = parse("\u{feff}frame A;\nvector p moves in A;\nderive e = p;").unwrap();
+    assert_eq!(model.equations.len(), 1);
 }
 
 /// A prelude for the body cases: a turning frame, masses, a fixed and a moving tensor, a fixed,

@@ -80,14 +80,17 @@ pub fn show(model: &Model, quantity: &str, mode: &str, format: Format) -> Result
     let r = Renderer::new(model, format);
     let title = match quantity {
         "tau" => "the generalised forces: the base's first, then one per moving joint",
+        "bias" if format == Format::Ascii => {
+            "the bias forces h(q, qd): tau with every acceleration zero"
+        }
         "bias" => "the bias forces h(q, q̇): tau with every acceleration zero",
         _ => "the mass matrix M(q): the coefficients of the accelerations in tau (the upper triangle; the lower is its mirror)",
     };
     let mut out = format!("{quantity} [{mode}] {title}\n");
-    let dot = if format == Format::Latex {
-        " \\cdot "
-    } else {
-        " · "
+    let dot = match format {
+        Format::Latex => " \\cdot ",
+        Format::Ascii => " . ",
+        _ => " · ",
     };
     let entry = |out: &mut String, label: String, axis, form: &VPoly| {
         out.push_str(&format!(
@@ -172,7 +175,7 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
         let state = state_names(model, joints)?;
         if let Some(name) = unread.into_iter().find(|n| !state.contains(*n)) {
             let takes = if expected.is_empty() {
-                "this quantity takes no input".to_owned()
+                format!("this quantity takes no inputs in mode `{mode}`")
             } else {
                 format!("this quantity takes: {}", expected.join(", "))
             };
