@@ -549,11 +549,20 @@ fn check_link(link: &Link, id: &str) -> Result<(), UrdfError> {
             number(i.mass.value)
         )));
     }
+    let t = &i.inertia;
     if i.mass.value == 0.0 {
-        // Massless: none of its inertial is written.
+        // Massless: none of its inertial is written, so an inertia would be lost.
+        let moments = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+        if moments.iter().any(|&x| x != 0.0) {
+            return Err(UrdfError::new(format!(
+                "link `{name}`: its mass is zero but its inertia is not (ixx, ixy, ixz, iyy, \
+                 iyz, izz = {}): a link without mass has no inertia; give it its mass, or a zero \
+                 inertia, in the URDF",
+                moments.map(number).join(", ")
+            )));
+        }
         return Ok(());
     }
-    let t = &i.inertia;
     let written = [
         ("mass", i.mass.value),
         ("inertia ixx", t.ixx),
@@ -1026,6 +1035,21 @@ mod tests {
         assert!(!model.contains("a_weld"), "{model}");
     }
 
+    /// A link of mass zero with an inertia that is not zero is an error naming the link, where
+    /// its inertia was dropped without a word; with a zero inertia it is massless (above).
+    #[test]
+    fn rejects_a_massless_link_with_an_inertia() {
+        for (ixx, ixy) in [("0.1", "0"), ("0", "-0.02")] {
+            let text = urdf(&format!(
+                "<link name=\"world\"/><link name=\"tool\"><inertial><mass value=\"0\"/>\
+                 <inertia ixx=\"{ixx}\" ixy=\"{ixy}\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/>\
+                 </inertial></link><joint name=\"weld\" type=\"fixed\"><parent link=\"world\"/>\
+                 <child link=\"tool\"/></joint>"
+            ));
+            assert_names(&error(&text), &["link `tool`", "mass is zero", "inertia"]);
+        }
+    }
+
     #[test]
     fn axes_are_normalised_and_inertias_turned() {
         let text = urdf(
@@ -1421,7 +1445,10 @@ mod tests {
         );
         let model = model_text(&text, Base::Planar).unwrap();
         assert!(crate::Model::parse(&model).is_ok(), "{model}");
-        let text = robot(inertial("0", "1e-320", "0 0 0"), "xyz=\"0 0 0\"");
+        let massless = "<link name=\"b\"><inertial><origin xyz=\"0 1e39 0\"/><mass value=\"0\"/>\
+                        <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/>\
+                        </inertial></link>";
+        let text = robot(massless.to_owned(), "xyz=\"0 0 0\"");
         assert!(model_text(&text, Base::Planar).is_ok());
     }
 
