@@ -611,9 +611,12 @@ fn physical_inertia(name: &str, inertial: &urdf_rs::Inertial) -> Result<(), Urdf
     if c - (a + b) <= tolerance {
         return Ok(());
     }
-    // As the turned inertias are written (15 significant digits, zero below 1e-12 of the
-    // moments' sum), so that an eigenvalue's last bits do not show.
-    let shown = |x: f64| number(tidy(x, sum));
+    // Rounded to 15 significant digits, zero below 1e-12 of the moments' sum, so that an
+    // eigenvalue's last bits do not show.
+    let shown = |x: f64| {
+        let x = tidy(x, sum);
+        number(format!("{x:.14e}").parse().unwrap_or(x))
+    };
     let negative = if a < -tolerance {
         format!(
             ", and {} is negative, so that M(q) may not be positive definite",
@@ -817,21 +820,43 @@ pub fn rotation([r, p, y]: [f64; 3]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// A nonzero axis made a unit vector.
+/// A nonzero axis made a unit vector, each component a / |a| rounded once (but for a quotient
+/// within about 2^-100 of halfway between two doubles): the norm is carried in two doubles, so
+/// that `1 1 0` gives the double nearest 1/√2, where a / fl(|a|) was the one below it.
 fn unit(a: &[f64; 3]) -> [f64; 3] {
     // Scaled by its largest component first, so that the squares neither overflow nor vanish.
     let big = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let s = a.map(|x| x / big);
-    let norm = s.iter().map(|x| x * x).sum::<f64>().sqrt();
-    s.map(|x| tidy(x / norm, 1.0))
+    // The sum of squares as hi + lo, each square's rounding error recovered by a fused
+    // multiply-add, and its square root as root + low (one Newton step on the residual).
+    let (mut hi, mut lo) = (0.0f64, 0.0f64);
+    for x in s {
+        let square = x * x;
+        let error = x.mul_add(x, -square);
+        let sum = hi + square;
+        // Two-sum: what the addition rounded off.
+        let lost = (hi - (sum - (sum - hi))) + (square - (sum - hi));
+        hi = sum;
+        lo += error + lost;
+    }
+    let root = hi.sqrt();
+    let low = ((hi - root * root) + lo - root.mul_add(root, -(root * root))) / (2.0 * root);
+    s.map(|x| {
+        let q = x / root;
+        // x / (root + low) = q + (x − q root − q low) / root, to first order in low / root.
+        let rest = (-q).mul_add(root, x) - q * low;
+        tidy(q + rest / root, 1.0)
+    })
 }
 
-/// A computed number rounded to 15 significant digits, zero where it is below 1e-12 of `scale`.
+/// A computed number as computed, but zero where it is below 1e-12 of `scale`: the noise of
+/// floating point (a quarter turn's cosine, 6e-17) does not show.
 fn tidy(x: f64, scale: f64) -> f64 {
     if x.abs() <= 1e-12 * scale {
-        return 0.0;
+        0.0
+    } else {
+        x
     }
-    format!("{x:.14e}").parse().unwrap_or(x)
 }
 
 /// A number as the model language reads it: Rust's shortest round-trip form, `-0` as `0`.
@@ -1081,6 +1106,61 @@ mod tests {
         assert!(model.contains("body c in c { mass m_c; at o_j + c_c; inertia I_c; }"));
     }
 
+    /// The numbers computed here are written as the `f64` computed, to the last bit: an axis
+    /// `1 1 0` is the double nearest 1/√2 (written to 15 digits, 0.707106781186547, its |a|² was
+    /// 1 − 2e-15), and an inertia turned by an rpy is R I Rᵀ as computed.
+    #[test]
+    fn computed_numbers_are_written_to_the_last_bit() {
+        let text = urdf(
+            "<link name=\"b\"/><link name=\"c\"><inertial><origin rpy=\"0 0 0.5\"/>\
+             <mass value=\"2\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" izz=\"3\"/>\
+             </inertial></link><joint name=\"j\" type=\"revolute\"><parent link=\"b\"/>\
+             <child link=\"c\"/><axis xyz=\"1 1 0\"/></joint>",
+        );
+        let model = model_text(&text, Base::Fixed).unwrap();
+        let numbers = |head: &str| -> Vec<f64> {
+            let line = model.lines().find(|l| l.starts_with(head)).unwrap();
+            let value = &line[line.find('=').unwrap() + 1..line.find("fixed").unwrap()];
+            value
+                .split(['[', ']', ','])
+                .filter(|s| !s.trim().is_empty())
+                .map(|s| s.trim().parse().unwrap())
+                .collect()
+        };
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert_eq!(numbers("vector a_j ="), [h, h, 0.0], "{model}");
+        let r = rotation([0.0, 0.0, 0.5]);
+        let given = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]];
+        let turned = numbers("tensor I_c =");
+        for a in 0..3 {
+            for b in 0..3 {
+                let (i, j) = (a.min(b), a.max(b));
+                let want: f64 = (0..3)
+                    .flat_map(|k| (0..3).map(move |l| (k, l)))
+                    .map(|(k, l)| r[i][k] * given[k][l] * r[j][l])
+                    .sum();
+                let want = if want.abs() <= 1e-12 * 3.0 { 0.0 } else { want };
+                assert_eq!(turned[3 * a + b], want, "[{a}][{b}] in {model}");
+            }
+        }
+        // Unit axes: |a|² is 1 within two roundings, and what is exact stays exact.
+        for axis in [
+            [1.0, 1.0, 0.0],
+            [1.0, 2.0, 2.0],
+            [0.3, -0.2, 0.9],
+            [1e-3, 0.0, 7.0],
+        ] {
+            let u = unit(&axis);
+            let norm2: f64 = u.iter().map(|x| x * x).sum();
+            assert!(
+                (norm2 - 1.0).abs() <= 2.0 * f64::EPSILON,
+                "{axis:?}: {norm2}"
+            );
+        }
+        assert_eq!(unit(&[1.0, 2.0, 2.0]), [1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0]);
+        assert_eq!(unit(&[0.0, 0.0, -5.0]), [0.0, 0.0, -1.0]);
+    }
+
     #[test]
     fn turned_inertia_is_r_i_rt() {
         // A general rotation against an independent product, on a full tensor.
@@ -1103,7 +1183,7 @@ mod tests {
         assert_eq!(number(-0.0), "0.0");
         assert_eq!(number(1e-7), "1e-7");
         assert_eq!(number(-2.0), "-2.0");
-        assert_eq!(tidy(0.09999999999999999, 1.0), 0.1);
+        assert_eq!(tidy(0.09999999999999999, 1.0), 0.09999999999999999);
         assert_eq!(tidy(6e-17, 1.0), 0.0);
     }
 
