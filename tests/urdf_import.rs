@@ -97,3 +97,63 @@ fn written_models_parse() {
         }
     }
 }
+
+/// A link named `j`, whose mass is the constant `m_j`: the model loads and its tau is derived,
+/// where the joints' sums over bodies, written with the element `j` and its mass `m_j`, collided
+/// with it ("the element's `m_j` is already a name of the model"); so do a link `j_1` beside it
+/// and a hand-written `let j`.
+#[test]
+fn a_link_named_j_imports_into_a_model_whose_tau_derives() {
+    let link = |name: &str| {
+        format!(
+            "<link name=\"{name}\"><inertial><origin xyz=\"0.1 0 0\"/><mass value=\"1\"/>\
+             <inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial>\
+             </link>"
+        )
+    };
+    let joint = |name: &str, parent: &str, child: &str| {
+        format!(
+            "<joint name=\"{name}\" type=\"revolute\"><parent link=\"{parent}\"/>\
+             <child link=\"{child}\"/><origin xyz=\"0.1 0 0\"/><axis xyz=\"0 0 1\"/></joint>"
+        )
+    };
+    let robots = [
+        format!(
+            "<robot name=\"t\">{}{}{}</robot>",
+            link("root"),
+            link("j"),
+            joint("jj", "root", "j")
+        ),
+        format!(
+            "<robot name=\"t\">{}{}{}{}{}</robot>",
+            link("root"),
+            link("j"),
+            link("j_1"),
+            joint("j1", "root", "j"),
+            joint("j2", "j", "j_1")
+        ),
+    ];
+    for urdf in &robots {
+        for base in [Base::Fixed, Base::Planar, Base::Floating] {
+            let text = model_text(urdf, base).unwrap();
+            let model = dtilde_symbolic::Model::parse(&text)
+                .unwrap_or_else(|e| panic!("{base}: {e}\n{text}"));
+            let forms = model
+                .joint_forms("general")
+                .unwrap_or_else(|e| panic!("{base}: {e}"));
+            let joints = urdf.matches("<joint").count();
+            let base_entries = match base {
+                Base::Fixed => 0,
+                Base::Planar => 3,
+                Base::Floating => 6,
+            };
+            assert_eq!(forms.tau.len(), base_entries + joints, "{base}");
+        }
+    }
+    // The same in a model written by hand: a composite `j` and a scalar `m_j_1`.
+    let text = model_text(&robots[0], Base::Fixed).unwrap()
+        + "/// A composite named as the sums' element.\nlet j = o_jj;\n\
+           /// A scalar named as the next element's mass.\nscalar m_j_1 = 2;\n";
+    let model = dtilde_symbolic::Model::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(model.joint_forms("general").unwrap().tau.len(), 1);
+}

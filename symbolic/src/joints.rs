@@ -428,7 +428,8 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
         parts.reverse();
         parts
     };
-    let acc = format!("{base_origin_acc}dd[{root_name}](j){gravity_term}");
+    let j = element_name(ast);
+    let acc = format!("{base_origin_acc}dd[{root_name}]({j}){gravity_term}");
     let equation = |text: &mut String,
                     name: &str,
                     doc: &str,
@@ -439,14 +440,14 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             return None;
         }
         let summand = if !moment {
-            format!("m_j * ({acc})")
+            format!("m_{j} * ({acc})")
         } else if about.is_empty() {
-            format!("j ^ (m_j * ({acc}))")
+            format!("{j} ^ (m_{j} * ({acc}))")
         } else {
-            format!("(j - ({})) ^ (m_j * ({acc}))", about.join(" + "))
+            format!("({j} - ({})) ^ (m_{j} * ({acc}))", about.join(" + "))
         };
         text.push_str(&format!(
-            "/// {doc}\nderive {name} = sum j in ({}) {{ {summand} }};\n",
+            "/// {doc}\nderive {name} = sum {j} in ({}) {{ {summand} }};\n",
             outboard.join(", ")
         ));
         Some(name.to_owned())
@@ -588,6 +589,30 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             entries,
         }),
     ))
+}
+
+/// The element of the sums over bodies that the joints' equations are written with: `j`, unless
+/// the model names `j` or `m_j` itself (a URDF link `j` has the mass `m_j`), and then the first of
+/// `j_1`, `j_2`, ... that the model leaves free with its mass `m_j_1`, `m_j_2`, .... The names the
+/// joints generate (`q_J`, `s_J`, `e_x`, `g`, `v_base`, ...) are none of these.
+fn element_name(ast: &ModelAst) -> String {
+    let taken: BTreeSet<&str> = ast
+        .items
+        .iter()
+        .flat_map(|item| match item {
+            Item::Vector(v) | Item::Tensor(v) => v.names.iter().collect::<Vec<_>>(),
+            Item::Scalar(v) => v.names.iter().collect(),
+            Item::Let(l) => vec![&l.name],
+            _ => Vec::new(),
+        })
+        .map(|n| n.text.as_str())
+        .collect();
+    let free =
+        |e: &String| !taken.contains(e.as_str()) && !taken.contains(format!("m_{e}").as_str());
+    std::iter::once("j".to_owned())
+        .chain((1..).map(|n| format!("j_{n}")))
+        .find(free)
+        .expect("a model has finitely many names")
 }
 
 /// The names a jointed model generates are its own: a declaration or equation of the model
