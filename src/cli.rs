@@ -130,6 +130,10 @@ pub enum Command {
         /// How the root link is attached to the world: fixed, planar or floating.
         #[arg(long, default_value = "planar")]
         base: String,
+        /// The acceleration of gravity in the world frame, written as the model's `gravity`
+        /// (such as 0,0,-9.81); without it tau has no gravity.
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        gravity: Option<String>,
     },
 }
 
@@ -259,7 +263,11 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             equation,
             mode,
         } => diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
-        Command::Import { urdf, base } => import(urdf, base),
+        Command::Import {
+            urdf,
+            base,
+            gravity,
+        } => import(urdf, base, gravity.as_deref()),
     }
 }
 

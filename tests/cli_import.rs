@@ -7,10 +7,12 @@
 //! with exit status 2, nothing on standard output and one line on standard error that names the
 //! problem, and no panic; so do a link whose mass is negative or whose inertia is not finite or
 //! is one no body has (principal moments that break the triangle inequality),
-//! and `dtilde --model FILE eval tau` on a model with an error of the joints language; and
-//! `emit tau --naive --counts` counts the naive form, while `emit tau --naive` is an error.
+//! and `dtilde --model FILE eval tau` on a model with an error of the joints language, elements
+//! nested 30000 deep (which aborted the process) and a `--gravity` that is not three numbers;
+//! `emit tau --naive --counts` counts the naive form, while `emit tau --naive` is an error; and
+//! `--gravity X,Y,Z` writes the model's gravity, under which a pendulum's tau is its closed form.
 
-use dtilde_symbolic::urdf::{model_text, Base};
+use dtilde_symbolic::urdf::{model_text, model_text_with_gravity, Base};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -108,6 +110,29 @@ fn malformed_urdf_exits_2_naming_the_problem() {
     );
     let garbage = TempFile::new("garbage.urdf", "this is not XML <<<");
     assert_bad_input(&dtilde(&["import", garbage.path()]), &["malformed URDF"]);
+}
+
+/// Elements nested 30000 deep (at the top and inside a link) exit 2 naming the limit and the
+/// line, where the XML reader's recursion overflowed the stack and the process aborted.
+#[test]
+fn deeply_nested_urdf_exits_2_naming_the_limit() {
+    let deep = format!("{}{}", "<foo>".repeat(30_000), "</foo>".repeat(30_000));
+    for (name, text) in [
+        (
+            "deep-top.urdf",
+            format!("<robot name=\"x\"><link name=\"base\"/>\n{deep}</robot>"),
+        ),
+        (
+            "deep-link.urdf",
+            format!("<robot name=\"x\">\n<link name=\"base\">{deep}</link></robot>"),
+        ),
+    ] {
+        let file = TempFile::new(name, &text);
+        assert_bad_input(
+            &dtilde(&["import", file.path()]),
+            &[name, "nest more than 256 deep", "line 2"],
+        );
+    }
 }
 
 #[test]
@@ -252,5 +277,97 @@ fn explain_of_a_joint_space_quantity_names_its_equations() {
             let explained = dtilde(&["--model", model.path(), "explain", equation]);
             assert_eq!(explained.code, Some(0), "{equation}: {explained:?}");
         }
+    }
+}
+
+/// A one-link pendulum: a bob of mass 2 at 0.7 below the pivot on a revolute joint about y.
+const PENDULUM: &str = r#"<robot name="pendulum">
+  <link name="pivot"/>
+  <link name="bob">
+    <inertial>
+      <origin xyz="0 0 -0.7"/>
+      <mass value="2"/>
+      <inertia ixx="0.03" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.01"/>
+    </inertial>
+  </link>
+  <joint name="swing" type="revolute">
+    <parent link="pivot"/><child link="bob"/><axis xyz="0 1 0"/>
+  </joint>
+</robot>"#;
+
+/// `import --gravity X,Y,Z` writes the model's `gravity` line, and `eval tau` of the pendulum is
+/// the closed form: the bob at r = Ry(q) (0, 0, −l), its torque about y to hold it against
+/// gravity (0, 0, −g) is (r × m (0, 0, g))_y = m g l sin q, and to turn it (I_yy + m l²) q̈
+/// (its centripetal acceleration is along r, and ω × Iω is zero about a principal axis); without
+/// `--gravity` there is no gravity line and tau is the inertial part alone.
+#[test]
+fn gravity_option_writes_gravity_and_tau_is_the_pendulums() {
+    let urdf = TempFile::new("pendulum.urdf", PENDULUM);
+    let (m, l, iyy, g) = (2.0f64, 0.7f64, 0.03f64, 9.81f64);
+    let (q, qd, qdd) = (0.4f64, 1.3f64, -0.6f64);
+    let state = TempFile::new(
+        "pendulum-state.json",
+        &format!("{{\"q_swing\": {q}, \"qd_swing\": {qd}, \"qdd_swing\": {qdd}}}"),
+    );
+    for (gravity, want) in [
+        (
+            Some("0,0,-9.81"),
+            (iyy + m * l * l) * qdd + m * g * l * q.sin(),
+        ),
+        (None, (iyy + m * l * l) * qdd),
+    ] {
+        let mut args = vec!["import", urdf.path(), "--base", "fixed"];
+        args.extend(gravity.iter().flat_map(|g| ["--gravity", *g]));
+        let run = dtilde(&args);
+        assert_eq!(run.code, Some(0), "{run:?}");
+        assert!(run.stderr.is_empty(), "{run:?}");
+        let line = "gravity [0.0, 0.0, -9.81] in A;";
+        assert_eq!(
+            run.stdout.lines().any(|l| l == line),
+            gravity.is_some(),
+            "{}",
+            run.stdout
+        );
+        let model = TempFile::new("pendulum.dtl", &run.stdout);
+        let eval = dtilde(&[
+            "--model",
+            model.path(),
+            "eval",
+            "tau",
+            "--input",
+            state.path(),
+        ]);
+        assert_eq!(eval.code, Some(0), "{eval:?}");
+        let tau: Vec<f64> = serde_json::from_str(&eval.stdout).unwrap();
+        assert_eq!(tau.len(), 1, "{eval:?}");
+        assert!(
+            (tau[0] - want).abs() <= 1e-12 * want.abs(),
+            "gravity {gravity:?}: tau {} against {want}",
+            tau[0]
+        );
+    }
+    // The written model is model_text_with_gravity's.
+    let run = dtilde(&["import", urdf.path(), "--gravity", "-1.5,0,2e-3"]);
+    assert_eq!(run.code, Some(0), "{run:?}");
+    assert_eq!(
+        run.stdout,
+        model_text_with_gravity(PENDULUM, Base::Planar, Some([-1.5, 0.0, 2e-3])).unwrap()
+    );
+    assert!(
+        run.stdout.contains("gravity [-1.5, 0.0, 0.002] in A;"),
+        "{}",
+        run.stdout
+    );
+}
+
+/// A `--gravity` that is not three finite numbers exits 2 naming the option and the value.
+#[test]
+fn bad_gravity_exits_2_naming_it() {
+    let urdf = TempFile::new("pendulum-bad-gravity.urdf", PENDULUM);
+    for value in ["1,2", "0,0,-9.81,1", "0,x,0", "0,0,inf", "0,0,1e-40", ""] {
+        assert_bad_input(
+            &dtilde(&["import", urdf.path(), "--gravity", value]),
+            &["--gravity", &format!("`{value}`")],
+        );
     }
 }

@@ -23,19 +23,30 @@
 //! on a planar or floating base a joint `base_force` or `base_moment` (its `tau_J` is the base's).
 //!
 //! The numbers the URDF gives are written as it gives them (Rust's shortest round-trip form of
-//! the `f64` it reads). The numbers computed here, a normalised axis and an inertia tensor turned
-//! into the link frame by its inertial origin's rpy (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are
-//! rounded to 15 significant digits, and entries below 1e-12 of their largest are written as
-//! zero, so that the noise of floating point does not show as `0.09999999999999999` or `6e-17`.
+//! the `f64` it reads, which the model language reads exactly as a decimal). The numbers
+//! computed here, a normalised axis (each component rounded once, so that `1 1 0` is the double
+//! nearest 1/√2) and an inertia tensor turned into the link frame by its inertial origin's rpy
+//! (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are written the same way, as the `f64` computed to
+//! its last bit (rounded to 15 digits, 1/√2 was 0.707106781186547 and |a|² 1 − 2e-15); only
+//! entries below 1e-12 of their largest are written as zero, so that the noise of floating point
+//! (a quarter turn's cosine, 6e-17) does not show.
 //! A number of the URDF that the model language cannot read exactly (it needs at most 38 digits
 //! after the point and 38 before it: `1e-40`, `1e308` or `1.2345678901234567e-23` cannot) is an
 //! error naming the link or joint and the number, not a model that does not parse.
 //!
 //! A link's inertial is checked for physics too: its numbers are finite, its mass is not
-//! negative, and its inertia is one that a distribution of mass has (its principal moments meet
+//! negative, its inertia is zero where its mass is (a massless link's inertia is not written, and
+//! would be lost), and its inertia is one that a distribution of mass has (its principal moments meet
 //! the triangle inequality, within 1e-3 of their sum, twice the rounding of numbers written to
 //! four digits; which makes them nonnegative too, within as much: with a negative one M(q) may
 //! not be positive definite); the error names the link and its moments.
+//!
+//! Before urdf-rs reads the text, one pass without recursion ([`scan`]) bounds it by
+//! [`MAX_URDF_BYTES`] and the nesting of its elements by [`MAX_DEPTH`] (urdf-rs's XML reader
+//! recurses once a level, and 30000 levels overflowed the stack), and checks what urdf-rs reads of
+//! each link and joint (its name, type, parent and child, the numbers of its origins, axis, mass
+//! and inertia), so that a malformed one is an error naming the line and the link or joint; what
+//! only urdf-rs finds keeps its message, without serde's `custom:`.
 //!
 //! Nothing here panics: every input either gives a model or a [`UrdfError`] that names the
 //! problem (the joint or links at fault).
@@ -127,12 +138,377 @@ const PLANAR_JOINTS: [&str; 3] = ["base_x", "base_y", "base_yaw"];
 /// `tau`, `tau_J`, would be the base's `tau_base_force` or `tau_base_moment`.
 const BASE_ENTRIES: [&str; 2] = ["base_force", "base_moment"];
 
+/// The most bytes a URDF may have: 64 MiB, a hundred times a large robot's (the URDF holds no
+/// meshes, only their file names). urdf-rs holds the whole tree of the file at once, twice, and a
+/// 24 MB file of unknown elements took 7 s and 2 GB.
+pub const MAX_URDF_BYTES: usize = 64 << 20;
+
+/// The deepest the URDF's elements may nest, `<robot>` the first level: far past a robot's
+/// (`<robot>`, `<link>`, `<visual>`, `<geometry>`, `<mesh>`: five). urdf-rs's XML reader and
+/// writer recurse once a level, and 30000 levels overflowed the stack, which aborts the process.
+pub const MAX_DEPTH: usize = 256;
+
+/// A start tag of the URDF's text as [`scan`] reads it: its name, its attributes as written
+/// (entities not decoded), the line it is on, and its parent among the tags kept.
+struct Tag<'a> {
+    /// The element's name.
+    name: &'a str,
+    /// Its attributes, name and value.
+    attributes: Vec<(&'a str, &'a str)>,
+    /// The line of its `<`, from 1.
+    line: usize,
+    /// Its parent's index among the tags kept (`None` for the root).
+    parent: Option<usize>,
+    /// Whether its element ends in the text (`/>` or its end tag): what a truncated file's
+    /// element lacks is not said to be missing.
+    closed: bool,
+}
+
+impl Tag<'_> {
+    /// The value of an attribute.
+    fn get(&self, name: &str) -> Option<&str> {
+        self.attributes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|&(_, v)| v)
+    }
+}
+
+/// The start tags of what urdf-rs reads (the root, its `<link>`s and `<joint>`s, and their
+/// elements two levels down), read in one pass without recursion, which also bounds the nesting
+/// of every element by [`MAX_DEPTH`] and the text by [`MAX_URDF_BYTES`].
+///
+/// It is not an XML parser: it finds tags, skipping comments, CDATA, processing instructions and
+/// a DOCTYPE, and stops where it cannot tell what the text is, leaving urdf-rs to say what is
+/// wrong with it.
+fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
+    if text.len() > MAX_URDF_BYTES {
+        return Err(UrdfError::new(format!(
+            "the URDF is {} bytes, more than the {} MiB (MAX_URDF_BYTES) that `dtilde import` reads",
+            text.len(),
+            MAX_URDF_BYTES >> 20
+        )));
+    }
+    let bytes = text.as_bytes();
+    let mut tags: Vec<Tag> = Vec::new();
+    // The open elements, each with its index among the tags kept.
+    let mut open: Vec<Option<usize>> = Vec::new();
+    let (mut at, mut line, mut counted) = (0, 1, 0);
+    while let Some(found) = text[at..].find('<') {
+        at += found;
+        line += bytes[counted..at].iter().filter(|&&b| b == b'\n').count();
+        counted = at;
+        let rest = &text[at..];
+        let skip = [("<!--", "-->"), ("<![CDATA[", "]]>"), ("<?", "?>")]
+            .into_iter()
+            .find(|(start, _)| rest.starts_with(start));
+        if let Some((start, end)) = skip {
+            match rest[start.len()..].find(end) {
+                Some(e) => at += start.len() + e + end.len(),
+                None => break,
+            }
+            continue;
+        }
+        if rest.starts_with("<!") {
+            // A DOCTYPE, whose internal subset in brackets may hold `>`.
+            match declaration_end(rest) {
+                Some(e) => at += e,
+                None => break,
+            }
+            continue;
+        }
+        if let Some(close) = rest.strip_prefix("</") {
+            match close.find('>') {
+                Some(e) => at += 2 + e + 1,
+                None => break,
+            }
+            if let Some(Some(closed)) = open.pop() {
+                tags[closed].closed = true;
+            }
+            continue;
+        }
+        let Some((name, attributes, length, empty)) = start_tag(rest) else {
+            break;
+        };
+        if open.len() + 1 > MAX_DEPTH {
+            return Err(UrdfError::new(format!(
+                "the URDF's elements nest more than {MAX_DEPTH} deep (MAX_DEPTH) at line {line}, \
+                 `<{}>`: no robot needs that many levels",
+                shown(name)
+            )));
+        }
+        // Kept: the root, its links and joints, and their elements two levels down.
+        let parent = open.last().copied().flatten();
+        let kept = match open.len() {
+            0 => true,
+            1 => parent.is_some() && matches!(name, "link" | "joint"),
+            2 | 3 => parent.is_some(),
+            _ => false,
+        };
+        let index = kept.then(|| {
+            tags.push(Tag {
+                name,
+                attributes,
+                line,
+                parent,
+                closed: empty,
+            });
+            tags.len() - 1
+        });
+        if !empty {
+            open.push(index);
+        }
+        at += length;
+    }
+    Ok(tags)
+}
+
+/// The length of a `<!...>` declaration up to its `>`, past a bracketed internal subset and
+/// quoted strings.
+fn declaration_end(rest: &str) -> Option<usize> {
+    let mut brackets = 0usize;
+    let mut quote: Option<char> = None;
+    for (i, c) in rest.char_indices().skip(2) {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[') => brackets += 1,
+            (None, ']') => brackets = brackets.saturating_sub(1),
+            (None, '>') if brackets == 0 => return Some(i + 1),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// A start tag at the start of `rest` (after its `<`): its name, its attributes, its length
+/// and whether it is empty (`/>`); `None` where it is not one.
+#[allow(clippy::type_complexity)]
+fn start_tag(rest: &str) -> Option<(&str, Vec<(&str, &str)>, usize, bool)> {
+    let is_space = |c: char| matches!(c, ' ' | '\t' | '\n' | '\r');
+    let name_end = rest[1..]
+        .find(|c: char| is_space(c) || c == '/' || c == '>')
+        .map(|e| e + 1)?;
+    let name = &rest[1..name_end];
+    if name.is_empty() {
+        return None;
+    }
+    let mut attributes = Vec::new();
+    let mut at = name_end;
+    loop {
+        at += rest[at..].len() - rest[at..].trim_start_matches(is_space).len();
+        let here = &rest[at..];
+        if here.starts_with("/>") {
+            return Some((name, attributes, at + 2, true));
+        }
+        if here.starts_with('>') {
+            return Some((name, attributes, at + 1, false));
+        }
+        let equals = here.find('=')?;
+        let attribute = here[..equals].trim_end_matches(is_space);
+        if attribute.is_empty() || attribute.contains(|c: char| is_space(c) || "<>/\"'".contains(c))
+        {
+            return None;
+        }
+        let after = here[equals + 1..].trim_start_matches(is_space);
+        let quote = after.chars().next().filter(|c| matches!(c, '"' | '\''))?;
+        let value_len = after[1..].find(quote)?;
+        attributes.push((attribute, &after[1..1 + value_len]));
+        at = rest.len() - after.len() + 1 + value_len + 1;
+    }
+}
+
+/// The joint types of URDF, as urdf-rs reads them.
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// An error of a malformed element that urdf-rs reads, naming the line, the link or joint, and
+/// the problem: the attributes that urdf-rs reads as numbers are numbers (three for a vector:
+/// urdf-rs dropped the words from `0.1 abc 0 5` and read three numbers), the inertia has its
+/// six, and the links and joints their names, types, parents and children. What it does not
+/// check urdf-rs does.
+fn check_tags(tags: &[Tag]) -> Result<(), UrdfError> {
+    // Each tag's depth (the root's 1), its link or joint (itself or its ancestor at depth 2),
+    // and the names of its children.
+    let mut depth: Vec<usize> = Vec::with_capacity(tags.len());
+    let mut owner: Vec<usize> = Vec::with_capacity(tags.len());
+    let mut children: Vec<Vec<&str>> = vec![Vec::new(); tags.len()];
+    for (i, tag) in tags.iter().enumerate() {
+        let d = tag.parent.map_or(1, |p| depth[p] + 1);
+        depth.push(d);
+        owner.push(match tag.parent {
+            Some(p) if d > 2 => owner[p],
+            _ => i,
+        });
+        if let Some(p) = tag.parent {
+            children[p].push(tag.name);
+        }
+    }
+    for (i, tag) in tags.iter().enumerate() {
+        let o = &tags[owner[i]];
+        let malformed = |problem: String| {
+            let whose = match o.get("name") {
+                Some(name) => format!("{} `{}`", o.name, shown(name)),
+                None => format!("a {}", o.name),
+            };
+            UrdfError::new(format!(
+                "malformed URDF, line {}: {whose}: {problem}",
+                tag.line
+            ))
+        };
+        let require = |attribute: &str| {
+            tag.get(attribute)
+                .ok_or_else(|| malformed(format!("its {} has no `{attribute}`", tag.name)))
+        };
+        let number = |attribute: &str| {
+            let v = require(attribute)?;
+            if v.contains('&') || v.trim().parse::<f64>().is_ok() {
+                return Ok(());
+            }
+            Err(malformed(format!(
+                "its {}'s {attribute} `{}` is not a number",
+                tag.name,
+                shown(v)
+            )))
+        };
+        let vector = |attribute: &str| {
+            let Some(v) = tag.get(attribute) else {
+                return Ok(());
+            };
+            let words: Vec<&str> = v.split_whitespace().collect();
+            if v.contains('&')
+                || (words.len() == 3 && words.iter().all(|w| w.parse::<f64>().is_ok()))
+            {
+                return Ok(());
+            }
+            Err(malformed(format!(
+                "its {}'s {attribute} `{}` is not three numbers separated by spaces",
+                tag.name,
+                shown(v)
+            )))
+        };
+        let has = |child: &str| children[i].contains(&child);
+        let parent = tag.parent.map_or("", |p| tags[p].name);
+        match (tag.name, depth[i], parent, o.name) {
+            ("link" | "joint", 2, _, _) => {
+                if tag.get("name").is_none() {
+                    return Err(malformed(format!(
+                        "it has no `name`, which every {} needs",
+                        tag.name
+                    )));
+                }
+                if tag.name == "joint" {
+                    let Some(t) = tag.get("type") else {
+                        return Err(malformed("it has no `type`".to_owned()));
+                    };
+                    if !JOINT_TYPES.contains(&t) {
+                        return Err(malformed(format!(
+                            "its type `{}` is not one of URDF's: {}",
+                            shown(t),
+                            JOINT_TYPES.join(", ")
+                        )));
+                    }
+                    for role in ["parent", "child"] {
+                        if tag.closed && !has(role) {
+                            return Err(malformed(format!("it has no `<{role} link=\"...\"/>`")));
+                        }
+                    }
+                }
+            }
+            ("inertial", 3, _, "link") => {
+                for needed in ["mass", "inertia"] {
+                    if tag.closed && !has(needed) {
+                        return Err(malformed(format!("its inertial has no `<{needed}>`")));
+                    }
+                }
+            }
+            ("origin", 3, _, "joint")
+            | ("origin", 4, "inertial" | "visual" | "collision", "link") => {
+                vector("xyz")?;
+                vector("rpy")?;
+            }
+            ("axis", 3, _, "joint") => {
+                require("xyz")?;
+                vector("xyz")?;
+            }
+            ("parent" | "child", 3, _, "joint") => {
+                require("link")?;
+            }
+            ("mass", 4, "inertial", "link") => number("value")?,
+            ("inertia", 4, "inertial", "link") => {
+                for moment in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"] {
+                    if tag.get(moment).is_none() {
+                        return Err(malformed(format!(
+                            "its inertia has no `{moment}`: an inertia has ixx, ixy, ixz, iyy, \
+                             iyz and izz"
+                        )));
+                    }
+                    number(moment)?;
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// The model text of a URDF robot on the given base (see the module's documentation).
 pub fn model_text(urdf: &str, base: Base) -> Result<String, UrdfError> {
-    let robot = urdf_rs::read_from_string(urdf)
-        .map_err(|e| UrdfError::new(format!("malformed URDF: {e}")))?;
+    model_text_with_gravity(urdf, base, None)
+}
+
+/// The model text of a URDF robot on the given base, with the model's `gravity` (the
+/// acceleration of gravity in the world frame `A`, such as `[0, 0, -9.81]`; a URDF has none)
+/// where one is given, so that tau holds the robot up against it; without one it is
+/// [`model_text`]'s.
+pub fn model_text_with_gravity(
+    urdf: &str,
+    base: Base,
+    gravity: Option<[f64; 3]>,
+) -> Result<String, UrdfError> {
+    if let Some(g) = gravity {
+        check_gravity(g)?;
+    }
+    check_tags(&scan(urdf)?)?;
+    let robot = urdf_rs::read_from_string(urdf).map_err(|e| {
+        // serde's errors of a field (`custom: missing field `velocity``) say `custom:` first.
+        let e = e.to_string();
+        UrdfError::new(format!(
+            "malformed URDF: {}",
+            e.strip_prefix("custom: ").unwrap_or(&e)
+        ))
+    })?;
     let tree = Tree::new(&robot, base)?;
-    Ok(tree.write(&robot, base))
+    Ok(tree.write(&robot, base, gravity))
+}
+
+/// An error unless each component of a gravity is finite and one the model language reads
+/// exactly.
+pub fn check_gravity(gravity: [f64; 3]) -> Result<(), UrdfError> {
+    if let Some(x) = gravity.iter().find(|x| !x.is_finite()) {
+        return Err(UrdfError::new(format!(
+            "the gravity's component {x} is not finite"
+        )));
+    }
+    match gravity
+        .iter()
+        .find(|x| crate::parse::decimal(&number(x.abs())).is_none())
+    {
+        None => Ok(()),
+        Some(x) => Err(UrdfError::new(format!(
+            "the gravity's component {} cannot be written exactly in a model, which reads a \
+             number with at most 38 digits after the point and 38 before it: round it",
+            number(*x)
+        ))),
+    }
 }
 
 /// A name made an identifier (SPEC section 9): every character that is not an ASCII letter,
@@ -300,8 +676,8 @@ impl Tree {
         joints
     }
 
-    /// The model text.
-    fn write(&self, robot: &Robot, base: Base) -> String {
+    /// The model text, with the gravity given.
+    fn write(&self, robot: &Robot, base: Base, gravity: Option<[f64; 3]>) -> String {
         let mut out = String::new();
         let root = &robot.links[self.root];
         let _ = writeln!(
@@ -439,6 +815,15 @@ impl Tree {
                 shown(&robot.links[link].name),
                 self.frame(link),
                 at.join(" + ")
+            );
+        }
+
+        if let Some(g) = gravity {
+            let _ = writeln!(
+                out,
+                "\n// The acceleration of gravity in the world frame (`dtilde import --gravity`).\n\
+                 gravity {} in A;",
+                vector(&g)
             );
         }
 
@@ -1193,6 +1578,53 @@ mod tests {
         assert_names(&e, &["malformed URDF"]);
     }
 
+    /// Elements nested past `MAX_DEPTH` are an error naming the limit and the line, where the
+    /// XML reader's recursion overflowed the stack (30000 levels aborted the process); at the
+    /// limit the file is read.
+    #[test]
+    fn rejects_elements_nested_too_deep() {
+        let nested =
+            |levels: usize| format!("{}{}", "<foo>".repeat(levels), "</foo>".repeat(levels));
+        for inside_a_link in [false, true] {
+            let deep = nested(30_000);
+            let body = if inside_a_link {
+                format!("<link name=\"base\">\n{deep}</link>")
+            } else {
+                format!("<link name=\"base\"/>\n{deep}")
+            };
+            // The URDF's <robot> is on line 2, the nesting starts on line 4.
+            assert_names(
+                &error(&urdf(&body)),
+                &["nest more than 256 deep", "line 4", "`<foo>`"],
+            );
+        }
+        // <robot> and <link> are two of the 256 levels.
+        let at_limit = urdf(&format!(
+            "<link name=\"base\">{}</link>",
+            nested(MAX_DEPTH - 2)
+        ));
+        assert!(model_text(&at_limit, Base::Fixed).is_ok());
+        let past = urdf(&format!(
+            "<link name=\"base\">{}</link>",
+            nested(MAX_DEPTH - 1)
+        ));
+        assert_names(&error(&past), &["256", "line 3"]);
+        // Comments, CDATA and attribute values with `>` or `/>` in them do not nest.
+        let quoted = urdf(&format!(
+            "<!-- <a><b> --><link name=\"a/>b>\"><![CDATA[<c><d>]]>{}</link>",
+            nested(MAX_DEPTH - 2)
+        ));
+        assert!(model_text(&quoted, Base::Fixed).is_ok());
+    }
+
+    /// A file past `MAX_URDF_BYTES` is an error naming the limit before anything reads it.
+    #[test]
+    fn rejects_a_file_too_large() {
+        let mut text = urdf("<link name=\"base\"/>");
+        text.push_str(&" ".repeat(MAX_URDF_BYTES));
+        assert_names(&error(&text), &["64 MiB", "bytes"]);
+    }
+
     #[test]
     fn rejects_a_mimic_joint() {
         let text = urdf(&format!(
@@ -1364,6 +1796,139 @@ mod tests {
             &["`j`", "parent link `ghost` does not exist"],
         );
         assert_names(&error(&urdf("")), &["no links"]);
+    }
+
+    /// What urdf-rs reads of a link or a joint, malformed, is an error naming the element, its
+    /// line and the attribute, without serde's `custom:`; so is a vector with a word in it, which
+    /// urdf-rs dropped (`0.1 abc 0 5` read as three numbers).
+    #[test]
+    fn malformed_attributes_name_the_element_and_the_line() {
+        let inertial = |mass: &str, inertia: &str| {
+            format!(
+                "<link name=\"b\">\n<inertial>\n<origin xyz=\"0 0 0\"/>\n{mass}\n{inertia}\n\
+                 </inertial>\n</link>"
+            )
+        };
+        let good_mass = "<mass value=\"1\"/>";
+        let good_inertia = "<inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>";
+        let joint = |inner: &str| {
+            format!(
+                "<link name=\"a\"/>\n<joint name=\"j\" type=\"revolute\">\n<parent link=\"a\"/>\n\
+                 <child link=\"b\"/>\n{inner}\n</joint>"
+            )
+        };
+        // The body starts on line 3: `<link name="b">` or `<link name="a"/>`.
+        let cases = [
+            (
+                format!(
+                    "{}\n{}",
+                    inertial(good_mass, good_inertia),
+                    joint("<origin xyz=\"0.1 abc 0\"/>")
+                ),
+                &[
+                    "line 14",
+                    "joint `j`",
+                    "origin",
+                    "xyz `0.1 abc 0`",
+                    "three numbers",
+                ][..],
+            ),
+            (
+                format!(
+                    "{}\n{}",
+                    inertial(good_mass, good_inertia),
+                    joint("<origin rpy=\"0.1 abc 0 5\"/>")
+                ),
+                &["line 14", "joint `j`", "rpy `0.1 abc 0 5`", "three numbers"][..],
+            ),
+            (
+                format!(
+                    "{}\n{}",
+                    inertial(good_mass, good_inertia),
+                    joint("<axis xyz=\"0,0,1\"/>")
+                ),
+                &["line 14", "joint `j`", "axis", "xyz `0,0,1`"][..],
+            ),
+            (
+                format!(
+                    "{}\n{}",
+                    inertial(good_mass, good_inertia),
+                    joint("<axis/>")
+                ),
+                &["line 14", "joint `j`", "axis", "no `xyz`"][..],
+            ),
+            (
+                inertial(good_mass, "<inertia ixx=\"1\" iyy=\"1\" izz=\"1\"/>"),
+                &["line 7", "link `b`", "inertia", "no `ixy`"][..],
+            ),
+            (
+                inertial(
+                    good_mass,
+                    "<inertia ixx=\"1 2\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>",
+                ),
+                &["line 7", "link `b`", "ixx `1 2`", "not a number"][..],
+            ),
+            (
+                inertial("<mass/>", good_inertia),
+                &["line 6", "link `b`", "mass", "no `value`"][..],
+            ),
+            (
+                inertial("<mass value=\"abc\"/>", good_inertia),
+                &["line 6", "link `b`", "value `abc`", "not a number"][..],
+            ),
+            (
+                inertial("", good_inertia),
+                &["line 4", "link `b`", "inertial", "no `<mass>`"][..],
+            ),
+            (
+                inertial(good_mass, ""),
+                &["line 4", "link `b`", "inertial", "no `<inertia>`"][..],
+            ),
+            (
+                format!("{}\n{}", link("b"), joint("").replace("revolute", "hinge")),
+                &[
+                    "line 5",
+                    "joint `j`",
+                    "type `hinge`",
+                    "revolute, continuous",
+                ][..],
+            ),
+            (
+                format!(
+                    "{}\n{}",
+                    link("b"),
+                    joint("").replace("<parent link=\"a\"/>", "")
+                ),
+                &["line 5", "joint `j`", "no `<parent link"][..],
+            ),
+            (
+                format!(
+                    "{}\n{}",
+                    link("b"),
+                    joint("").replace("<child link=\"b\"/>", "<child/>")
+                ),
+                &["line 7", "joint `j`", "child", "no `link`"][..],
+            ),
+            (
+                format!("{}\n{}", link("b"), joint("").replace(" name=\"j\"", "")),
+                &["line 5", "a joint", "no `name`"][..],
+            ),
+        ];
+        for (body, words) in cases {
+            let message = error(&urdf(&body));
+            assert_names(&message, words);
+            assert_names(&message, &["malformed URDF"]);
+            assert!(!message.contains("custom"), "{message}");
+        }
+        // What only urdf-rs finds keeps its message, without `custom:`.
+        let limit = urdf(&format!(
+            "{}\n{}",
+            link("b"),
+            joint("<limit lower=\"-1\" upper=\"1\" effort=\"1\"/>")
+        ));
+        let message = error(&limit);
+        assert_names(&message, &["malformed URDF", "velocity"]);
+        assert!(!message.contains("custom"), "{message}");
     }
 
     #[test]
