@@ -133,6 +133,10 @@ pub enum Command {
         /// How the root link is attached to the world: fixed, planar or floating.
         #[arg(long, default_value = "planar")]
         base: String,
+        /// The acceleration of gravity in the world frame, written as the model's `gravity`
+        /// (such as 0,0,-9.81); without it tau has no gravity.
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        gravity: Option<String>,
     },
 }
 
@@ -222,7 +226,11 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
             equation,
             mode,
         } => return diff::run(old, new, equation.as_deref(), mode.as_deref(), cli.limits),
-        Command::Import { urdf, base } => return import(urdf, base),
+        Command::Import {
+            urdf,
+            base,
+            gravity,
+        } => return import(urdf, base, gravity.as_deref()),
         _ => {}
     }
     let model = cli.limits.apply(load_model(cli.model.as_deref())?);
