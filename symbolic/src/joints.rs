@@ -211,11 +211,14 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
     let root_name = root.name.text.clone();
     let mut base: Option<(BaseKind, String)> = None;
     let mut joints = Vec::new();
+    // By name, for a model of thousands of frames.
+    let frame_names: BTreeSet<&str> = frames.iter().map(|g| g.name.text.as_str()).collect();
+    let mut joint_names: BTreeSet<String> = BTreeSet::new();
     for f in &frames {
         let Some((parent, _)) = &f.parent else {
             continue;
         };
-        if !frames.iter().any(|g| g.name.text == parent.text) {
+        if !frame_names.contains(parent.text.as_str()) {
             let declared: Vec<&str> = frames.iter().map(|g| g.name.text.as_str()).collect();
             return Err(error(
                 parent.span,
@@ -272,7 +275,7 @@ pub fn desugar(ast: &ModelAst) -> Result<(ModelAst, Option<Plan>), ModelError> {
             }
             (None, false) => {
                 let name = joint.name.clone().expect("a joint below the base has a name");
-                if joints.iter().any(|j: &PlannedJoint| j.name == name.text)
+                if !joint_names.insert(name.text.clone())
                     || matches!(name.text.as_str(), "base_x" | "base_y" | "base_yaw")
                 {
                     return Err(error(name.span, format!("duplicate joint `{}`", name.text)));

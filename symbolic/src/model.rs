@@ -452,6 +452,8 @@ struct Lowering {
     tensor_memo: HashMap<(usize, ExprId, u32), ExprId>,
     /// How many tensor-valued `let`s are being lowered inside one another.
     tensor_let_depth: usize,
+    /// Each frame by name: a model of thousands of frames looks up one for every symbol.
+    frame_ids: HashMap<String, FrameId>,
 }
 
 /// The indefinite article of `word`: "an angular velocity", "a vector".
@@ -505,7 +507,7 @@ impl Lowering {
     }
 
     fn frame(&self, name: &Name) -> Result<FrameId, ModelError> {
-        self.symbols.frame_by_name(&name.text).ok_or_else(|| {
+        self.frame_ids.get(&name.text).copied().ok_or_else(|| {
             ModelError::new(
                 name.span,
                 format!(
@@ -1047,7 +1049,8 @@ impl Lowering {
             .collect();
         let mut spans = Vec::new();
         for f in &decls {
-            if self.symbols.frame_by_name(&f.name.text).is_some() {
+            let id = FrameId(self.symbols.frames.len() as u32);
+            if self.frame_ids.insert(f.name.text.clone(), id).is_some() {
                 return Err(ModelError::new(
                     f.name.span,
                     format!("duplicate frame `{}`", f.name.text),
