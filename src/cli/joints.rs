@@ -138,6 +138,8 @@ pub fn show(model: &Model, quantity: &str, mode: &str, format: Format) -> Result
 fn state_names(
     model: &Model,
     joints: &dtilde_symbolic::joints::Joints,
+    mode: &str,
+    forms_of_mode: &JointForms,
 ) -> Result<std::collections::BTreeSet<String>, CliError> {
     let mut names: std::collections::BTreeSet<String> = joints
         .entries
@@ -150,7 +152,15 @@ fn state_names(
         })
         .flat_map(|e| dtilde_symbolic::joints::coordinate_names(&e.label))
         .collect();
-    for (name, _) in input_shapes(model, &forms(model, "general")?, "tau")? {
+    // The general mode's forms are those at hand where it is the mode asked for.
+    let general;
+    let general_forms = if mode == "general" {
+        forms_of_mode
+    } else {
+        general = forms(model, "general")?;
+        &general
+    };
+    for (name, _) in input_shapes(model, general_forms, "tau")? {
         names.insert(name);
     }
     Ok(names)
@@ -172,7 +182,7 @@ pub fn eval(model: &Model, quantity: &str, mode: &str, text: &str) -> Result<Joi
         .filter(|n| !expected.contains(&n.as_str()))
         .collect();
     if !unread.is_empty() {
-        let state = state_names(model, joints)?;
+        let state = state_names(model, joints, mode, &forms)?;
         if let Some(name) = unread.into_iter().find(|n| !state.contains(*n)) {
             let takes = if expected.is_empty() {
                 format!("this quantity takes no inputs in mode `{mode}`")

@@ -11,9 +11,13 @@
 //!   `o_JOINT` (in the parent's frame) and axis `a_JOINT` (normalised, in the child's), the link's
 //!   mass `m_LINK`, centre `c_LINK` (from the link's origin, in its frame) and inertia `I_LINK`
 //!   (about the centre, in the link frame);
-//! - one `body` per link with a mass (a link without `<inertial>`, or of mass zero, is massless
-//!   and has none), whose `at` is the sum of the joint origins (and the slides `s_JOINT` of
-//!   prismatic joints) from the root down to the link, plus its centre;
+//! - one `body` per link with a mass that moves (or the root), with the massive links rigidly on
+//!   it by fixed joints lumped in: their mass summed, their centre the centre of the masses, their
+//!   inertias turned into its frame by the fixed joints' rotations and moved to that centre by
+//!   the parallel-axis theorem, as numbers (a link without `<inertial>`, or of mass zero, is
+//!   massless and adds nothing); a link on a fixed joint is so no body of its own, which would add
+//!   to every entry inboard of it. The body's `at` is the sum of the joint origins (and the
+//!   slides `s_JOINT` of prismatic joints) from the root down to the link, plus its centre;
 //! - the modes `fixed` (every joint of the manipulator still) and `limited` (the angular rates
 //!   small, kept to degree one), where the model has a moving joint.
 //!
@@ -179,8 +183,9 @@ impl Tag<'_> {
 /// of every element by [`MAX_DEPTH`] and the text by [`MAX_URDF_BYTES`].
 ///
 /// It is not an XML parser: it finds tags, skipping comments, CDATA, processing instructions and
-/// a DOCTYPE, and stops where it cannot tell what the text is, leaving urdf-rs to say what is
-/// wrong with it.
+/// a DOCTYPE. What it cannot read past (a comment, tag or declaration never closed, a `<` that
+/// starts none) is malformed XML, and an error at its line: the rest is never handed to urdf-rs
+/// unchecked.
 fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
     if text.len() > MAX_URDF_BYTES {
         return Err(UrdfError::new(format!(
@@ -202,10 +207,26 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
         let skip = [("<!--", "-->"), ("<![CDATA[", "]]>"), ("<?", "?>")]
             .into_iter()
             .find(|(start, _)| rest.starts_with(start));
+        let unread = |what: &str| {
+            UrdfError::new(format!(
+                "malformed URDF, line {line}: {what} that does not end (no `{}` after it)",
+                match what {
+                    "a comment" => "-->",
+                    "a CDATA section" => "]]>",
+                    "a processing instruction" => "?>",
+                    _ => ">",
+                }
+            ))
+        };
         if let Some((start, end)) = skip {
+            let what = match start {
+                "<!--" => "a comment",
+                "<?" => "a processing instruction",
+                _ => "a CDATA section",
+            };
             match rest[start.len()..].find(end) {
                 Some(e) => at += start.len() + e + end.len(),
-                None => break,
+                None => return Err(unread(what)),
             }
             continue;
         }
@@ -213,14 +234,14 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
             // A DOCTYPE, whose internal subset in brackets may hold `>`.
             match declaration_end(rest) {
                 Some(e) => at += e,
-                None => break,
+                None => return Err(unread("a declaration (`<!`)")),
             }
             continue;
         }
         if let Some(close) = rest.strip_prefix("</") {
             match close.find('>') {
                 Some(e) => at += 2 + e + 1,
-                None => break,
+                None => return Err(unread("an end tag")),
             }
             if let Some(Some(closed)) = open.pop() {
                 tags[closed].closed = true;
@@ -228,7 +249,10 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
             continue;
         }
         let Some((name, attributes, length, empty)) = start_tag(rest) else {
-            break;
+            return Err(UrdfError::new(format!(
+                "malformed URDF, line {line}: a `<` that starts no tag this can read (an \
+                 attribute's value is in quotes, `a=\"1\"`; a `<` in text is written `&lt;`)"
+            )));
         };
         if open.len() + 1 > MAX_DEPTH {
             return Err(UrdfError::new(format!(
@@ -263,12 +287,26 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
     Ok(tags)
 }
 
-/// The length of a `<!...>` declaration up to its `>`, past a bracketed internal subset and
-/// quoted strings.
+/// The length of a `<!...>` declaration up to its `>`, past a bracketed internal subset, quoted
+/// strings, and the comments and processing instructions of the subset (whose text may hold a
+/// quote: `<!-- don't -->`).
 fn declaration_end(rest: &str) -> Option<usize> {
     let mut brackets = 0usize;
     let mut quote: Option<char> = None;
+    let mut skip_to = 0;
     for (i, c) in rest.char_indices().skip(2) {
+        if i < skip_to {
+            continue;
+        }
+        if quote.is_none() {
+            let inner = [("<!--", "-->"), ("<?", "?>")]
+                .into_iter()
+                .find(|(start, _)| rest[i..].starts_with(start));
+            if let Some((start, end)) = inner {
+                skip_to = i + start.len() + rest[i + start.len()..].find(end)? + end.len();
+                continue;
+            }
+        }
         match (quote, c) {
             (Some(q), c) if c == q => quote = None,
             (Some(_), _) => {}
@@ -500,13 +538,13 @@ pub fn check_gravity(gravity: [f64; 3]) -> Result<(), UrdfError> {
     }
     match gravity
         .iter()
-        .find(|x| crate::parse::decimal(&number(x.abs())).is_none())
+        .find(|x| crate::parse::decimal(&shortest(x.abs())).is_none())
     {
         None => Ok(()),
         Some(x) => Err(UrdfError::new(format!(
             "the gravity's component {} cannot be written exactly in a model, which reads a \
              number with at most 38 digits after the point and 38 before it: round it",
-            number(*x)
+            shortest(*x)
         ))),
     }
 }
@@ -676,6 +714,103 @@ impl Tree {
         joints
     }
 
+    /// The bodies, by link: each link that moves (or the root) with the massive links rigidly
+    /// on it by fixed joints, lumped into one body in its frame (the mass their sum, the centre
+    /// their centre, the inertia about it by the parallel-axis theorem, each member's turned into
+    /// the frame by the fixed joints' rotations); `None` for a link on a fixed joint, and for a
+    /// link that carries no mass. A link on a fixed joint is so no body of its own, which would
+    /// add to every entry inboard of it.
+    fn lumped(&self, robot: &Robot) -> Vec<Option<Lumped>> {
+        let n = robot.links.len();
+        // Each link's carrier, and the rigid transform from the link's frame to the carrier's:
+        // x_carrier = o + R x_link.
+        let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut carrier: Vec<(usize, [[f64; 3]; 3], [f64; 3])> =
+            (0..n).map(|l| (l, identity, [0.0; 3])).collect();
+        for &(link, j) in &self.order {
+            let joint = &robot.joints[j];
+            if joint.joint_type != JointType::Fixed {
+                continue;
+            }
+            let parent = self.parent[link].map_or(self.root, |(p, _)| p);
+            let (c, r, o) = carrier[parent];
+            let turned = mat_mul(&r, &rotation(joint.origin.rpy.0));
+            let at = add(&o, &mat_vec(&r, &joint.origin.xyz.0));
+            carrier[link] = (c, turned, at);
+        }
+        let mut members: Vec<Vec<(usize, Option<usize>)>> = vec![Vec::new(); n];
+        for link in std::iter::once(self.root).chain(self.order.iter().map(|&(l, _)| l)) {
+            if robot.links[link].inertial.mass.value != 0.0 {
+                let joint = self.parent[link].map(|(_, j)| j);
+                members[carrier[link].0].push((link, joint));
+            }
+        }
+        (0..n)
+            .map(|c| {
+                let m = &members[c];
+                if m.is_empty() {
+                    return None;
+                }
+                if let [(only, _)] = m[..] {
+                    if only == c {
+                        let i = &robot.links[c].inertial;
+                        return Some(Lumped {
+                            mass: i.mass.value,
+                            centre: i.origin.xyz.0,
+                            inertia: inertia(robot, c),
+                            members: vec![(c, 0)],
+                        });
+                    }
+                }
+                // Each member's mass, centre and inertia in the carrier's frame.
+                let parts: Vec<(f64, [f64; 3], [[f64; 3]; 3])> = m
+                    .iter()
+                    .map(|&(l, _)| {
+                        let (_, r, o) = carrier[l];
+                        let i = &robot.links[l].inertial;
+                        let centre = add(&o, &mat_vec(&r, &i.origin.xyz.0));
+                        let turned = mat_mul(&mat_mul(&r, &inertia(robot, l)), &transpose(&r));
+                        (i.mass.value, centre, turned)
+                    })
+                    .collect();
+                let mass: f64 = parts.iter().map(|p| p.0).sum();
+                let mut centre = [0.0; 3];
+                for (k, c) in centre.iter_mut().enumerate() {
+                    *c = parts.iter().map(|p| p.0 * p.1[k]).sum::<f64>() / mass;
+                }
+                let mut total = [[0.0; 3]; 3];
+                for (pm, pc, pi) in &parts {
+                    let d = [pc[0] - centre[0], pc[1] - centre[1], pc[2] - centre[2]];
+                    let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            let delta = if a == b { dd } else { 0.0 };
+                            total[a][b] += pi[a][b] + pm * (delta - d[a] * d[b]);
+                        }
+                    }
+                }
+                // Symmetric exactly, and the noise of floating point written as zero.
+                let scale = total.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs()));
+                let inertia = std::array::from_fn(|a| {
+                    std::array::from_fn(|b| tidy(total[a.min(b)][a.max(b)], scale))
+                });
+                let length = centre.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+                // The carrier first (a massless carrier is none of them), then the lumped links.
+                let mut listed: Vec<(usize, usize)> = Vec::new();
+                if m[0].0 != c {
+                    listed.push((c, 0));
+                }
+                listed.extend(m.iter().map(|&(l, j)| (l, j.unwrap_or(0))));
+                Some(Lumped {
+                    mass,
+                    centre: centre.map(|x| tidy(x, length)),
+                    inertia,
+                    members: listed,
+                })
+            })
+            .collect()
+    }
+
     /// The model text, with the gravity given.
     fn write(&self, robot: &Robot, base: Base, gravity: Option<[f64; 3]>) -> String {
         let mut out = String::new();
@@ -731,6 +866,9 @@ impl Tree {
             out.push_str("}\n");
         }
 
+        // Each link on a fixed joint is lumped into the link it is rigidly on.
+        let lumped = self.lumped(robot);
+
         // Constants, link by link in tree order: the joint above it, then its inertial.
         for link in std::iter::once(self.root).chain(self.order.iter().map(|&(l, _)| l)) {
             let mut block = String::new();
@@ -758,12 +896,12 @@ impl Tree {
                     );
                 }
             }
-            let inertial = &robot.links[link].inertial;
-            if inertial.mass.value != 0.0 {
+            if let Some(body) = &lumped[link] {
                 let lid = &self.link_ids[link];
                 let frame = self.frame(link);
+                let inertial = &robot.links[link].inertial;
                 let rpy = inertial.origin.rpy.0;
-                let turned = if rpy.iter().any(|&x| x != 0.0) {
+                let turned = if body.members.len() == 1 && rpy.iter().any(|&x| x != 0.0) {
                     format!(
                         " (the URDF's, about axes turned by its inertial rpy {}: R I R^T)",
                         vector(&rpy)
@@ -771,15 +909,30 @@ impl Tree {
                 } else {
                     String::new()
                 };
+                let with = if body.members.len() > 1 {
+                    let others: Vec<String> = body.members[1..]
+                        .iter()
+                        .map(|&(l, j)| {
+                            format!(
+                                "`{}` (fixed joint `{}`)",
+                                shown(&robot.links[l].name),
+                                shown(&robot.joints[j].name)
+                            )
+                        })
+                        .collect();
+                    format!(", with {} rigidly on it lumped in", others.join(", "))
+                } else {
+                    String::new()
+                };
                 let _ = writeln!(
                     block,
-                    "/// `{name}`'s mass.\nscalar m_{lid} = {};\n/// `{name}`'s centre of mass: \
-                     from its origin, in its frame.\nvector c_{lid} = {} fixed in {frame};\n/// \
-                     `{name}`'s inertia about its centre of mass, in its frame{turned}.\ntensor \
-                     I_{lid} = {} fixed in {frame};",
-                    number(inertial.mass.value),
-                    vector(&inertial.origin.xyz.0),
-                    tensor(&inertia(robot, link))
+                    "/// `{name}`'s mass{with}.\nscalar m_{lid} = {};\n/// `{name}`'s centre of \
+                     mass{with}: from its origin, in its frame.\nvector c_{lid} = {} fixed in \
+                     {frame};\n/// `{name}`'s inertia about its centre of mass{with}, in its \
+                     frame{turned}.\ntensor I_{lid} = {} fixed in {frame};",
+                    number(body.mass),
+                    vector(&body.centre),
+                    tensor(&body.inertia)
                 );
             }
             if !block.is_empty() {
@@ -789,10 +942,9 @@ impl Tree {
         }
 
         // Bodies.
-        let massive = |l: &usize| robot.links[*l].inertial.mass.value != 0.0;
         let bodies: Vec<usize> = std::iter::once(self.root)
             .chain(self.order.iter().map(|&(l, _)| l))
-            .filter(massive)
+            .filter(|&l| lumped[l].is_some())
             .collect();
         if !bodies.is_empty() {
             out.push('\n');
@@ -873,6 +1025,32 @@ impl Tree {
         }
         out
     }
+}
+
+/// A link's body with the links rigidly on it lumped in: in the link's frame, the mass, the
+/// centre from the link's origin and the inertia about the centre; the links whose mass it holds,
+/// the carrier first (with its joint's index, unused for the carrier).
+struct Lumped {
+    mass: f64,
+    centre: [f64; 3],
+    inertia: [[f64; 3]; 3],
+    members: Vec<(usize, usize)>,
+}
+
+fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+fn mat_vec(a: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+fn transpose(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| a[j][i]))
+}
+
+fn add(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| a[i] + b[i])
 }
 
 /// The identifiers of the links or the joints, checked to be distinct.
@@ -1032,13 +1210,13 @@ fn held<'a>(
 ) -> Result<(), UrdfError> {
     let unheld = numbers
         .into_iter()
-        .find(|&(_, x)| crate::parse::decimal(&number(x.abs())).is_none());
+        .find(|&(_, x)| crate::parse::decimal(&shortest(x.abs())).is_none());
     match unheld {
         None => Ok(()),
         Some((what, x)) => Err(UrdfError::new(format!(
             "{whose}: its {what} {} cannot be written exactly in a model, which reads a number \
              with at most 38 digits after the point and 38 before it: round it in the URDF",
-            number(x)
+            shortest(x)
         ))),
     }
 }
@@ -1245,11 +1423,33 @@ fn tidy(x: f64, scale: f64) -> f64 {
 }
 
 /// A number as the model language reads it: Rust's shortest round-trip form, `-0` as `0`.
-fn number(x: f64) -> String {
+fn shortest(x: f64) -> String {
     if x == 0.0 {
         "0.0".into()
     } else {
         format!("{x:?}")
+    }
+}
+
+/// A number as written in the model: its shortest round-trip form where the model language
+/// holds it exactly (every number of the URDF's own, which [`held`] checks), and a computed one
+/// that it does not (an inertia of about 1e-24, turned or lumped: more than 38 digits after the
+/// point) rounded to 38 digits after the point, the most the language reads.
+fn number(x: f64) -> String {
+    let exact = shortest(x);
+    if crate::parse::decimal(exact.trim_start_matches('-')).is_some() {
+        return exact;
+    }
+    let rounded = format!("{x:.38}");
+    let rounded = rounded.trim_end_matches('0');
+    if rounded
+        .trim_start_matches('-')
+        .trim_matches(|c| c == '0' || c == '.')
+        .is_empty()
+    {
+        "0.0".into()
+    } else {
+        rounded.to_owned()
     }
 }
 
@@ -1615,6 +1815,58 @@ mod tests {
             nested(MAX_DEPTH - 2)
         ));
         assert!(model_text(&quoted, Base::Fixed).is_ok());
+        // A comment in a DOCTYPE's internal subset may hold a quote: the scan reads past it, to
+        // the nesting (it had taken `'` for the start of a string and stopped there, handing the
+        // rest to urdf-rs unchecked, whose reader overflowed the stack).
+        let doctype = format!(
+            "<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n<!-- don't -->\n<?pi it's?>\n]>\n\
+             <robot name=\"r\"><link name=\"a\"/>{}</robot>",
+            nested(30_000)
+        );
+        assert_names(&error(&doctype), &["nest more than 256 deep", "line 6"]);
+        // What the scan cannot read past is an error at its line, never left unchecked.
+        for (text, words) in [
+            (
+                "<link name=\"a\"/><!-- open",
+                &["line 3", "a comment", "-->"][..],
+            ),
+            ("<link name=\"a\"/><x a=b>", &["line 3", "starts no tag"]),
+            (
+                "<link name=\"a\"/><!DOCTYPE x [ <!ENTITY",
+                &["line 3", "a declaration"],
+            ),
+            ("<link name=\"a\"/><![CDATA[ x", &["line 3", "CDATA", "]]>"]),
+        ] {
+            assert_names(&error(&urdf(text)), words);
+        }
+    }
+
+    /// A computed number the model language cannot hold exactly (an inertia of about 1e-24,
+    /// turned: more than 38 digits after the point) is rounded to 38 digits after the point, so
+    /// that the model it writes loads.
+    #[test]
+    fn a_tiny_computed_number_is_written_as_the_language_holds_it() {
+        let text = urdf(
+            "<link name=\"a\"/><link name=\"b\"><inertial><origin xyz=\"0 0 0.1\" \
+             rpy=\"0 0 0.5\"/><mass value=\"1e-20\"/><inertia ixx=\"2e-23\" ixy=\"0\" ixz=\"0\" \
+             iyy=\"3e-23\" iyz=\"0\" izz=\"4e-23\"/></inertial></link><joint name=\"q1\" \
+             type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/>\
+             </joint>",
+        );
+        let model = model_text(&text, Base::Fixed).unwrap();
+        let loaded = crate::Model::parse(&model).unwrap_or_else(|e| panic!("{e}\n{model}"));
+        // Its off-diagonal entry, −(3 − 2) 1e-23 sin(0.5) cos(0.5), kept to 38 places.
+        let want = -1e-23 * 0.5f64.sin() * 0.5f64.cos();
+        let line = model.lines().find(|l| l.starts_with("tensor I_b")).unwrap();
+        let entry: f64 = line
+            .split([',', '['])
+            .nth(3)
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap();
+        assert!((entry - want).abs() <= 1e-38, "{entry} {want}");
+        assert!(loaded.joints().is_ok());
     }
 
     /// A file past `MAX_URDF_BYTES` is an error naming the limit before anything reads it.
