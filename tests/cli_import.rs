@@ -351,9 +351,15 @@ fn one_state_file_serves_tau_bias_and_the_mass_matrix() {
     // τ = M q̈ + h on that state.
     let qdd: Vec<f64> = (0..10).map(|k| 0.5 * (k as f64 + 1.0)).collect();
     let number = |v: &serde_json::Value| v.as_f64().unwrap();
-    for i in 0..10 {
-        let m_qdd: f64 = (0..10).map(|j| number(&values[2][i][j]) * qdd[j]).sum();
-        let (tau, bias) = (number(&values[0][i]), number(&values[1][i]));
+    let (tau, bias, mass) = (&values[0], &values[1], &values[2]);
+    assert_eq!(mass.as_array().unwrap().len(), 10, "{mass}");
+    for (i, row) in mass.as_array().unwrap().iter().enumerate() {
+        let m_qdd: f64 = qdd
+            .iter()
+            .enumerate()
+            .map(|(j, a)| number(&row[j]) * a)
+            .sum();
+        let (tau, bias) = (number(&tau[i]), number(&bias[i]));
         assert!(
             (tau - (m_qdd + bias)).abs() <= 1e-9 * (1.0 + tau.abs()),
             "{i}: {tau} {m_qdd} {bias}"

@@ -761,7 +761,7 @@ pub fn resolve(plan: Plan, model: &Model, constants: Constants) -> Result<Joints
                     })
                     .sum::<f64>()
                     .sqrt();
-                if !((length - 1.0).abs() <= AXIS_TOLERANCE) {
+                if (length - 1.0).abs() > AXIS_TOLERANCE || length.is_nan() {
                     return Err(error(
                         j.axis.as_ref().unwrap().span,
                         format!(
