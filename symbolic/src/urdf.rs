@@ -231,7 +231,7 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
             continue;
         }
         if rest.starts_with("<!") {
-            // A DOCTYPE, whose internal subset in brackets may hold `>`.
+            // A DOCTYPE, to its first `>`, as urdf-rs reads it.
             match declaration_end(rest) {
                 Some(e) => at += e,
                 None => return Err(unread("a declaration (`<!`)")),
@@ -287,37 +287,11 @@ fn scan(text: &str) -> Result<Vec<Tag<'_>>, UrdfError> {
     Ok(tags)
 }
 
-/// The length of a `<!...>` declaration up to its `>`, past a bracketed internal subset, quoted
-/// strings, and the comments and processing instructions of the subset (whose text may hold a
-/// quote: `<!-- don't -->`).
+/// The length of a `<!...>` declaration up to its first `>`: where urdf-rs's XML reader
+/// (RustyXML) ends it, whatever brackets, quotes or comments it holds. Read further (past an
+/// internal subset's `]>`), the scan would pass over what that reader takes for elements.
 fn declaration_end(rest: &str) -> Option<usize> {
-    let mut brackets = 0usize;
-    let mut quote: Option<char> = None;
-    let mut skip_to = 0;
-    for (i, c) in rest.char_indices().skip(2) {
-        if i < skip_to {
-            continue;
-        }
-        if quote.is_none() {
-            let inner = [("<!--", "-->"), ("<?", "?>")]
-                .into_iter()
-                .find(|(start, _)| rest[i..].starts_with(start));
-            if let Some((start, end)) = inner {
-                skip_to = i + start.len() + rest[i + start.len()..].find(end)? + end.len();
-                continue;
-            }
-        }
-        match (quote, c) {
-            (Some(q), c) if c == q => quote = None,
-            (Some(_), _) => {}
-            (None, '"' | '\'') => quote = Some(c),
-            (None, '[') => brackets += 1,
-            (None, ']') => brackets = brackets.saturating_sub(1),
-            (None, '>') if brackets == 0 => return Some(i + 1),
-            _ => {}
-        }
-    }
-    None
+    rest.find('>').map(|e| e + 1)
 }
 
 /// A start tag at the start of `rest` (after its `<`): its name, its attributes, its length
@@ -525,6 +499,7 @@ pub fn model_text_with_gravity(
         ))
     })?;
     let tree = Tree::new(&robot, base)?;
+    tree.check_lumped(&robot)?;
     Ok(tree.write(&robot, base, gravity))
 }
 
@@ -790,10 +765,9 @@ impl Tree {
                     }
                 }
                 // Symmetric exactly, and the noise of floating point written as zero.
-                let scale = total.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs()));
-                let inertia = std::array::from_fn(|a| {
-                    std::array::from_fn(|b| tidy(total[a.min(b)][a.max(b)], scale))
-                });
+                let inertia = tidy_tensor(&std::array::from_fn(|a| {
+                    std::array::from_fn(|b| total[a.min(b)][a.max(b)])
+                }));
                 let length = centre.iter().fold(0.0f64, |s, x| s.max(x.abs()));
                 // The carrier first (a massless carrier is none of them), then the lumped links.
                 let mut listed: Vec<(usize, usize)> = Vec::new();
@@ -809,6 +783,28 @@ impl Tree {
                 })
             })
             .collect()
+    }
+
+    /// An error unless every number of the lumped bodies is one the model language holds: the
+    /// URDF's numbers are each checked, but a sum of their products may pass 1e38.
+    fn check_lumped(&self, robot: &Robot) -> Result<(), UrdfError> {
+        for (link, body) in self.lumped(robot).iter().enumerate() {
+            let Some(body) = body else { continue };
+            let numbers = std::iter::once(body.mass)
+                .chain(body.centre)
+                .chain(body.inertia.iter().flatten().copied());
+            if let Some(x) = numbers
+                .into_iter()
+                .find(|x| crate::parse::decimal(&number(x.abs())).is_none())
+            {
+                return Err(UrdfError::new(format!(
+                    "link `{}`: with the links rigidly on it lumped in, its body has the number \
+                     {x:e}, which a model cannot hold (at most 38 digits before the point)",
+                    shown(&robot.links[link].name)
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The model text, with the gravity given.
@@ -1367,8 +1363,23 @@ fn inertia(robot: &Robot, link: usize) -> [[f64; 3]; 3] {
                 .sum();
         }
     }
-    let scale = turned.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    turned.map(|row| row.map(|x| tidy(x, scale)))
+    tidy_tensor(&turned)
+}
+
+/// An inertia computed in floating point with its noise written as zero: an entry off the
+/// diagonal below 1e-12 of √(I_aa I_bb), the scale the two moments give it (a principal moment
+/// far smaller than the others, as a rod's about its axis, is no noise, and the diagonal is kept
+/// as computed).
+fn tidy_tensor(t: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    std::array::from_fn(|a| {
+        std::array::from_fn(|b| {
+            if a == b {
+                t[a][a]
+            } else {
+                tidy(t[a][b], (t[a][a] * t[b][b]).abs().sqrt())
+            }
+        })
+    })
 }
 
 /// R = Rz(y) Ry(p) Rx(r), URDF's convention.
@@ -1448,6 +1459,8 @@ fn number(x: f64) -> String {
         .is_empty()
     {
         "0.0".into()
+    } else if let Some(whole) = rounded.strip_suffix('.') {
+        format!("{whole}.0")
     } else {
         rounded.to_owned()
     }
@@ -1824,6 +1837,21 @@ mod tests {
             nested(30_000)
         );
         assert_names(&error(&doctype), &["nest more than 256 deep", "line 6"]);
+        // urdf-rs's reader ends a DOCTYPE at its first `>`, and reads what follows as elements,
+        // even inside brackets or quotes: so does the scan, which had read on to the `]>` or
+        // past the quotes and let 30000 nested elements through there.
+        let robot = format!(
+            "<robot name=\"r\"><link name=\"a\"/>{}</robot>",
+            nested(30_000)
+        );
+        for (open, close) in [
+            ("<!DOCTYPE robot [<!ENTITY e \"v\">", "]>"),
+            ("<!DOCTYPE robot [<!-- c -->", "]>"),
+            ("<!DOCTYPE robot SYSTEM 'x>", "'>"),
+        ] {
+            let text = format!("<?xml version=\"1.0\"?>\n{open}\n{robot}\n{close}\n");
+            assert_names(&error(&text), &["nest more than 256 deep", "line 3"]);
+        }
         // What the scan cannot read past is an error at its line, never left unchecked.
         for (text, words) in [
             (
@@ -1832,8 +1860,8 @@ mod tests {
             ),
             ("<link name=\"a\"/><x a=b>", &["line 3", "starts no tag"]),
             (
-                "<link name=\"a\"/><!DOCTYPE x [ <!ENTITY",
-                &["line 3", "a declaration"],
+                "<link name=\"a\"/><?pi",
+                &["line 3", "a processing instruction", "?>"],
             ),
             ("<link name=\"a\"/><![CDATA[ x", &["line 3", "CDATA", "]]>"]),
         ] {
@@ -1867,6 +1895,37 @@ mod tests {
             .unwrap();
         assert!((entry - want).abs() <= 1e-38, "{entry} {want}");
         assert!(loaded.joints().is_ok());
+    }
+
+    /// A lumped body's numbers: a small principal moment beside large ones is kept (a rod of two
+    /// masses 1000 apart, whose moment about its axis is 2e-7 against 5e5 about the others, had
+    /// it written as zero, and its mass matrix singular), and a number past 1e38 is an error
+    /// naming the link, not a model that does not load.
+    #[test]
+    fn lumped_numbers_are_kept_and_held() {
+        let point = |name: &str, mass: &str| {
+            format!(
+                "<link name=\"{name}\"><inertial><mass value=\"{mass}\"/><inertia ixx=\"1e-7\" \
+                 ixy=\"0\" ixz=\"0\" iyy=\"1e-7\" iyz=\"0\" izz=\"1e-7\"/></inertial></link>"
+            )
+        };
+        let rod = |mass: &str, length: &str| {
+            urdf(&format!(
+                "<link name=\"a\"/>{}{}<joint name=\"q\" type=\"continuous\"><parent \
+                 link=\"a\"/><child link=\"b\"/><axis xyz=\"1 0 0\"/></joint><joint name=\"f\" \
+                 type=\"fixed\"><parent link=\"b\"/><child link=\"c\"/><origin \
+                 xyz=\"{length} 0 0\"/></joint>",
+                point("b", mass),
+                point("c", mass)
+            ))
+        };
+        let model = model_text(&rod("1", "1000"), Base::Fixed).unwrap();
+        let line = model.lines().find(|l| l.starts_with("tensor I_b")).unwrap();
+        assert!(line.contains("[[2e-7, 0.0, 0.0]"), "{line}");
+        assert_names(
+            &error(&rod("1e30", "100000")),
+            &["link `b`", "lumped", "5e39", "38 digits"],
+        );
     }
 
     /// A file past `MAX_URDF_BYTES` is an error naming the limit before anything reads it.
