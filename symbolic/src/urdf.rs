@@ -32,8 +32,11 @@
 //! nearest 1/√2) and an inertia tensor turned into the link frame by its inertial origin's rpy
 //! (I_link = R I Rᵀ, R = Rz(y) Ry(p) Rx(r)), are written the same way, as the `f64` computed to
 //! its last bit (rounded to 15 digits, 1/√2 was 0.707106781186547 and |a|² 1 − 2e-15); only
-//! entries below 1e-12 of their largest are written as zero, so that the noise of floating point
-//! (a quarter turn's cosine, 6e-17) does not show.
+//! an axis's components below 1e-12 of its largest, and an inertia's entries off the diagonal
+//! below 1e-12 of √(I_aa I_bb), are written as zero, so that the noise of floating point (a
+//! quarter turn's cosine, 6e-17) does not show; a computed number with more than 38 digits after
+//! the point is rounded to 38, and one past 1e38 (a lumped body's) is an error naming the link.
+//! The scan before urdf-rs ends a DOCTYPE at its first `>`, as urdf-rs's reader does.
 //! A number of the URDF that the model language cannot read exactly (it needs at most 38 digits
 //! after the point and 38 before it: `1e-40`, `1e308` or `1.2345678901234567e-23` cannot) is an
 //! error naming the link or joint and the number, not a model that does not parse.
