@@ -502,8 +502,8 @@ pub fn model_text_with_gravity(
         ))
     })?;
     let tree = Tree::new(&robot, base)?;
-    tree.check_lumped(&robot)?;
-    Ok(tree.write(&robot, base, gravity))
+    let bodies = tree.bodies(&robot)?;
+    Ok(tree.write(&robot, base, gravity, &bodies))
 }
 
 /// An error unless each component of a gravity is finite and one the model language reads
@@ -788,10 +788,12 @@ impl Tree {
             .collect()
     }
 
-    /// An error unless every number of the lumped bodies is one the model language holds: the
-    /// URDF's numbers are each checked, but a sum of their products may pass 1e38.
-    fn check_lumped(&self, robot: &Robot) -> Result<(), UrdfError> {
-        for (link, body) in self.lumped(robot).iter().enumerate() {
+    /// The bodies ([`Tree::lumped`]), or an error unless every number of them is one the model
+    /// language holds: the URDF's numbers are each checked, but a sum of their products may
+    /// pass 1e38.
+    fn bodies(&self, robot: &Robot) -> Result<Vec<Option<Lumped>>, UrdfError> {
+        let bodies = self.lumped(robot);
+        for (link, body) in bodies.iter().enumerate() {
             let Some(body) = body else { continue };
             let numbers = std::iter::once(body.mass)
                 .chain(body.centre)
@@ -807,11 +809,17 @@ impl Tree {
                 )));
             }
         }
-        Ok(())
+        Ok(bodies)
     }
 
-    /// The model text, with the gravity given.
-    fn write(&self, robot: &Robot, base: Base, gravity: Option<[f64; 3]>) -> String {
+    /// The model text, with the gravity given and the bodies of [`Tree::bodies`], by link.
+    fn write(
+        &self,
+        robot: &Robot,
+        base: Base,
+        gravity: Option<[f64; 3]>,
+        lumped: &[Option<Lumped>],
+    ) -> String {
         let mut out = String::new();
         let root = &robot.links[self.root];
         let _ = writeln!(
@@ -864,9 +872,6 @@ impl Tree {
             }
             out.push_str("}\n");
         }
-
-        // Each link on a fixed joint is lumped into the link it is rigidly on.
-        let lumped = self.lumped(robot);
 
         // Constants, link by link in tree order: the joint above it, then its inertial.
         for link in std::iter::once(self.root).chain(self.order.iter().map(|&(l, _)| l)) {
